@@ -1,0 +1,597 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+r"""The globally optimal gait of a bilinear rectifier (Theorem 1).
+
+.. math::
+
+    \gamma = \min_{\omega} \max_{\lambda}\{\lambda : X(\omega) \succeq \lambda Y(\omega)\}
+    \qquad (3.8)
+
+with (3.5)
+
+.. math::
+
+    X &= \tfrac12 \begin{bmatrix}P\\I\end{bmatrix}^*\Pi(j\omega)
+                  \begin{bmatrix}P\\I\end{bmatrix}, \quad
+    Y = \frac{P^*(S(\omega) - \nu Q_1)P}{2 a_1 \nu},\\
+    S &= j\omega(\Lambda_1 - \Lambda_1^\top)/2, \quad
+    P = (\nu\Lambda_1 + K + j\omega D - \omega^2 J)^{-1} B .
+
+Two equivalent parametrizations of the gait are offered (``basis``):
+
+``'input'``
+    Lemma 1 as printed: the unknown is the input phasor :math:`\hat u`.
+``'shape'`` (default)
+    The unknown is the shape phasor restricted to the gaits the actuators can
+    produce, :math:`\hat\vartheta = V\xi` with V an orthonormal basis of
+    :math:`\{\hat\vartheta : N^\top Z\hat\vartheta = 0\}` (N spans the
+    complement of range B) and :math:`\hat u = B^+ Z V \xi`.  It avoids
+    :math:`Z^{-1}`, whose columns span many orders of magnitude for long
+    chains, and is better conditioned.
+
+For each frequency the inner maximization is Lemma 2
+(:func:`rectifier_ros.core.pencil.max_lambda`); frequencies are searched on a
+logarithmic grid (batched linear algebra) and the best local minima are
+refined to the root of :math:`d\gamma/d\omega`, computed analytically as
+:math:`\hat u^*(X' - \gamma Y')\hat u` at :math:`\hat u^* Y\hat u = 1`.
+"""
+
+from dataclasses import dataclass, field
+import time
+
+import numpy as np
+from scipy import optimize
+
+from . import pencil
+from .errors import (BoundaryOptimumError, GaitProblemError, InfeasibleError,
+                     InvalidArgumentError, UnboundedError)
+from .gait import Gait
+from .model import BilinearRectifier
+from .objectives import blend, make_objective
+from .validation import check_frequency, check_frequency_range, check_speed
+
+#: Grid density of the frequency search (points per decade).
+POINTS_PER_DECADE = 12
+#: Relative tolerance on the optimal frequency.
+OMEGA_RTOL = 1e-10
+
+AMPLITUDE_MEASURES = ('shape_norm', 'shape_max', 'actuator_max', 'actuator_norm')
+
+
+@dataclass
+class GaitResult:
+    """Outcome of an optimal gait problem (scipy ``OptimizeResult`` style).
+
+    Attributes
+    ----------
+    status : str
+        ``'ok'``, ``'infeasible'``, ``'unbounded'`` or ``'boundary'`` (the
+        optimum over the searched frequency range lies at one end of it:
+        ``gait`` is the best gait on the range, ``boundary`` says which end
+        and ``trend`` how the cost moves there).
+    message : str
+        Human-readable explanation.
+    gait : Gait or None
+        The optimal gait (also the best boundary gait for ``'boundary'``).
+    omega_grid, cost_grid : ndarray
+        The frequency grid searched and the minimum cost at each point
+        (``inf`` where infeasible, ``-inf`` where unbounded).
+    frequency_range : tuple
+        The range searched (rad/s).
+    n_evaluations : int
+        Number of frequencies at which Lemma 2 was solved.
+    solve_time : float
+        Wall time of the solver alone (s).
+    beta : float
+        Weight of the objective in the amplitude blend (3.2).
+    """
+
+    status: str
+    message: str
+    gait: Gait = None
+    omega_grid: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    cost_grid: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    frequency_range: tuple = (float('nan'), float('nan'))
+    n_evaluations: int = 0
+    solve_time: float = 0.0
+    beta: float = 1.0
+    boundary: str = None
+    trend: str = None
+    blended_cost: float = float('nan')
+
+    @property
+    def success(self):
+        """True when ``status == 'ok'``."""
+        return self.status == 'ok'
+
+    def raise_for_status(self):
+        """Return the gait, or raise the :class:`GaitProblemError` of the status."""
+        if self.status == 'ok':
+            return self.gait
+        cls = {'infeasible': InfeasibleError, 'unbounded': UnboundedError,
+               'boundary': BoundaryOptimumError}.get(self.status, GaitProblemError)
+        raise cls(self.message, self)
+
+    def summary(self):
+        """JSON-able dict: status, message, solver figures and the gait fields."""
+        out = {'status': self.status, 'message': self.message,
+               'solve_time': self.solve_time, 'n_evaluations': self.n_evaluations,
+               'frequency_range': [float(x) for x in self.frequency_range],
+               'boundary': self.boundary, 'trend': self.trend}
+        if self.gait is not None:
+            out.update(self.gait.summary())
+        return out
+
+
+class _Problem:
+    """Pencils X(omega), Y(omega) of one model, objective and speed, batched."""
+
+    def __init__(self, model, objective, speed, basis):
+        if not isinstance(model, BilinearRectifier):
+            raise InvalidArgumentError(f'model must be a BilinearRectifier, got {model!r}')
+        if basis not in ('shape', 'input'):
+            raise InvalidArgumentError(f"basis must be 'shape' or 'input', got {basis!r}")
+        self.model = model
+        self.objective = objective
+        self.speed = speed
+        self.basis = basis
+        self.evaluations = 0
+        n, ell = model.n, model.n_actuators
+        self._Q1 = model.Qd
+        self._skew = model.skew
+        self._scale = 2.0 * model.a1 * speed
+        if basis == 'shape':
+            U, _, _ = np.linalg.svd(model.B, full_matrices=True)
+            self._N = U[:, ell:]                # complement of range(B)
+            self._Bpinv = np.linalg.pinv(model.B)
+        self._n, self._ell = n, ell
+
+    # -- pencils --------------------------------------------------------------
+    def maps(self, omega):
+        """Return (Tq, Tu): theta_hat = Tq z, u_hat = Tu z for the basis unknown z."""
+        m = self.model
+        Z = m.impedance(omega, self.speed)
+        K = Z.shape[0]
+        if self.basis == 'input':
+            Tq = np.linalg.solve(Z, np.broadcast_to(m.B.astype(complex), (K,) + m.B.shape))
+            Tu = np.broadcast_to(np.eye(self._ell, dtype=complex), (K, self._ell, self._ell))
+            return Tq, Tu
+        if self._N.shape[1] == 0:
+            V = np.broadcast_to(np.eye(self._n, dtype=complex), Z.shape)
+        else:
+            C = np.einsum('ji,kjl->kil', self._N, Z)          # N^T Z
+            Q, _ = np.linalg.qr(np.conj(np.swapaxes(C, 1, 2)), mode='complete')
+            V = Q[:, :, self._N.shape[1]:]
+        Tu = self._Bpinv @ (Z @ V)
+        return V, Tu
+
+    def pencils(self, omega):
+        """Return X, Y (K, l, l) and the maps of :meth:`maps`."""
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        Tq, Tu = self.maps(omega)
+        G = np.concatenate((Tq, Tu), axis=1)
+        GH = np.conj(np.swapaxes(G, 1, 2))
+        X = 0.5 * GH @ self.objective.pi(self.model, omega) @ G
+        H = 1j * omega[:, None, None] * self._skew - self.speed * self._Q1
+        TqH = np.conj(np.swapaxes(Tq, 1, 2))
+        Y = TqH @ H @ Tq / self._scale
+        return X, Y, Tq, Tu
+
+    def evaluate(self, omega):
+        """Solve Lemma 2 at each frequency: cost (K,), status (K,), theta_hat, u_hat."""
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        X, Y, Tq, Tu = self.pencils(omega)
+        sol = pencil.max_lambda(X, Y)
+        self.evaluations += omega.size
+        z = np.where(np.isfinite(sol.z), sol.z, 0)
+        theta_hat = np.einsum('kij,kj->ki', Tq, z)
+        u_hat = np.einsum('kij,kj->ki', Tu, z)
+        cost = np.where(sol.status == pencil.OK, sol.lam,
+                        np.where(sol.status == pencil.UNBOUNDED, -np.inf, np.inf))
+        return cost, sol.status, theta_hat, u_hat
+
+    def derivative(self, omega, theta_hat, u_hat):
+        """d gamma / d omega at an optimum (envelope theorem on Lemma 2)."""
+        m = self.model
+        w = float(omega)
+        Z = m.impedance(w, self.speed)
+        dZ = 1j * m.D - 2.0 * w * m.J
+        dtheta = -np.linalg.solve(Z, dZ @ theta_hat)       # (dP/dw) u_hat
+        xi = np.concatenate((theta_hat, u_hat))
+        dxi = np.concatenate((dtheta, np.zeros_like(u_hat)))
+        Pi = self.objective.pi(m, [w])[0]
+        dPi = self.objective.dpi(m, [w])[0]
+        dX = np.real(np.vdot(dxi, Pi @ xi)) + 0.5 * np.real(np.vdot(xi, dPi @ xi))
+        H = 1j * w * self._skew - self.speed * self._Q1
+        dH = 1j * self._skew
+        dY = (2.0 * np.real(np.vdot(dtheta, H @ theta_hat))
+              + np.real(np.vdot(theta_hat, dH @ theta_hat))) / self._scale
+        Yq = np.real(np.vdot(theta_hat, H @ theta_hat)) / self._scale
+        Xq = 0.5 * np.real(np.vdot(xi, Pi @ xi))
+        lam = Xq / Yq
+        return (dX - lam * dY) / Yq
+
+    def cost_of(self, objective, theta_hat, u_hat, omega):
+        """Cycle-average cost of a gait under another objective (Lemma 6)."""
+        xi = np.concatenate((theta_hat, u_hat))
+        Pi = objective.pi(self.model, [omega])[0]
+        return 0.5 * float(np.real(np.vdot(xi, Pi @ xi)))
+
+
+def steady_speed(model, theta_hat, omega):
+    r"""Average speed of an imposed sinusoidal motion (4.10).
+
+    .. math:: \nu = \frac{\hat\vartheta^* S(\omega)\hat\vartheta}
+                         {\hat\vartheta^* Q_1\hat\vartheta + 2a_1}
+    """
+    th = np.asarray(theta_hat, dtype=complex).reshape(-1)
+    if th.shape != (model.n,):
+        raise InvalidArgumentError(f'theta_hat has shape {th.shape}; expected ({model.n},)')
+    w = check_frequency(omega)
+    num = np.real(np.vdot(th, 1j * w * model.skew @ th))
+    den = np.real(np.vdot(th, model.Qd @ th)) + 2.0 * model.a1
+    return float(num / den)
+
+
+def auto_frequency_range(model, speed):
+    """A frequency range spanning the model's time scales by three decades each way.
+
+    The scales are ``|nu Lambda_1 + K| / |D|``, ``sqrt(|nu Lambda_1 + K| / |J|)``
+    and ``|D| / |J|`` (spectral norms), whichever exist.
+    """
+    stiff = np.linalg.norm(speed * model.Lambda[0] + model.K, 2)
+    damp = np.linalg.norm(model.D, 2)
+    inert = np.linalg.norm(model.J, 2)
+    scales = []
+    if damp > 0 and stiff > 0:
+        scales.append(stiff / damp)
+    if inert > 0 and stiff > 0:
+        scales.append(np.sqrt(stiff / inert))
+    if inert > 0 and damp > 0:
+        scales.append(damp / inert)
+    scales = [s for s in scales if np.isfinite(s) and s > 0] or [1.0]
+    return 1e-3 * min(scales), 1e3 * max(scales)
+
+
+def _log_grid(lo, hi, points_per_decade):
+    count = max(int(np.ceil(np.log10(hi / lo) * points_per_decade)) + 1, 5)
+    return np.geomspace(lo, hi, count)
+
+
+def _local_minima(cost):
+    """Indices of interior-or-edge local minima of a finite sampled curve."""
+    finite = np.isfinite(cost)
+    idx = []
+    for k in np.flatnonzero(finite):
+        left = cost[k - 1] if k > 0 else np.inf
+        right = cost[k + 1] if k + 1 < cost.size else np.inf
+        left = left if np.isfinite(left) else np.inf
+        right = right if np.isfinite(right) else np.inf
+        if cost[k] <= left and cost[k] <= right:
+            idx.append(k)
+    return sorted(idx, key=lambda k: cost[k])
+
+
+def _amplitude(measure, model, theta_hat):
+    if callable(measure):
+        return float(measure(theta_hat))
+    if measure == 'shape_norm':
+        return float(np.linalg.norm(theta_hat))
+    if measure == 'shape_max':
+        return float(np.max(np.abs(theta_hat)))
+    phi = model.B.T @ theta_hat
+    if measure == 'actuator_max':
+        return float(np.max(np.abs(phi)))
+    return float(np.linalg.norm(phi))
+
+
+class _Search:
+    """One objective (possibly blended) searched over frequency."""
+
+    def __init__(self, problem, omega_fixed, frequency_range, auto_range, points_per_decade):
+        self.problem = problem
+        self.omega_fixed = omega_fixed
+        self.range = frequency_range
+        self.auto = auto_range
+        self.ppd = points_per_decade
+
+    def run(self):
+        """Return (status, message, omega, theta_hat, u_hat, cost, grid, costs, boundary, trend)."""
+        p = self.problem
+        if self.omega_fixed is not None:
+            w = self.omega_fixed
+            cost, st, th, uh = p.evaluate([w])
+            grid, costs = np.array([w]), cost
+            status = pencil.STATUS_NAMES[int(st[0])]
+            if status != 'ok':
+                return (status, self._fail_message(status, grid, st), None, None, None,
+                        np.nan, grid, costs, None, None)
+            return ('ok', f'optimal gait at the imposed frequency {w:.6g} rad/s',
+                    w, th[0], uh[0], float(cost[0]), grid, costs, None, None)
+
+        lo, hi = self.range
+        grids, costs_all, sts = [], [], []
+        for _ in range(4):   # auto mode widens a range whose optimum is at an end
+            grid = _log_grid(lo, hi, self.ppd)
+            cost, st, th, uh = p.evaluate(grid)
+            grids.append(grid)
+            costs_all.append(cost)
+            sts.append(st)
+            if np.any(st == pencil.UNBOUNDED) or not np.any(np.isfinite(cost)):
+                break
+            k = int(np.nanargmin(np.where(np.isfinite(cost), cost, np.nan)))
+            if not self.auto or 0 < k < grid.size - 1:
+                break
+            if k == 0 and lo > 1e-9:
+                lo, hi = lo * 1e-3, lo * 1.0001
+            elif k == grid.size - 1 and hi < 1e9:
+                lo, hi = hi / 1.0001, hi * 1e3
+            else:
+                break
+        grid = np.concatenate(grids)
+        cost = np.concatenate(costs_all)
+        st = np.concatenate(sts)
+        order = np.argsort(grid)
+        grid, cost, st = grid[order], cost[order], st[order]
+        self.range = (float(grid[0]), float(grid[-1]))
+        if np.any(st == pencil.UNBOUNDED):
+            return ('unbounded', self._fail_message('unbounded', grid, st), None, None, None,
+                    np.nan, grid, cost, None, None)
+        if not np.any(np.isfinite(cost)):
+            status = 'infeasible' if np.all(st == pencil.INFEASIBLE) else 'failed'
+            return (status, self._fail_message(status, grid, st), None, None, None,
+                    np.nan, grid, cost, None, None)
+
+        best = None
+        for k in _local_minima(cost)[:3]:
+            cand = self._refine(grid, cost, k)
+            if cand is not None and (best is None or cand[3] < best[3]):
+                best = cand
+        w, th, uh, c = best
+        k = int(np.nanargmin(np.where(np.isfinite(cost), cost, np.nan)))
+        at_edge = None
+        if w <= grid[0] * (1 + 1e-12) or (k == 0 and w <= grid[1]):
+            at_edge = 'lower'
+        elif w >= grid[-1] * (1 - 1e-12) or (k == grid.size - 1 and w >= grid[-2]):
+            at_edge = 'upper'
+        if at_edge:
+            trend = ('cost decreasing toward lower frequencies' if at_edge == 'lower'
+                     else 'cost decreasing toward higher frequencies')
+            msg = (f'optimum on the {at_edge} boundary of the frequency range '
+                   f'[{grid[0]:.4g}, {grid[-1]:.4g}] rad/s at {w:.6g} rad/s: {trend}; '
+                   'widen the range or fix the frequency')
+            return ('boundary', msg, w, th, uh, c, grid, cost, at_edge, trend)
+        return ('ok', f'globally optimal frequency {w:.6g} rad/s', w, th, uh, c,
+                grid, cost, None, None)
+
+    def _refine(self, grid, cost, k):
+        """Refine a grid minimum: root of d gamma/d omega, else bounded Brent."""
+        p = self.problem
+        a = grid[max(k - 1, 0)]
+        b = grid[min(k + 1, grid.size - 1)]
+
+        def solve(w):
+            c, st, th, uh = p.evaluate([w])
+            return float(c[0]), th[0], uh[0]
+
+        def slope(w):
+            c, th, uh = solve(w)
+            if not np.isfinite(c):
+                return np.nan
+            return p.derivative(w, th, uh)
+
+        c0, th0, uh0 = solve(grid[k])
+        best = (float(grid[k]), th0, uh0, c0)
+        if a == b:
+            return best
+        ga, gb = slope(a), slope(b)
+        w_star = None
+        if np.isfinite(ga) and np.isfinite(gb) and ga < 0 < gb:
+            try:
+                w_star = optimize.brentq(slope, a, b, xtol=OMEGA_RTOL * a, rtol=1e-15,
+                                         maxiter=200)
+            except (ValueError, RuntimeError):
+                w_star = None
+        if w_star is None:
+            res = optimize.minimize_scalar(lambda w: solve(w)[0], bounds=(a, b),
+                                           method='bounded',
+                                           options={'xatol': OMEGA_RTOL * a, 'maxiter': 200})
+            w_star = float(res.x)
+        c, th, uh = solve(w_star)
+        if np.isfinite(c) and c <= best[3] * (1 + 1e-12) + 1e-300:
+            best = (float(w_star), th, uh, c)
+        return best
+
+    def _fail_message(self, status, grid, st):
+        p = self.problem
+        span = (f'at {grid[0]:.6g} rad/s' if grid.size == 1 else
+                f'for any frequency in [{grid[0]:.4g}, {grid[-1]:.4g}] rad/s')
+        if status == 'infeasible':
+            return (f'infeasible: no gait reaches the speed {p.speed:g} {span} -- Y(omega) has '
+                    'no positive eigenvalue (no rectification: e.g. isotropic drag, or the '
+                    'wrong direction for this posture)')
+        if status == 'unbounded':
+            where = grid[st == pencil.UNBOUNDED]
+            return (f'unbounded: the cost has no lower bound on the speed constraint at '
+                    f'{where.size} frequencies (first {where[0]:.6g} rad/s): no lambda makes '
+                    f'X - lambda Y semidefinite (the objective rewards some motion)')
+        return f'numerical failure solving the eigenvalue problem {span}'
+
+
+def solve_optimal_gait(model, objective, speed, frequency=None, frequency_range=None,
+                       max_amplitude=None, amplitude_measure='shape_norm', basis='shape',
+                       points_per_decade=POINTS_PER_DECADE):
+    """Globally optimal sinusoidal gait of a bilinear rectifier (Theorem 1).
+
+    Parameters
+    ----------
+    model : BilinearRectifier
+        The bilinear rectifier (2.6).
+    objective : str, dict or Objective
+        Objective name (``'power'``, ``'torque'``, ``'shape_rate'``, ...),
+        weighted names ``{'power': 1, 'torque': 0.1}`` or an Objective.
+    speed : float
+        Required average speed along the first axis (m/s, signed, nonzero).
+    frequency : float, pair or None
+        A fixed frequency (rad/s), a search range ``(lo, hi)``, or None for a
+        global search over an automatic range.
+    frequency_range : pair, optional
+        Search range (alternative to passing a pair as ``frequency``).
+    max_amplitude : float, optional
+        Hard bound on the amplitude measure of the gait, enforced by the
+        largest beta of the blend (3.2) that meets it (bisection).
+    amplitude_measure : str or callable
+        ``'shape_norm'`` (``||theta_hat||``), ``'shape_max'`` (max
+        ``|theta_hat_i|``), ``'actuator_max'`` (max ``|phi_hat_i|``),
+        ``'actuator_norm'``, or ``f(theta_hat) -> float``.
+    basis : {'shape', 'input'}
+        Parametrization (see the module docstring); results agree.
+    points_per_decade : int
+        Density of the logarithmic frequency grid.
+
+    Returns
+    -------
+    GaitResult
+        ``status`` 'ok', 'infeasible', 'unbounded' or 'boundary'; invalid
+        input raises :class:`~rectifier_ros.core.errors.RectifierValueError`.
+    """
+    t0 = time.perf_counter()
+    speed = check_speed(speed)
+    obj = make_objective(objective)
+    omega_fixed, rng, auto = None, None, False
+    if frequency is not None and frequency_range is not None:
+        raise InvalidArgumentError('give either frequency or frequency_range, not both')
+    if frequency_range is not None:
+        rng = check_frequency_range(frequency_range)
+    elif frequency is None:
+        auto = True
+    elif np.ndim(frequency) == 0:
+        omega_fixed = check_frequency(frequency)
+    else:
+        rng = check_frequency_range(frequency)
+    if auto:
+        rng = auto_frequency_range(model, speed) if isinstance(model, BilinearRectifier) \
+            else (1.0, 2.0)
+    if not callable(amplitude_measure) and amplitude_measure not in AMPLITUDE_MEASURES:
+        raise InvalidArgumentError(
+            f'amplitude_measure must be one of {", ".join(AMPLITUDE_MEASURES)} or a callable, '
+            f'got {amplitude_measure!r}')
+    if max_amplitude is not None:
+        max_amplitude = float(max_amplitude)
+        if not np.isfinite(max_amplitude) or max_amplitude <= 0:
+            raise InvalidArgumentError(f'max_amplitude must be positive, got {max_amplitude}')
+    try:
+        ppd = int(points_per_decade)
+    except (TypeError, ValueError):
+        raise InvalidArgumentError('points_per_decade must be an integer') from None
+    if ppd < 2:
+        raise InvalidArgumentError('points_per_decade must be at least 2')
+
+    evaluations = [0]
+
+    def search(beta):
+        problem = _Problem(model, blend(obj, beta), speed, basis)
+        s = _Search(problem, omega_fixed, rng, auto, ppd)
+        out = s.run()
+        evaluations[0] += problem.evaluations
+        return out, problem, s.range
+
+    out, problem, searched = search(1.0)
+    beta = 1.0
+    if max_amplitude is not None and out[0] in ('ok', 'boundary'):
+        amp = _amplitude(amplitude_measure, model, out[3])
+        if amp > max_amplitude:
+            out0, problem0, searched0 = search(0.0)
+            if out0[0] not in ('ok', 'boundary'):
+                out, problem, searched = out0, problem0, searched0
+            elif _amplitude(amplitude_measure, model, out0[3]) > max_amplitude:
+                amp0 = _amplitude(amplitude_measure, model, out0[3])
+                elapsed = time.perf_counter() - t0
+                return GaitResult(
+                    'infeasible',
+                    f'infeasible: the amplitude bound {max_amplitude:g} is below the smallest '
+                    f'amplitude {amp0:.6g} that reaches the speed {speed:g}',
+                    omega_grid=out0[6], cost_grid=out0[7], frequency_range=searched0,
+                    n_evaluations=evaluations[0], solve_time=elapsed, beta=0.0)
+            else:
+                out, problem, searched, beta = _bisect_beta(
+                    search, amplitude_measure, model, max_amplitude, out0, problem0, searched0)
+
+    status, message, w, th, uh, c, grid, costs, edge, trend = out
+    gait = None
+    blended = float('nan')
+    if w is not None:
+        own = obj if beta != 1.0 else problem.objective
+        blended = c
+        cost = problem.cost_of(own, th, uh, w) if beta != 1.0 else c
+        gait = Gait(omega=w, u_hat=uh, theta_hat=th, eta=model.eta, B=model.B, cost=cost,
+                    speed=steady_speed(model, th, w), speed_target=speed, beta=beta,
+                    objective=obj.name, joint_names=model.actuator_names)
+        if max_amplitude is not None:
+            message += (f'; amplitude {_amplitude(amplitude_measure, model, th):.6g} '
+                        f'(bound {max_amplitude:g}, beta = {beta:.6g})')
+    return GaitResult(status, message, gait, grid, costs, searched, evaluations[0],
+                      time.perf_counter() - t0, beta, edge, trend, blended)
+
+
+def _bisect_beta(search, measure, model, bound, out0, problem0, searched0):
+    """Largest beta in [0, 1] whose optimum meets the amplitude bound (3.2).
+
+    The amplitude is nondecreasing in beta; the search runs on
+    ``t = logit(beta)`` so that weights very close to 0 or 1 are resolved.
+    """
+    holder = {'best': (out0, problem0, searched0, 0.0)}
+
+    def gap_at(t):
+        beta = 1.0 / (1.0 + np.exp(-t))
+        out, problem, searched = search(beta)
+        if out[0] not in ('ok', 'boundary'):
+            return np.inf
+        gap = _amplitude(measure, model, out[3]) - bound
+        if gap <= 0 and beta > holder['best'][3]:
+            holder['best'] = (out, problem, searched, beta)
+        return gap
+
+    t_lo, t_hi = -40.0, 40.0
+    if gap_at(t_hi) <= 0 or gap_at(t_lo) > 0:
+        return holder['best']
+    for _ in range(200):
+        t_mid = 0.5 * (t_lo + t_hi)
+        gap = gap_at(t_mid)
+        if gap <= 0:
+            t_lo = t_mid
+            if gap > -1e-9 * bound:
+                break
+        else:
+            t_hi = t_mid
+        if t_hi - t_lo < 1e-13:
+            break
+    return holder['best']
+
+
+def solve_at_frequency(model, objective, speed, omega, **kwargs):
+    """Optimal gait at an imposed frequency (Lemma 2 at one omega)."""
+    return solve_optimal_gait(model, objective, speed, frequency=check_frequency(omega),
+                              **kwargs)
+
+
+def cost_curve(model, objective, speed, omega, basis='shape'):
+    """Minimum cost at each frequency of ``omega`` (Fig. 3.4): (cost, status names)."""
+    problem = _Problem(model, make_objective(objective), check_speed(speed), basis)
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    if np.any(~np.isfinite(omega)) or np.any(omega <= 0):
+        raise InvalidArgumentError('frequencies must be positive and finite')
+    cost, st, _, _ = problem.evaluate(omega)
+    return cost, [pencil.STATUS_NAMES[int(s)] for s in st]
