@@ -1,0 +1,630 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+r"""Time integration of plants (:mod:`rectifier_ros.core.plant`).
+
+Two input modes, as in (2.3)/(2.6):
+
+* ``'torque'``: the input :math:`u(t)` drives the full state
+  ``x = [theta, theta_dot, w, v]`` (first and second equation);
+* ``'shape'``: :math:`\theta(t)` is prescribed and only ``[w, v]`` is
+  integrated through the second equation, as the reference does when it
+  imposes an observed motion (section 4.2.1).
+
+:class:`PlantStepper` is a fixed-step classic Runge-Kutta (RK4) integrator
+for real-time use (the plant node); :func:`simulate` drives a plant with a
+:class:`~rectifier_ros.core.gait.Gait` for whole periods, by RK4 or by
+:func:`scipy.integrate.solve_ivp`, and returns a :class:`SimulationResult`
+whose average velocity over whole periods is the quantity (4.10) predicts.
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .errors import InvalidArgumentError
+
+MODES = ('torque', 'shape')
+#: Methods of :func:`simulate`: fixed-step ``'rk4'`` or a solve_ivp method.
+METHODS = ('rk4', 'RK45', 'RK23', 'DOP853', 'Radau', 'BDF', 'LSODA')
+
+
+class SimulationDivergedError(FloatingPointError):
+    """The integrated state became non-finite (NaN or Inf).
+
+    The integrator keeps the last finite state; a smaller step (see
+    :func:`rk4_step_limit`) or a smaller input usually cures it.
+    """
+
+
+# -- input checks (scipy.integrate style: short, naming the argument) -----------
+def _check_vector(value, name, size):
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidArgumentError(f'`{name}` must be a real numeric array') from None
+    if arr.shape != (size,):
+        raise InvalidArgumentError(f'`{name}` must have shape ({size},), got {arr.shape}')
+    if not np.all(np.isfinite(arr)):
+        raise InvalidArgumentError(f'`{name}` must be finite')
+    return arr
+
+
+def _check_step(dt, name='dt'):
+    try:
+        h = float(dt)
+    except (TypeError, ValueError):
+        raise InvalidArgumentError(f'`{name}` must be a real number, got {dt!r}') from None
+    if not math.isfinite(h) or h <= 0:
+        raise InvalidArgumentError(f'`{name}` must be positive and finite, got {h}')
+    return h
+
+
+def _check_mode(mode):
+    if mode not in MODES:
+        raise InvalidArgumentError(f"`mode` must be 'torque' or 'shape', got {mode!r}")
+    return mode
+
+
+def _check_count(value, name, minimum):
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise InvalidArgumentError(f'`{name}` must be an integer, got {value!r}')
+    if value < minimum:
+        raise InvalidArgumentError(f'`{name}` must be >= {minimum}, got {value}')
+    return int(value)
+
+
+def _diverged(t, where):
+    return SimulationDivergedError(
+        f'state became non-finite at t = {t:.6g} s ({where}): the step is beyond the '
+        'stability limit of the plant (see rk4_step_limit) or the input is too large')
+
+
+# -- classic RK4 steps --------------------------------------------------------
+def _rk4_torque(f, t, x, h, ua, ub, uc):
+    """One RK4 step of ``x' = f(t, x, u)`` with ``u`` given at t, t+h/2, t+h."""
+    k1 = f(t, x, ua)
+    k2 = f(t + 0.5 * h, x + (0.5 * h) * k1, ub)
+    k3 = f(t + 0.5 * h, x + (0.5 * h) * k2, ub)
+    k4 = f(t + h, x + h * k3, uc)
+    return x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+
+
+def _rk4_feedback(f, control, t, x, h):
+    """One RK4 step with ``u = control(t, x)`` evaluated at every stage."""
+    ua = control(t, x)
+    k1 = f(t, x, ua)
+    tm = t + 0.5 * h
+    xb = x + (0.5 * h) * k1
+    k2 = f(tm, xb, control(tm, xb))
+    xc = x + (0.5 * h) * k2
+    k3 = f(tm, xc, control(tm, xc))
+    xd = x + h * k3
+    uc = control(t + h, xd)
+    k4 = f(t + h, xd, uc)
+    return x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4), uc
+
+
+def _rk4_shape(f, t, y, h, sa, sb, sc):
+    """One RK4 step of ``y' = f(t, y, theta, theta_dot)``; ``s* = (theta, theta_dot)``."""
+    k1 = f(t, y, *sa)
+    k2 = f(t + 0.5 * h, y + (0.5 * h) * k1, *sb)
+    k3 = f(t + 0.5 * h, y + (0.5 * h) * k2, *sb)
+    k4 = f(t + h, y + h * k3, *sc)
+    return y + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+
+
+class PlantStepper:
+    """Fixed-step classic RK4 integrator of a :class:`~rectifier_ros.core.plant.Plant`.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant; its state is ``x = [theta (n), theta_dot (n), w (p), v (p)]``.
+    dt : float
+        Step size in s (> 0).  Explicit RK4 is stable only for
+        ``dt <= rk4_step_limit(plant, mode)``; a step that produces a
+        non-finite state raises :class:`SimulationDivergedError` and leaves
+        the state at its last finite value.
+    mode : {'torque', 'shape'}
+        ``'torque'`` integrates (2.3)/(2.6) under an input ``u``;
+        ``'shape'`` takes a prescribed ``theta(t)`` and integrates ``w, v``.
+    x0 : (2n + 2p,) array_like, optional
+        Initial state; default the nominal posture at rest.
+    """
+
+    def __init__(self, plant, dt, mode='torque', x0=None):
+        self.plant = plant
+        self.dt = _check_step(dt)
+        self.mode = _check_mode(mode)
+        self._n, self._p, self._l = int(plant.n), int(plant.p), int(plant.n_actuators)
+        self._size = 2 * self._n + 2 * self._p
+        self._f_torque = plant.rhs_torque
+        self._f_shape = plant.rhs_shape
+        self.reset(x0)
+
+    # -- state ------------------------------------------------------------------
+    def reset(self, x0=None, t0=0.0):
+        """Reset time to ``t0`` and the state to ``x0`` (default: nominal posture at rest)."""
+        x = (self.plant.initial_state() if x0 is None
+             else _check_vector(x0, 'x0', self._size))
+        t0 = float(t0)
+        if not math.isfinite(t0):
+            raise InvalidArgumentError('`t0` must be finite')
+        self._x = np.array(x, dtype=float)
+        self._t0 = t0
+        self._k = 0
+        self._u = np.zeros(self._l)
+
+    @property
+    def t(self):
+        """Current time in s (``t0 + steps * dt``, no accumulated rounding)."""
+        return self._t0 + self._k * self.dt
+
+    @property
+    def steps(self):
+        """Number of steps taken since the last reset."""
+        return self._k
+
+    @property
+    def x(self):
+        """Copy of the state ``[theta, theta_dot, w, v]``."""
+        return self._x.copy()
+
+    @property
+    def theta(self):
+        """Shape and orientation variables (n,), nominal posture included."""
+        return self._x[:self._n].copy()
+
+    @property
+    def theta_dot(self):
+        """Shape velocity (n,)."""
+        return self._x[self._n:2 * self._n].copy()
+
+    @property
+    def w(self):
+        """Centre-of-mass position (p,)."""
+        return self._x[2 * self._n:2 * self._n + self._p].copy()
+
+    @property
+    def v(self):
+        """Centre-of-mass velocity (p,)."""
+        return self._x[2 * self._n + self._p:].copy()
+
+    @property
+    def u(self):
+        """Input applied at the end of the last torque-mode step (l,)."""
+        return self._u.copy()
+
+    # -- stepping -----------------------------------------------------------------
+    def step(self, u=None, theta=None, theta_dot=None, n=1, control=None):
+        """Advance ``n`` steps and return the new state (a copy).
+
+        Torque mode: ``u`` is ``None`` (zero input), an (l,) array held over
+        the ``n`` steps, or a callable ``u(t)`` evaluated at the RK4 stages;
+        alternatively ``control(t, x) -> u`` is state feedback evaluated at
+        every stage (e.g. a joint servo).
+
+        Shape mode: ``theta`` and ``theta_dot`` are callables of ``t``
+        (evaluated at the stages) or (n,) values; values are held at
+        constant velocity over the ``n`` steps, ``theta(t) = theta +
+        (t - t_start) theta_dot`` (``theta_dot`` defaults to zero).
+
+        Raises :class:`SimulationDivergedError` if the state becomes
+        non-finite; the state then stays at the last finite step.
+        """
+        n = _check_count(n, 'n', 0)
+        # Overflow on the way to a non-finite state is reported by _accept instead.
+        with np.errstate(over='ignore', invalid='ignore'):
+            if self.mode == 'torque':
+                if theta is not None or theta_dot is not None:
+                    raise InvalidArgumentError(
+                        '`theta`/`theta_dot` are inputs of shape mode only')
+                self._step_torque(u, control, n)
+            else:
+                if u is not None or control is not None:
+                    raise InvalidArgumentError('`u`/`control` are inputs of torque mode only')
+                self._step_shape(theta, theta_dot, n)
+        return self._x.copy()
+
+    def _step_torque(self, u, control, n):
+        f, h, x = self._f_torque, self.dt, self._x
+        if control is not None:
+            if u is not None:
+                raise InvalidArgumentError('give either `u` or `control`, not both')
+            if not callable(control):
+                raise InvalidArgumentError('`control` must be callable as control(t, x)')
+            _check_vector(control(self.t, x), 'control(t, x)', self._l)
+            for _ in range(n):
+                t = self.t
+                xn, uc = _rk4_feedback(f, control, t, x, h)
+                x = self._accept(xn, t + h)
+                self._u = uc
+            return
+        if callable(u):
+            _check_vector(u(self.t), 'u(t)', self._l)
+            for _ in range(n):
+                t = self.t
+                ua, ub, uc = u(t), u(t + 0.5 * h), u(t + h)
+                x = self._accept(_rk4_torque(f, t, x, h, ua, ub, uc), t + h)
+                self._u = np.asarray(uc, dtype=float)
+            return
+        uu = np.zeros(self._l) if u is None else _check_vector(u, 'u', self._l)
+        for _ in range(n):
+            t = self.t
+            x = self._accept(_rk4_torque(f, t, x, h, uu, uu, uu), t + h)
+        self._u = uu.copy()
+
+    def _step_shape(self, theta, theta_dot, n):
+        nn = self._n
+        h = self.dt
+        if callable(theta):
+            if not callable(theta_dot):
+                raise InvalidArgumentError('a callable `theta` needs a callable `theta_dot`')
+            _check_vector(theta(self.t), 'theta(t)', nn)
+            _check_vector(theta_dot(self.t), 'theta_dot(t)', nn)
+            th, thd = theta, theta_dot
+        else:
+            if theta is None:
+                raise InvalidArgumentError('shape mode needs `theta`')
+            th0 = _check_vector(theta, 'theta', nn)
+            thd0 = (np.zeros(nn) if theta_dot is None
+                    else _check_vector(theta_dot, 'theta_dot', nn))
+            ts = self.t
+
+            def th(t):
+                return th0 + (t - ts) * thd0
+
+            def thd(t):
+                return thd0
+        for _ in range(n):
+            self._shape_one(th, thd, h)
+
+    def _shape_one(self, th, thd, h):
+        t = self.t
+        sa = (th(t), thd(t))
+        sb = (th(t + 0.5 * h), thd(t + 0.5 * h))
+        sc = (th(t + h), thd(t + h))
+        self._shape_staged(sa, sb, sc)
+
+    def _shape_staged(self, sa, sb, sc):
+        nn, h, t = self._n, self.dt, self.t
+        y = self._x[2 * nn:]
+        yn = _rk4_shape(self._f_shape, t, y, h, sa, sb, sc)
+        xn = np.concatenate((sc[0], sc[1], yn))
+        self._accept(xn, t + h)
+
+    def _torque_staged(self, ua, ub, uc):
+        t = self.t
+        self._accept(_rk4_torque(self._f_torque, t, self._x, self.dt, ua, ub, uc), t + self.dt)
+        self._u = uc
+
+    def _accept(self, xn, t_new):
+        if not np.isfinite(xn).all():
+            raise _diverged(t_new, f'step {self._k + 1}, dt = {self.dt:.3g} s')
+        self._x = xn
+        self._k += 1
+        return xn
+
+
+# -- stability of the explicit step -----------------------------------------------
+def _rk4_radius(direction):
+    """Largest ``r`` with ``|R(r * direction)| <= 1`` for the RK4 polynomial R."""
+    lo, hi = 0.0, 4.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        z = mid * direction
+        if abs(1 + z + z * z / 2 + z ** 3 / 6 + z ** 4 / 24) <= 1.0 + 1e-12:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+def rk4_step_limit(plant, mode='torque', x=None, u=None):
+    r"""Estimate the largest stable RK4 step of ``plant`` near the state ``x``.
+
+    The right-hand side is linearized by central differences at ``x``
+    (default: nominal posture at rest) and input ``u`` (default zero); for
+    every eigenvalue :math:`\lambda` with :math:`\Re\lambda < 0` the step
+    :math:`h` must keep :math:`|R(h\lambda)| \le 1` with
+    :math:`R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24`.  Returns the smallest
+    such bound in s (``inf`` if the linearization has no decaying mode).
+    For a nonlinear plant this is a local estimate: stay well below it.
+    """
+    mode = _check_mode(mode)
+    n, p, ell = int(plant.n), int(plant.p), int(plant.n_actuators)
+    x = plant.initial_state() if x is None else _check_vector(x, 'x', 2 * n + 2 * p)
+    u = np.zeros(ell) if u is None else _check_vector(u, 'u', ell)
+    if mode == 'torque':
+        def f(z):
+            return plant.rhs_torque(0.0, z, u)
+        z0 = np.array(x, dtype=float)
+    else:
+        theta, theta_dot = x[:n], x[n:2 * n]
+
+        def f(z):
+            return plant.rhs_shape(0.0, z, theta, theta_dot)
+        z0 = np.array(x[2 * n:], dtype=float)
+    jac = np.empty((z0.size, z0.size))
+    for i in range(z0.size):
+        eps = 1e-6 * max(1.0, abs(z0[i]))
+        zp, zm = z0.copy(), z0.copy()
+        zp[i] += eps
+        zm[i] -= eps
+        jac[:, i] = (f(zp) - f(zm)) / (2 * eps)
+    if not np.all(np.isfinite(jac)):
+        raise _diverged(0.0, 'linearization for the step limit')
+    eig = np.linalg.eigvals(jac)
+    scale = max(np.max(np.abs(eig)), np.finfo(float).tiny)
+    limit = math.inf
+    for lam in eig:
+        if lam.real < -1e-9 * scale:
+            limit = min(limit, _rk4_radius(lam / abs(lam)) / abs(lam))
+    return limit
+
+
+# -- gait-driven simulation -----------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class SimulationResult:
+    """Sampled trajectory of a gait-driven simulation.
+
+    Attributes
+    ----------
+    t : (N,) ndarray
+        Sample times, ``samples_per_period`` per period, from 0 to ``periods * period``.
+    theta, theta_dot : (N, n) ndarray
+        Shape (nominal posture included) and its rate.
+    w, v : (N, p) ndarray
+        Centre-of-mass position and velocity.
+    u : (N, l) ndarray or None
+        Input applied (torque mode); ``None`` in shape mode.
+    period : float
+        Gait period in s.
+    samples_per_period : int
+    transient_periods : int
+        Periods discarded by default by :meth:`average_velocity`.
+    mode, method, dynamics, plant : str
+    dt : float or None
+        RK4 step (None for solve_ivp).
+    speed_predicted : float
+        The gait's predicted speed (4.10) (nan if unknown).
+    nfev : int
+        Right-hand-side evaluations.
+    """
+
+    t: np.ndarray
+    theta: np.ndarray
+    theta_dot: np.ndarray
+    w: np.ndarray
+    v: np.ndarray
+    u: np.ndarray
+    period: float
+    samples_per_period: int
+    transient_periods: int
+    mode: str
+    method: str
+    dynamics: str
+    plant: str
+    dt: float = None
+    speed_predicted: float = float('nan')
+    nfev: int = 0
+
+    @property
+    def periods(self):
+        """Number of whole periods simulated."""
+        return (len(self.t) - 1) // self.samples_per_period
+
+    def period_averages(self):
+        """Average velocity over each period, (periods, p): ``(w(kT+T) - w(kT)) / T``.
+
+        ``w`` is integrated exactly with ``v``, so the difference is the
+        exact period average of ``v`` (up to the integration error).
+        """
+        idx = np.arange(self.periods + 1) * self.samples_per_period
+        return np.diff(self.w[idx], axis=0) / self.period
+
+    def _skip(self, skip_periods):
+        skip = self.transient_periods if skip_periods is None else skip_periods
+        skip = _check_count(skip, 'skip_periods', 0)
+        if skip >= self.periods:
+            raise InvalidArgumentError(
+                f'`skip_periods` = {skip} leaves no whole period of the {self.periods} '
+                'simulated')
+        return skip
+
+    def average_velocity(self, skip_periods=None):
+        """Average velocity (p,) over the whole periods after ``skip_periods``.
+
+        Default: ``transient_periods`` (half the simulated periods unless
+        chosen), averaged over all the remaining whole periods.
+        """
+        skip = self._skip(skip_periods)
+        i0, i1 = skip * self.samples_per_period, self.periods * self.samples_per_period
+        return (self.w[i1] - self.w[i0]) / (self.t[i1] - self.t[i0])
+
+    def average_speed(self, skip_periods=None):
+        """Average velocity along the locomotion direction (first axis, m/s)."""
+        return float(self.average_velocity(skip_periods)[0])
+
+    def summary(self, skip_periods=None):
+        """JSON-able dict: average speed, per-period averages, settings."""
+        per = self.period_averages()[:, 0]
+        skip = self._skip(skip_periods)
+        last = per[-1]
+        change = (abs(per[-1] - per[-2]) / max(abs(last), np.finfo(float).tiny)
+                  if len(per) > 1 else None)
+        pred = float(self.speed_predicted)
+        return {
+            'mode': self.mode,
+            'method': self.method,
+            'dynamics': self.dynamics,
+            'plant': self.plant,
+            'dt': self.dt,
+            'period': self.period,
+            'frequency': 2 * math.pi / self.period,
+            'periods': self.periods,
+            'skip_periods': skip,
+            'speed_average': self.average_speed(skip),
+            'velocity_average': [float(x) for x in self.average_velocity(skip)],
+            'speed_predicted': pred if math.isfinite(pred) else None,
+            'period_speeds': [float(x) for x in per],
+            'last_period_change': None if change is None else float(change),
+            'nfev': int(self.nfev),
+        }
+
+
+def _check_gait(plant, gait):
+    B = np.asarray(gait.B)
+    if B.shape != (plant.n, plant.n_actuators):
+        raise InvalidArgumentError(
+            f'gait is for {B.shape[0]} shape variables and {B.shape[1]} actuators; the plant '
+            f'{plant.name!r} has {plant.n} and {plant.n_actuators}')
+
+
+def simulate(plant, gait, periods=10, mode='torque', dt=None, method='rk4',
+             transient_periods=None, samples_per_period=64, rtol=1e-8, atol=1e-10, x0=None):
+    """Drive ``plant`` with ``gait`` for whole periods and sample the motion.
+
+    Torque mode applies ``u(t) = Re[u_hat e^{j omega t}]`` from ``x0``
+    (default: the nominal posture at rest), so a transient decays before
+    the periodic regime; shape mode imposes ``theta(t) = eta + Re[theta_hat
+    e^{j omega t}]`` and integrates ``w, v`` from ``w = v = 0`` (or ``x0``).
+
+    Parameters
+    ----------
+    plant : Plant
+    gait : Gait
+    periods : int
+        Whole periods to simulate (>= 1).
+    mode : {'torque', 'shape'}
+    dt : float, optional
+        RK4 step bound in s; rounded down so that a whole number of steps
+        spans each sample interval.  Default: the smaller of ``period/400``
+        and half of :func:`rk4_step_limit`.
+    method : str
+        ``'rk4'`` (fixed step) or a :func:`scipy.integrate.solve_ivp` method
+        (``'RK45'``, ``'DOP853'``, ``'LSODA'``, ``'BDF'``, ``'Radau'``, ``'RK23'``)
+        with ``rtol``/``atol``.
+    transient_periods : int, optional
+        Periods that :meth:`SimulationResult.average_velocity` discards by
+        default; ``periods // 2`` when omitted.
+    samples_per_period : int
+        Recorded samples per period (>= 4).
+    """
+    mode = _check_mode(mode)
+    periods = _check_count(periods, 'periods', 1)
+    spp = _check_count(samples_per_period, 'samples_per_period', 4)
+    skip = periods // 2 if transient_periods is None else transient_periods
+    skip = _check_count(skip, 'transient_periods', 0)
+    if skip >= periods:
+        raise InvalidArgumentError(
+            f'`transient_periods` = {skip} must be smaller than `periods` = {periods}')
+    if method not in METHODS:
+        raise InvalidArgumentError(f'`method` must be one of {", ".join(METHODS)}, got '
+                                   f'{method!r}')
+    _check_gait(plant, gait)
+    n, p = int(plant.n), int(plant.p)
+    x0 = plant.initial_state() if x0 is None else _check_vector(x0, 'x0', 2 * n + 2 * p)
+    if mode == 'shape':
+        x0 = np.array(x0, dtype=float)
+        start = gait.sample(0.0)
+        x0[:n], x0[n:2 * n] = start['theta'], start['theta_dot']
+    period = float(gait.period)
+    t_rec = np.arange(periods * spp + 1) * (period / spp)
+    common = {'period': period, 'samples_per_period': spp, 'transient_periods': skip,
+              'mode': mode, 'method': method,
+              'dynamics': getattr(plant, 'dynamics', 'bilinear'),
+              'plant': str(getattr(plant, 'name', 'plant')),
+              'speed_predicted': float(gait.speed)}
+    if method == 'rk4':
+        with np.errstate(over='ignore', invalid='ignore'):
+            return _simulate_rk4(plant, gait, mode, x0, t_rec, spp, dt, common)
+    return _simulate_ivp(plant, gait, mode, x0, t_rec, method, rtol, atol, common)
+
+
+def _simulate_rk4(plant, gait, mode, x0, t_rec, spp, dt, common):
+    period = common['period']
+    h_rec = period / spp
+    if dt is None:
+        limit = rk4_step_limit(plant, mode, x0)
+        dt = min(period / 400.0, 0.5 * limit)
+    dt = _check_step(dt)
+    sub = max(1, math.ceil(h_rec / dt - 1e-9))
+    h = h_rec / sub
+    stepper = PlantStepper(plant, h, mode, x0)
+    ell = int(plant.n_actuators)
+    rec = np.empty((len(t_rec), len(x0)))
+    rec_u = np.empty((len(t_rec), ell)) if mode == 'torque' else None
+    rec[0] = stepper._x
+    periods = (len(t_rec) - 1) // spp
+    stage = np.arange(2 * sub * spp + 1) * (0.5 * h)
+    nfev = 0
+    for k in range(periods):
+        # Inputs at every RK4 stage of one period, from the gait in one call.
+        s = gait.sample(k * period + stage)
+        if mode == 'torque':
+            uu = s['u']
+            if k == 0:
+                rec_u[0] = uu[0]
+            for i in range(spp):
+                for j in range(sub):
+                    a = 2 * (i * sub + j)
+                    stepper._torque_staged(uu[a], uu[a + 1], uu[a + 2])
+                rec[k * spp + i + 1] = stepper._x
+                rec_u[k * spp + i + 1] = uu[2 * (i + 1) * sub]
+        else:
+            th, thd = s['theta'], s['theta_dot']
+            for i in range(spp):
+                for j in range(sub):
+                    a = 2 * (i * sub + j)
+                    stepper._shape_staged((th[a], thd[a]), (th[a + 1], thd[a + 1]),
+                                          (th[a + 2], thd[a + 2]))
+                rec[k * spp + i + 1] = stepper._x
+        nfev += 4 * spp * sub
+    return _result(plant, t_rec, rec, rec_u, common, dt=h, nfev=nfev)
+
+
+def _simulate_ivp(plant, gait, mode, x0, t_rec, method, rtol, atol, common):
+    n = int(plant.n)
+    if mode == 'torque':
+        def fun(t, x):
+            return plant.rhs_torque(t, x, gait.sample(t)['u'])
+        y0 = np.array(x0, dtype=float)
+    else:
+        def fun(t, y):
+            s = gait.sample(t)
+            return plant.rhs_shape(t, y, s['theta'], s['theta_dot'])
+        y0 = np.array(x0[2 * n:], dtype=float)
+    sol = solve_ivp(fun, (t_rec[0], t_rec[-1]), y0, method=method, t_eval=t_rec,
+                    rtol=rtol, atol=atol)
+    if not sol.success or not np.all(np.isfinite(sol.y)):
+        raise SimulationDivergedError(f'solve_ivp ({method}) failed: {sol.message}')
+    samples = gait.sample(t_rec)
+    if mode == 'torque':
+        rec, rec_u = sol.y.T, samples['u']
+    else:
+        rec = np.hstack((samples['theta'], samples['theta_dot'], sol.y.T))
+        rec_u = None
+    return _result(plant, t_rec, rec, rec_u, common, dt=None, nfev=sol.nfev)
+
+
+def _result(plant, t_rec, rec, rec_u, common, dt, nfev):
+    n, p = int(plant.n), int(plant.p)
+    return SimulationResult(
+        t=t_rec, theta=rec[:, :n], theta_dot=rec[:, n:2 * n],
+        w=rec[:, 2 * n:2 * n + p], v=rec[:, 2 * n + p:], u=rec_u, dt=dt, nfev=int(nfev),
+        **common)

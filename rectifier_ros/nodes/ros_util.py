@@ -1,0 +1,228 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Small helpers shared by the rclpy nodes of rectifier_ros.
+
+* QoS profiles: :data:`LATCHED_QOS` (gait), :data:`STREAM_QOS` (publishers
+  of joint_states / odom / joint_commands), :data:`STREAM_SUB_QOS`
+  (subscribers of such streams; best effort so it matches any publisher),
+  :data:`CLOCK_QOS` (/clock publisher).
+* :func:`declare`: declare a parameter with a full ``ParameterDescriptor``
+  (type, description, numeric range, choices listed in the constraints).
+* :func:`add_validator`: an on-set-parameters callback that validates the
+  *whole* candidate parameter set and rejects it with the reason, never
+  letting an exception escape.
+* :func:`diagnostic_array`: a ``DiagnosticArray`` with one status.
+* :func:`run_node`: the standard ``main()`` (ros2/demos@jazzy talker.py):
+  ``KeyboardInterrupt`` / ``ExternalShutdownException`` (SIGINT and SIGTERM
+  under rclpy's signal handlers) end it cleanly with exit status 0.
+"""
+
+import math
+import sys
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import SetParametersResult
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from ..core.errors import RectifierValueError
+
+#: Reliable + transient local, depth 1: a latched topic (the gait).  Publisher
+#: and subscriber must both use it, or a late subscriber gets nothing.
+LATCHED_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: Publishers of periodic streams: reliable, volatile, depth 10 (matches
+#: reliable and best-effort subscribers alike).
+STREAM_QOS = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+#: Subscribers of periodic streams (commands, states): best effort, depth 10,
+#: so that both reliable and best-effort publishers connect; latest wins.
+STREAM_SUB_QOS = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
+                            reliability=ReliabilityPolicy.BEST_EFFORT,
+                            durability=DurabilityPolicy.VOLATILE)
+#: /clock publisher (rclpy's TimeSource subscribes best effort, depth 1).
+CLOCK_QOS = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.VOLATILE)
+
+_ARRAY_TYPES = {
+    'string_array': Parameter.Type.STRING_ARRAY,
+    'double_array': Parameter.Type.DOUBLE_ARRAY,
+    'integer_array': Parameter.Type.INTEGER_ARRAY,
+    'bool_array': Parameter.Type.BOOL_ARRAY,
+}
+
+
+def declare(node, name, default, description, range=None, *, choices=None,  # noqa: A002
+            read_only=False, array_type=None, constraints=''):
+    """Declare parameter ``name`` with a descriptor and return its value.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The node declaring the parameter.
+    name : str
+        Parameter name (``.`` separates nested YAML keys).
+    default : bool, int, float, str or list
+        Default value; its Python type is the parameter type (write floats
+        as floats).  An empty list needs ``array_type``.
+    description : str
+        Human-readable description, with units.
+    range : (lo, hi) or (lo, hi, step), optional
+        Inclusive numeric range, enforced by rclpy (FloatingPointRange for
+        floats, IntegerRange for ints).  Use ``math.inf`` for an open end.
+    choices : sequence of str, optional
+        Allowed values, listed in ``additional_constraints`` (rclpy does
+        not enforce them: check them in the node's validator).
+    read_only : bool
+        Reject every change after declaration.
+    array_type : {'string_array', 'double_array', 'integer_array', 'bool_array'}
+        Type of an empty-list default.
+    constraints : str
+        Extra text for ``additional_constraints``.
+
+    Returns
+    -------
+    The effective value (parameter override first, then ``default``).
+    """
+    descriptor = ParameterDescriptor(description=description, read_only=read_only)
+    notes = [constraints] if constraints else []
+    if choices:
+        notes.append('one of: ' + ', '.join(str(c) for c in choices))
+    if range is not None:
+        lo, hi = range[0], range[1]
+        step = range[2] if len(range) > 2 else None
+        if isinstance(default, bool) or not isinstance(default, (int, float)):
+            raise TypeError(f'parameter {name}: a range needs a numeric default')
+        if isinstance(default, int):
+            descriptor.integer_range = [IntegerRange(
+                from_value=int(lo) if math.isfinite(lo) else -2 ** 63,
+                to_value=int(hi) if math.isfinite(hi) else 2 ** 63 - 1,
+                step=int(step or 1))]
+        else:
+            descriptor.floating_point_range = [FloatingPointRange(
+                from_value=float(lo) if math.isfinite(lo) else -sys.float_info.max,
+                to_value=float(hi) if math.isfinite(hi) else sys.float_info.max,
+                step=float(step or 0.0))]
+    descriptor.additional_constraints = '; '.join(notes)
+    if isinstance(default, (list, tuple)) and len(default) == 0:
+        if array_type not in _ARRAY_TYPES:
+            raise TypeError(f'parameter {name}: an empty-list default needs array_type')
+        ptype = _ARRAY_TYPES[array_type]
+        param = node.declare_parameter(name, ptype, descriptor)
+        if param.type_ == Parameter.Type.NOT_SET:
+            node.set_parameters([Parameter(name, ptype, [])])
+            return []
+        return param.value
+    return node.declare_parameter(name, default, descriptor).value
+
+
+def parameter_values(node):
+    """Return ``{name: value}`` of every parameter declared on ``node``."""
+    return {name: p.value for name, p in node.get_parameters_by_prefix('').items()}
+
+
+def add_validator(node, validate):
+    """Register ``validate(candidate, changed)`` as an on-set-parameters callback.
+
+    ``candidate`` maps every declared parameter to its value after the
+    change, ``changed`` only the parameters being set.  ``validate`` raises
+    a ``ValueError`` (e.g. a :class:`RectifierValueError`) whose text is the
+    rejection reason, or returns normally to accept; the parameters keep
+    their old values when it raises.  Other exceptions are rejected too
+    (reason ``internal error: ...``) and logged, never propagated into the
+    executor.  Returns the registered callback handle.
+    """
+    def callback(params):
+        changed = {p.name: p.value for p in params}
+        candidate = parameter_values(node)
+        candidate.update(changed)
+        try:
+            validate(candidate, changed)
+        except ValueError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        except Exception as exc:  # noqa: B902 - a callback must never raise
+            node.get_logger().error(f'parameter validation failed: {exc!r}')
+            return SetParametersResult(successful=False, reason=f'internal error: {exc!r}')
+        return SetParametersResult(successful=True)
+
+    return node.add_on_set_parameters_callback(callback)
+
+
+def stamp(seconds):
+    """Return ``builtin_interfaces/Time`` for a time in seconds (>= 0)."""
+    sec = math.floor(seconds)
+    nanosec = int(round((seconds - sec) * 1e9))
+    if nanosec >= 1_000_000_000:
+        sec, nanosec = sec + 1, nanosec - 1_000_000_000
+    return Time(sec=int(sec), nanosec=nanosec)
+
+
+def diagnostic_array(node, name, level, message, values, stamp_msg=None):
+    """Build a ``DiagnosticArray`` holding one ``DiagnosticStatus``.
+
+    ``level`` is ``DiagnosticStatus.OK``, ``WARN``, ``ERROR`` or ``STALE``;
+    ``values`` a dict whose items become ``KeyValue`` strings; the
+    ``hardware_id`` is the node's fully qualified name so that namespaced
+    copies of a node stay apart on ``/diagnostics``.
+    """
+    msg = DiagnosticArray()
+    msg.header.stamp = stamp_msg if stamp_msg is not None else node.get_clock().now().to_msg()
+    status = DiagnosticStatus(level=level, name=f'{node.get_fully_qualified_name()}: {name}',
+                              message=str(message),
+                              hardware_id=node.get_fully_qualified_name())
+    status.values = [KeyValue(key=str(k), value=str(v)) for k, v in values.items()]
+    msg.status = [status]
+    return msg
+
+
+def run_node(node_factory, args=None, executor_factory=SingleThreadedExecutor):
+    """Run one node until shutdown; return the process exit status.
+
+    The standard ``main()`` of ros2/demos@jazzy ``talker.py``: ``rclpy.init``,
+    spin, and ``KeyboardInterrupt`` / ``ExternalShutdownException`` as a
+    clean exit (rclpy's default signal handlers turn both SIGINT and SIGTERM
+    into a context shutdown), then ``destroy_node`` and ``try_shutdown``.
+    A configuration error while constructing the node (a ``ValueError``
+    subclass from :mod:`rectifier_ros.core.errors`) is printed without a
+    traceback and gives exit status 2.
+    """
+    rclpy.init(args=args)
+    node = None
+    executor = None
+    status = 0
+    try:
+        node = node_factory()
+        executor = executor_factory()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RectifierValueError as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        status = 2
+    finally:
+        if executor is not None:
+            executor.shutdown()
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status
