@@ -110,7 +110,7 @@ def max_lambda(X, Y, max_iter=60):
 
     # Definite pencil estimate where X is positive definite.
     wx = np.linalg.eigvalsh(Xn)
-    pd = feasible & (wx[:, 0] > 1e-10)
+    pd = feasible & (wx[:, 0] > 1e-13 * m)
     if np.any(pd):
         idx = np.flatnonzero(pd)
         L = np.linalg.cholesky(Xn[idx])

@@ -79,7 +79,7 @@ def smr_model(mass=0.1, friction=1.0, actuator_loss=0.5, bearing_friction=0.2,
     return BilinearRectifier(
         J=m * eye, D=(c + d) * eye, K=np.zeros((2, 2)), B=eye,
         Lambda=(c * ROTATION)[None], Q0=[[a]], Q2=(c * eye)[None, None], m=jd,
-        shape_names=('rho_1', 'rho_2'), actuator_names=('force_1', 'force_2'),
+        shape_names=('rho_1', 'rho_2'), actuator_names=('rho_1', 'rho_2'),
         name='disk-mass rectifier')
 
 
@@ -121,6 +121,8 @@ def build(params):
     """Build the SMR model bundle from resolved :data:`PARAMETERS`."""
     model = smr_model(params['mass'], params['friction'], params['actuator_loss'],
                       params['bearing_friction'], params['disk_inertia'])
-    return ModelBundle(bilinear=model, nonlinear=None,
-                       info={'family': 'smr', 'note': 'the SMR is exactly bilinear (3.9)'},
-                       extras={'plant': BilinearPlant(model)})
+    plant = BilinearPlant(model)
+    plant.dynamics = 'nonlinear'   # (3.9) is exactly bilinear: both dynamics coincide
+    return ModelBundle(bilinear=model, nonlinear=plant,
+                       info={'family': 'smr', 'actuator_unit': 'm',
+                             'note': 'the SMR equations (3.9) are exactly bilinear'})
