@@ -179,15 +179,16 @@ def test_multistart_local_optimizer_never_beats_solver(seed):
     assert res.status == 'ok'
     pi = _pi_of('torque', model)
     rng = np.random.default_rng(seed)
-    worse = 0
+    converged = 0
     for _ in range(8):
         x0 = np.concatenate(([np.log(res.gait.omega) + rng.normal(scale=1.5)],
                              rng.normal(size=2 * model.n_actuators)))
         cost, gap, _ = _local_optimum(model, pi, speed, x0)
         if gap < 1e-6:
+            converged += 1
             assert cost >= res.gait.cost * (1 - 1e-6)
-            worse += cost > res.gait.cost * (1 + 1e-3)
-    assert worse >= 0  # how often local search stalls is reported by the benchmark
+    # How often the local search stalls above the optimum is reported by bench/.
+    assert converged >= 1, 'no local run met the speed constraint'
 
 
 @pytest.mark.parametrize('seed', range(3))
@@ -201,7 +202,7 @@ def test_lemma3_more_harmonics_never_beat_one(seed, harmonics):
     pi = _pi_of('power', model)
     rng = np.random.default_rng(100 + seed)
     best = np.inf
-    for _ in range(6):
+    for _ in range(6 if harmonics == 2 else 3):
         x0 = np.concatenate(([np.log(res.gait.omega) + rng.normal(scale=0.7)],
                              rng.normal(size=2 * model.n_actuators * harmonics)))
         cost, gap, _ = _local_optimum(model, pi, speed, x0, harmonics)

@@ -334,11 +334,12 @@ def _rk4_radius(direction):
     return lo
 
 
-def rk4_step_limit(plant, mode='torque', x=None, u=None):
+def rk4_step_limit(plant, mode='torque', x=None, u=None, control=None):
     r"""Estimate the largest stable RK4 step of ``plant`` near the state ``x``.
 
     The right-hand side is linearized by central differences at ``x``
-    (default: nominal posture at rest) and input ``u`` (default zero); for
+    (default: nominal posture at rest) and input ``u`` (default zero) or,
+    in torque mode, the state feedback ``u = control(0, x)`` (closed loop); for
     every eigenvalue :math:`\lambda` with :math:`\Re\lambda < 0` the step
     :math:`h` must keep :math:`|R(h\lambda)| \le 1` with
     :math:`R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24`.  Returns the smallest
@@ -349,7 +350,11 @@ def rk4_step_limit(plant, mode='torque', x=None, u=None):
     n, p, ell = int(plant.n), int(plant.p), int(plant.n_actuators)
     x = plant.initial_state() if x is None else _check_vector(x, 'x', 2 * n + 2 * p)
     u = np.zeros(ell) if u is None else _check_vector(u, 'u', ell)
-    if mode == 'torque':
+    if mode == 'torque' and control is not None:
+        def f(z):
+            return plant.rhs_torque(0.0, z, control(0.0, z))
+        z0 = np.array(x, dtype=float)
+    elif mode == 'torque':
         def f(z):
             return plant.rhs_torque(0.0, z, u)
         z0 = np.array(x, dtype=float)
@@ -628,3 +633,96 @@ def _result(plant, t_rec, rec, rec_u, common, dt, nfev):
         t=t_rec, theta=rec[:, :n], theta_dot=rec[:, n:2 * n],
         w=rec[:, 2 * n:2 * n + p], v=rec[:, 2 * n + p:], u=rec_u, dt=dt, nfev=int(nfev),
         **common)
+
+
+# -- references and the joint servo of the plant node ---------------------------------
+class HeldReference:
+    r"""A commanded actuator trajectory between commands: extrapolate, then hold.
+
+    After a command :math:`(\phi_c, \dot\phi_c)` valid at :math:`t_c`,
+
+    .. math::
+
+        \phi(t) = \phi_c + \dot\phi_c\,\min(\max(t - t_c, 0), h), \qquad
+        \dot\phi(t) = \dot\phi_c \text{ for } t - t_c < h, \text{ else } 0,
+
+    so the reference moves at the commanded velocity for the hold window
+    ``h`` (typically the command interval) and then holds its position,
+    continuous in position.  ``u_ff`` is an optional feedforward input.
+    """
+
+    def __init__(self, phi, phi_dot=None, t_c=0.0, hold=0.0, u_ff=None):
+        self.phi = np.array(phi, dtype=float)
+        self.phi_dot = np.zeros_like(self.phi) if phi_dot is None else np.array(phi_dot,
+                                                                                dtype=float)
+        self.t_c = float(t_c)
+        self.hold = max(float(hold), 0.0)
+        self.u_ff = None if u_ff is None else np.array(u_ff, dtype=float)
+        self._zero = np.zeros_like(self.phi)
+
+    def position(self, t):
+        """Reference position at ``t``."""
+        return self.phi + self.phi_dot * min(max(t - self.t_c, 0.0), self.hold)
+
+    def velocity(self, t):
+        """Reference velocity at ``t``."""
+        return self.phi_dot if t - self.t_c < self.hold else self._zero
+
+    def stopped(self, t):
+        """Return the reference held at its position at ``t``, with no feedforward."""
+        return HeldReference(self.position(t), None, t, 0.0, None)
+
+
+def servo_gains(J, B, D, bandwidth, damping=1.0):
+    r"""PD gains of a joint servo with closed-loop poles at ``-bandwidth``.
+
+    In actuator coordinates :math:`\phi = B^\top\theta` the nominal plant
+    :math:`J\ddot\theta + D\dot\theta = Bu` has the inertia
+    :math:`M = (B^\top J^{-1} B)^{-1}` and damping
+    :math:`D_\phi = M B^\top J^{-1} D J^{-1} B M`.  With
+
+    .. math::
+
+        K_p = \omega_n^2 M + \omega_n D_\phi, \qquad K_d = 2\zeta\omega_n M
+
+    each mode obeys :math:`s^2 + (d + 2\zeta\omega_n)s + \omega_n^2 + \omega_n d
+    = 0`; for :math:`\zeta = 1` its roots are :math:`-\omega_n` and
+    :math:`-(\omega_n + d)` whatever the damping-to-inertia ratio ``d``
+    (damping-dominated swimmers included).  Returns ``(Kp, Kd)``, (l, l).
+    """
+    wn = _check_step(bandwidth, 'bandwidth')
+    zeta = float(damping)
+    if not math.isfinite(zeta) or zeta < 0:
+        raise InvalidArgumentError(f'`damping` must be >= 0, got {damping!r}')
+    J, B, D = (np.asarray(a, dtype=float) for a in (J, B, D))
+    try:
+        jib = np.linalg.solve(J, B)
+        M = np.linalg.inv(B.T @ jib)
+    except np.linalg.LinAlgError:
+        raise InvalidArgumentError('the joint servo needs a nonsingular inertia J') from None
+    M = 0.5 * (M + M.T)
+    Dphi = M @ jib.T @ D @ jib @ M
+    Dphi = 0.5 * (Dphi + Dphi.T)
+    return wn ** 2 * M + wn * Dphi, 2 * zeta * wn * M
+
+
+class JointServo:
+    """State feedback ``u = Kp (phi_r - B^T theta) + Kd (phi_dot_r - B^T theta_dot) + u_ff``.
+
+    Callable as ``control(t, x)`` for :meth:`PlantStepper.step`; the
+    reference is a :class:`HeldReference` (set :attr:`reference`).
+    """
+
+    def __init__(self, B, kp, kd, n, reference):
+        self.Bt = np.ascontiguousarray(np.asarray(B, dtype=float).T)
+        self.kp = np.asarray(kp, dtype=float)
+        self.kd = np.asarray(kd, dtype=float)
+        self._n = int(n)
+        self.reference = reference
+
+    def __call__(self, t, x):
+        """Return the servo input at time ``t`` and state ``x``."""
+        ref, n, bt = self.reference, self._n, self.Bt
+        u = (self.kp @ (ref.position(t) - bt @ x[:n])
+             + self.kd @ (ref.velocity(t) - bt @ x[n:2 * n]))
+        return u if ref.u_ff is None else u + ref.u_ff
