@@ -1,0 +1,17 @@
+# shellcheck shell=bash
+# Environment for every rectifier_ros test, demo and ROS process started by the scripts/ wrappers.
+# Source it (". scripts/env.sh"); it only exports variables.
+#
+# DDS must never leave this machine: shared-memory transport only, discovery on localhost only,
+# and a per-run ROS domain (1..100, derived from the PID; other engineers use 100..200 by hand).
+# Set RECTIFIER_ROS_DOMAIN_ID to choose the domain yourself.
+export FASTDDS_BUILTIN_TRANSPORTS=SHM
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+export ROS_STATIC_PEERS=
+export ROS_DOMAIN_ID="${RECTIFIER_ROS_DOMAIN_ID:-$(( $$ % 100 + 1 ))}"
+export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+# One BLAS/OpenMP thread: the machine has 2 cores shared by several runs.
+export OPENBLAS_NUM_THREADS=1
+export OMP_NUM_THREADS=1
+# Figures are files, never windows.
+export MPLBACKEND=Agg
