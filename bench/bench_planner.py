@@ -1,0 +1,120 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Planner-core benchmark: prints one JSON object (issue 5, section 1).
+
+For each case: median time of one fixed-frequency solve and of the global
+search, frequency evaluations, and, run in the same process, the ratio to a
+straightforward ``scipy.linalg.eig`` loop and to 8-start SLSQP, with the cost
+each reached.  ``--quick`` runs a small smoke version (CI).
+"""
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+
+os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
+os.environ.setdefault('OMP_NUM_THREADS', '1')
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import numpy as np  # noqa: E402
+import scipy  # noqa: E402
+
+from baselines import eig_loop, multistart_slsqp  # noqa: E402
+from rectifier_ros.core.objectives import make_objective  # noqa: E402
+from rectifier_ros.core.solver import solve_optimal_gait  # noqa: E402
+from rectifier_ros.core.threads import limit_blas_threads  # noqa: E402
+from rectifier_ros.models.registry import build_model  # noqa: E402
+from rectifier_ros.scenarios import load_scenario  # noqa: E402
+
+
+def machine():
+    """Facts about the machine the figures come from."""
+    return {'platform': platform.platform(), 'python': platform.python_version(),
+            'cpus': os.cpu_count(), 'numpy': np.__version__, 'scipy': scipy.__version__,
+            'openblas_threads': os.environ.get('OPENBLAS_NUM_THREADS')}
+
+
+def median_time(fn, repeat):
+    times = []
+    out = None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
+
+
+def bench_case(name, model, objective, speed, repeat, baselines=True):
+    """Figures of one (model, objective, speed) case."""
+    res = solve_optimal_gait(model, objective, speed)
+    if res.gait is None:
+        return {'case': name, 'status': res.status, 'message': res.message}
+    w = res.gait.omega
+    t_fixed, _ = median_time(lambda: solve_optimal_gait(model, objective, speed, frequency=w),
+                             repeat)
+    t_global, res = median_time(lambda: solve_optimal_gait(model, objective, speed), repeat)
+    out = {'case': name, 'objective': objective, 'n': model.n, 'status': res.status,
+           'omega': res.gait.omega, 'cost': res.gait.cost,
+           'fixed_frequency_solve_s': t_fixed, 'global_search_s': t_global,
+           'frequency_evaluations': res.n_evaluations}
+    if baselines:
+        obj = make_objective(objective)
+        w_e, c_e, n_e, t_e = eig_loop(model, obj, speed, res.frequency_range)
+        out['eig_loop'] = {'seconds': t_e, 'omega': w_e, 'cost': c_e, 'evaluations': n_e,
+                           'time_ratio': t_e / t_global,
+                           'cost_ratio': c_e / res.gait.cost}
+        c_s, costs, t_s = multistart_slsqp(model, obj, speed, res.gait.omega)
+        stalled = sum(1 for c in costs if not np.isfinite(c) or c > 1.01 * res.gait.cost)
+        out['slsqp_8_starts'] = {'seconds': t_s, 'best_cost': c_s,
+                                 'time_ratio': t_s / t_global,
+                                 'cost_ratio': c_s / res.gait.cost,
+                                 'starts_stalled_above_1pct': stalled}
+    return out
+
+
+def chain(n):
+    """Straight leech-like chain of n links with the leech's total mass and length."""
+    return load_scenario('leech', {'n_links': n}).model
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--quick', action='store_true', help='small smoke version')
+    parser.add_argument('--repeat', type=int, default=None)
+    args = parser.parse_args(argv)
+    limit_blas_threads(1)
+    repeat = args.repeat or (3 if args.quick else 15)
+    cases = []
+    leech = load_scenario('leech')
+    speed = leech.planning['speed']
+    objectives = ['power'] if args.quick else ['power', 'torque', 'shape_rate']
+    for obj in objectives:
+        cases.append(bench_case(f'leech/{obj}', leech.model, obj, speed, repeat))
+    sizes = [36] if args.quick else [36, 72, 144]
+    for n in sizes:
+        cases.append(bench_case(f'link_chain_{n}/shape_rate', chain(n), 'shape_rate', speed,
+                                max(1, repeat // 3), baselines=not args.quick and n <= 72))
+    smr = build_model('smr').bilinear
+    cases.append(bench_case('smr/power', smr, 'power', 1.0, repeat))
+    print(json.dumps({'benchmark': 'planner', 'machine': machine(), 'cases': cases}, indent=2))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
