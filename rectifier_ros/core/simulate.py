@@ -639,37 +639,95 @@ def _result(plant, t_rec, rec, rec_u, common, dt, nfev):
 class HeldReference:
     r"""A commanded actuator trajectory between commands: extrapolate, then hold.
 
-    After a command :math:`(\phi_c, \dot\phi_c)` valid at :math:`t_c`,
+    After a command :math:`(\phi_c, \dot\phi_c, \ddot\phi_c)` valid at
+    :math:`t_c` and for :math:`s = \min(\max(t - t_c, 0), h)`,
 
     .. math::
 
-        \phi(t) = \phi_c + \dot\phi_c\,\min(\max(t - t_c, 0), h), \qquad
-        \dot\phi(t) = \dot\phi_c \text{ for } t - t_c < h, \text{ else } 0,
+        \phi(t) = \phi_c + \dot\phi_c s + \tfrac12\ddot\phi_c s^2, \qquad
+        \dot\phi(t) = \dot\phi_c + \ddot\phi_c s \text{ for } t - t_c < h,
+        \text{ else } 0,
 
-    so the reference moves at the commanded velocity for the hold window
-    ``h`` (typically the command interval) and then holds its position,
-    continuous in position.  ``u_ff`` is an optional feedforward input.
+    so the reference follows the commanded motion (a Taylor extrapolation)
+    through the hold window ``h`` (delivery delay plus a command interval or
+    two) and then holds its position: continuous in position.  ``u_ff`` is
+    an optional feedforward input.
     """
 
-    def __init__(self, phi, phi_dot=None, t_c=0.0, hold=0.0, u_ff=None):
+    def __init__(self, phi, phi_dot=None, t_c=0.0, hold=0.0, u_ff=None, phi_ddot=None):
         self.phi = np.array(phi, dtype=float)
-        self.phi_dot = np.zeros_like(self.phi) if phi_dot is None else np.array(phi_dot,
-                                                                                dtype=float)
+        zero = np.zeros_like(self.phi)
+        self.phi_dot = zero if phi_dot is None else np.array(phi_dot, dtype=float)
+        self.phi_ddot = zero if phi_ddot is None else np.array(phi_ddot, dtype=float)
         self.t_c = float(t_c)
         self.hold = max(float(hold), 0.0)
         self.u_ff = None if u_ff is None else np.array(u_ff, dtype=float)
-        self._zero = np.zeros_like(self.phi)
+        self._zero = zero
 
     def position(self, t):
-        """Reference position at ``t``."""
-        return self.phi + self.phi_dot * min(max(t - self.t_c, 0.0), self.hold)
+        """Return the reference position at ``t``."""
+        s = min(max(t - self.t_c, 0.0), self.hold)
+        return self.phi + s * (self.phi_dot + (0.5 * s) * self.phi_ddot)
 
     def velocity(self, t):
-        """Reference velocity at ``t``."""
-        return self.phi_dot if t - self.t_c < self.hold else self._zero
+        """Return the reference velocity at ``t``."""
+        s = t - self.t_c
+        if s >= self.hold:
+            return self._zero
+        return self.phi_dot + max(s, 0.0) * self.phi_ddot
 
     def stopped(self, t):
         """Return the reference held at its position at ``t``, with no feedforward."""
+        return HeldReference(self.position(t), None, t, 0.0, None)
+
+
+class BlendedReference:
+    r"""Switch from one reference to another with position and velocity continuous.
+
+    At the switch time :math:`t_s` the new reference ``new`` and the old one
+    differ by :math:`\Delta p, \Delta v`; over the blend time :math:`T_b`
+    the difference is faded out with the cubic Hermite basis
+    (:math:`\sigma = (t - t_s)/T_b`)
+
+    .. math::
+
+        r(t) = r_{new}(t) + h_{00}(\sigma)\Delta p + T_b h_{10}(\sigma)\Delta v,
+        \quad h_{00} = 2\sigma^3 - 3\sigma^2 + 1,\; h_{10} = \sigma^3 - 2\sigma^2 + \sigma,
+
+    and the velocity is its exact derivative, so that a prescribed shape
+    stays consistent with its own rate (the thrust term of (2.6),
+    :math:`A(\vartheta)^\top\dot\vartheta`, then integrates the path that is
+    actually followed, without the jumps of a piecewise extrapolation).
+    """
+
+    def __init__(self, new, old, t_s, blend):
+        self.new = new
+        self.t_s = float(t_s)
+        self.blend = max(float(blend), 1e-12)
+        self.dp = old.position(t_s) - new.position(t_s)
+        self.dv = old.velocity(t_s) - new.velocity(t_s)
+        self.u_ff = new.u_ff
+
+    def position(self, t):
+        """Return the reference position at ``t``."""
+        s = (t - self.t_s) / self.blend
+        if s >= 1.0:
+            return self.new.position(t)
+        s = max(s, 0.0)
+        return (self.new.position(t) + (2 * s ** 3 - 3 * s ** 2 + 1) * self.dp
+                + (self.blend * (s ** 3 - 2 * s ** 2 + s)) * self.dv)
+
+    def velocity(self, t):
+        """Return the reference velocity at ``t`` (the derivative of :meth:`position`)."""
+        s = (t - self.t_s) / self.blend
+        if s >= 1.0:
+            return self.new.velocity(t)
+        s = max(s, 0.0)
+        return (self.new.velocity(t) + ((6 * s ** 2 - 6 * s) / self.blend) * self.dp
+                + (3 * s ** 2 - 4 * s + 1) * self.dv)
+
+    def stopped(self, t):
+        """Return a reference held at the position at ``t``, with no feedforward."""
         return HeldReference(self.position(t), None, t, 0.0, None)
 
 

@@ -1,0 +1,556 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""plant_sim: a rectifier plant integrated in real time (or faster) under joint commands.
+
+Subscribes ``joint_commands`` (sensor_msgs/JointState), integrates the
+scenario's plant with the fixed-step RK4 :class:`PlantStepper`, publishes
+``joint_states`` (actuator displacements phi = B^T theta, their rates, the
+applied input) and ``odom`` (nav_msgs/Odometry, centre of mass) at
+``publish_rate`` (in simulated time), optionally ``/clock`` from the
+integrator, ``/diagnostics`` at 1 Hz, and serves ``~/reset`` (std_srvs/Trigger).
+
+Input modes:
+
+* ``torque``: ``effort`` is the actuator input u, held between commands.
+* ``shape``: ``position`` (+ ``velocity``; differentiated from successive
+  commands when absent) is the commanded phi, valid at the command's stamp
+  when the node owns /clock (else at its arrival) and extrapolated to the
+  integration steps (second order when velocities are sent: the
+  acceleration is differenced from successive velocities) over the delivery
+  delay plus two command intervals, then held.  When the actuators cover the
+  shape (``l == n``, B invertible) the shape is prescribed exactly,
+  theta = B^-T phi, and only (w, v) is integrated.  Otherwise phi does not
+  determine theta (a link chain's global orientation is unactuated), so the
+  plant runs in torque mode behind a joint PD servo, like a
+  position-controlled robot: u = Kp (phi_r - B^T theta) + Kd (phi_dot_r -
+  B^T theta_dot) + effort (feedforward, if sent and ``servo_feedforward``),
+  with gains from :func:`rectifier_ros.core.simulate.servo_gains`
+  (``servo_bandwidth``, ``servo_damping``).
+
+A command stream that stops is held for ``command_timeout`` (integrator
+time), then the input is zeroed (torque) or the shape held (shape).
+"""
+
+import json
+import math
+import sys
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from nav_msgs.msg import Odometry
+import numpy as np
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+
+from .ros_util import add_validator, CLOCK_QOS, declare, diagnostic_array, parameter_values
+from .ros_util import run_node, stamp, STREAM_QOS, STREAM_SUB_QOS
+from ..core.errors import InvalidArgumentError
+from ..core.plant import BilinearPlant
+from ..core.simulate import BlendedReference, HeldReference, JointServo, PlantStepper
+from ..core.simulate import rk4_step_limit, servo_gains, SimulationDivergedError
+
+DYNAMICS = ('bilinear', 'nonlinear')
+INPUT_MODES = ('torque', 'shape')
+#: Reasons a command is dropped (counters on /diagnostics).
+DROP_REASONS = ('no_names', 'wrong_joint_count', 'unknown_joint', 'duplicate_joint',
+                'bad_length', 'missing_field', 'non_finite')
+#: Wall-time budget of one stepping tick (s): the executor stays responsive.
+TICK_BUDGET = 0.02
+#: Falling behind real_time_factor by more than this (simulated s) re-anchors the pacing.
+MAX_LAG = 0.25
+
+
+def load_bundle(scenario):
+    """Return the ModelBundle of a scenario name or path, or of a bare model family.
+
+    The one place the node builds its model (through
+    :func:`rectifier_ros.scenarios.load_scenario`).
+    """
+    from ..models import registry
+    try:
+        if scenario in registry.FAMILIES:
+            return registry.build_model(scenario)
+        from ..scenarios import load_scenario
+        return load_scenario(scenario).bundle
+    except (ValueError, OSError, ImportError, KeyError) as exc:
+        raise InvalidArgumentError(f'scenario {scenario!r} cannot be loaded: {exc}') from None
+
+
+class _Config:
+    """A validated parameter set and the objects built from it."""
+
+    def __init__(self, **kw):
+        self.__dict__.update(kw)
+
+
+class PlantSim(Node):
+    """The plant simulator node (see the module docstring).
+
+    ``bundle_loader(scenario) -> ModelBundle`` replaces :func:`load_bundle`
+    (tests); other keyword arguments go to ``rclpy.node.Node``.
+    """
+
+    def __init__(self, bundle_loader=None, **kwargs):
+        super().__init__('plant_sim', **kwargs)
+        self._loader = bundle_loader or load_bundle
+        self._bundles = {}
+        self._declare_parameters()
+        self._cfg = None
+        self._pending = None
+        self._stepper = None
+        self._timer = None
+        self._clock_pub = None
+        self._wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self._counts = dict.fromkeys(('received', 'accepted', 'timeouts', 'overruns',
+                                      'divergences', 'resets'), 0)
+        self._dropped = dict.fromkeys(DROP_REASONS, 0)
+        self._fault = ''
+        self._commit(self._configure(parameter_values(self)))
+        self._js_pub = self.create_publisher(JointState, 'joint_states', STREAM_QOS)
+        self._odom_pub = self.create_publisher(Odometry, 'odom', STREAM_QOS)
+        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', STREAM_QOS)
+        self.create_subscription(JointState, 'joint_commands', self._on_command,
+                                 STREAM_SUB_QOS)
+        self.create_service(Trigger, '~/reset', self._on_reset)
+        self._window = (time.perf_counter(), self._stepper.t, 0.0)
+        self._compute = 0.0
+        self.create_timer(1.0, self._on_diagnostics, clock=self._wall)
+        add_validator(self, self._validate)
+        self.add_post_set_parameters_callback(self._on_parameters_set)
+
+    # -- parameters ---------------------------------------------------------------
+    def _declare_parameters(self):
+        inf = math.inf
+        declare(self, 'scenario', 'leech',
+                'scenario name (config/<name>.yaml), path of a scenario YAML, or a model '
+                'family name (its defaults)')
+        declare(self, 'dynamics', 'bilinear', 'bilinear (2.6) or nonlinear (2.3) plant',
+                choices=DYNAMICS)
+        declare(self, 'input_mode', 'torque',
+                'torque: effort is the input u; shape: position/velocity is the commanded '
+                'actuator displacement phi', choices=INPUT_MODES)
+        declare(self, 'step_size', 0.001, 'fixed RK4 step (s); must not exceed the stability '
+                'limit of the plant nor the publish interval', (1e-6, 0.1))
+        declare(self, 'publish_rate', 100.0, 'rate of joint_states / odom / clock in '
+                'simulated time (Hz); rounded to a whole number of steps', (0.1, 10000.0))
+        declare(self, 'command_timeout', 0.5, 'hold the last command this long after the '
+                'stream stops (s, integrator time), then zero input / hold shape', (0.0, inf))
+        declare(self, 'publish_clock', False, 'publish /clock from the integrator time')
+        declare(self, 'real_time_factor', 1.0, 'simulated seconds per wall second; 0 = as '
+                'fast as possible', (0.0, 1000.0))
+        declare(self, 'joint_names', [], 'actuator names in model order; empty = the '
+                "model's", array_type='string_array')
+        declare(self, 'servo_bandwidth', 200.0, 'shape mode joint servo: closed-loop pole '
+                '(rad/s)', (1e-3, 1e6))
+        declare(self, 'servo_damping', 1.0, 'shape mode joint servo: damping ratio',
+                (0.0, 100.0))
+        declare(self, 'servo_feedforward', True, 'shape mode joint servo: add the command '
+                'effort as feedforward')
+        declare(self, 'odom_frame', 'odom', 'Odometry header.frame_id')
+        declare(self, 'base_frame', 'base_link', 'Odometry child_frame_id')
+
+    def _bundle(self, scenario):
+        if self._cfg is not None and self._cfg.scenario == scenario:
+            return self._cfg.bundle
+        if scenario not in self._bundles:
+            self._bundles = {scenario: self._loader(scenario)}
+        return self._bundles[scenario]
+
+    def _configure(self, values):
+        """Validate a whole parameter set and build its plant; raise with the reason."""
+        scenario = str(values['scenario']).strip()
+        if not scenario:
+            raise InvalidArgumentError('scenario must not be empty')
+        dynamics, mode = values['dynamics'], values['input_mode']
+        if dynamics not in DYNAMICS:
+            raise InvalidArgumentError(f'dynamics must be one of {", ".join(DYNAMICS)}, '
+                                       f'got {dynamics!r}')
+        if mode not in INPUT_MODES:
+            raise InvalidArgumentError(f'input_mode must be one of {", ".join(INPUT_MODES)}, '
+                                       f'got {mode!r}')
+        bundle = self._bundle(scenario)
+        model = bundle.bilinear
+        if dynamics == 'nonlinear':
+            if bundle.nonlinear is None:
+                raise InvalidArgumentError(
+                    f'dynamics: scenario {scenario!r} has no nonlinear plant (its model is '
+                    'bilinear only); use dynamics bilinear')
+            plant = bundle.nonlinear
+        elif self._cfg is not None and self._cfg.bundle is bundle and \
+                self._cfg.dynamics == 'bilinear':
+            plant = self._cfg.plant
+        else:
+            plant = BilinearPlant(model)
+        dt, rate = float(values['step_size']), float(values['publish_rate'])
+        if dt > 1.0 / rate * (1 + 1e-9):
+            raise InvalidArgumentError(
+                f'step_size {dt} s exceeds the publish interval 1/publish_rate = '
+                f'{1.0 / rate:.6g} s')
+        names = list(values['joint_names']) or list(
+            getattr(plant, 'actuator_names', None) or model.actuator_names)
+        ell = int(plant.n_actuators)
+        if len(names) != ell:
+            raise InvalidArgumentError(f'joint_names has {len(names)} entries; the plant has '
+                                       f'{ell} actuators')
+        if len(set(names)) != ell or not all(names):
+            raise InvalidArgumentError('joint_names must be unique and non-empty')
+        exact = mode == 'shape' and ell == int(plant.n)
+        servo = None
+        if mode == 'shape' and not exact:
+            kp, kd = servo_gains(model.J, plant.B, model.D, values['servo_bandwidth'],
+                                 values['servo_damping'])
+            rest = HeldReference(plant.B.T @ plant.eta)
+            servo = JointServo(plant.B, kp, kd, plant.n, rest)
+        limit = rk4_step_limit(plant, 'shape' if exact else 'torque', control=servo)
+        if dt > limit:
+            raise InvalidArgumentError(
+                f'step_size {dt} s exceeds the RK4 stability limit ~{limit:.3g} s of '
+                f'{plant.name} ({dynamics}, {mode} mode); use step_size <= {0.5 * limit:.3g}')
+        return _Config(
+            scenario=scenario, bundle=bundle, plant=plant, dynamics=dynamics, mode=mode,
+            exact=exact, servo=servo, dt=dt, rate=rate,
+            steps_per_publish=max(1, int(round(1.0 / (rate * dt)))),
+            timeout=float(values['command_timeout']),
+            publish_clock=bool(values['publish_clock']),
+            rtf=float(values['real_time_factor']), names=names,
+            index={nm: i for i, nm in enumerate(names)},
+            feedforward=bool(values['servo_feedforward']),
+            odom_frame=str(values['odom_frame']), base_frame=str(values['base_frame']),
+            step_limit=limit,
+            b_inv_t=np.linalg.inv(plant.B.T) if exact else None)
+
+    def _validate(self, candidate, changed):
+        self._pending = self._configure(candidate)
+
+    def _on_parameters_set(self, params):
+        cfg, self._pending = self._pending, None
+        if cfg is not None:
+            self._commit(cfg)
+
+    def _commit(self, cfg):
+        old = self._cfg
+        self._cfg = cfg
+        if old is None or old.plant is not cfg.plant:
+            self._stepper = PlantStepper(cfg.plant, cfg.dt, 'shape' if cfg.exact else 'torque')
+            self._clear_commands()
+            self._fault = ''
+        elif (old.dt, old.mode, old.exact) != (cfg.dt, cfg.mode, cfg.exact) or \
+                old.servo is not cfg.servo:
+            x, t = self._stepper.x, self._stepper.t
+            self._stepper = PlantStepper(cfg.plant, cfg.dt, 'shape' if cfg.exact else 'torque',
+                                         x0=x)
+            self._stepper.reset(x, t0=t)
+            self._fault = ''
+            if old.mode != cfg.mode:
+                self._clear_commands()
+            elif cfg.servo is not None:
+                cfg.servo.reference = self._reference
+        if cfg.publish_clock and self._clock_pub is None:
+            self._clock_pub = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS)
+        elif not cfg.publish_clock and self._clock_pub is not None:
+            self.destroy_publisher(self._clock_pub)
+            self._clock_pub = None
+        period = 1e-4 if cfg.rtf == 0 else min(max(
+            cfg.steps_per_publish * cfg.dt / cfg.rtf, 1e-3), 0.02)
+        if self._timer is None or abs(self._timer.timer_period_ns - period * 1e9) > 1:
+            if self._timer is not None:
+                self.destroy_timer(self._timer)
+            self._timer = self.create_timer(period, self._on_tick, clock=self._wall)
+        self._anchor()
+
+    def _anchor(self):
+        self._pace = (time.perf_counter(), self._stepper.t)
+
+    # -- commands -----------------------------------------------------------------
+    def _clear_commands(self):
+        cfg, plant = self._cfg, self._cfg.plant
+        self._u_cmd = None
+        self._t_cmd = None
+        self._last_phi = None
+        self._reference = HeldReference(plant.B.T @ plant.eta)
+        if cfg.servo is not None:
+            cfg.servo.reference = self._reference
+
+    def _drop(self, reason, detail):
+        self._dropped[reason] += 1
+        self.get_logger().warning(f'dropped joint command ({reason}): {detail}',
+                                  throttle_duration_sec=1.0)
+
+    def _on_command(self, msg):
+        try:
+            self._counts['received'] += 1
+            self._accept_command(msg)
+        except Exception as exc:  # noqa: B902 - never let a callback raise
+            self._fault = f'command callback: {exc!r}'
+            self.get_logger().error(self._fault, throttle_duration_sec=1.0)
+
+    def _accept_command(self, msg):
+        cfg = self._cfg
+        ell = len(cfg.names)
+        count = len(msg.name)
+        if count == 0:
+            return self._drop('no_names', 'a command must name its joints')
+        if count != ell:
+            return self._drop('wrong_joint_count', f'{count} names for {ell} joints')
+        idx = [cfg.index.get(nm) for nm in msg.name]
+        if None in idx:
+            unknown = [nm for nm, i in zip(msg.name, idx) if i is None]
+            return self._drop('unknown_joint', f'unknown joint(s) {unknown[:5]}')
+        if len(set(idx)) != ell:
+            return self._drop('duplicate_joint', 'a joint is named twice')
+        fields = {}
+        for key in ('position', 'velocity', 'effort'):
+            values = getattr(msg, key)
+            if len(values) == 0:
+                continue
+            if len(values) != ell:
+                return self._drop('bad_length', f'{key} has {len(values)} entries for {ell} '
+                                  'names')
+            arr = np.asarray(values, dtype=float)
+            if not np.all(np.isfinite(arr)):
+                return self._drop('non_finite', f'{key} has NaN or Inf')
+            out = np.empty(ell)
+            out[idx] = arr
+            fields[key] = out
+        needed = 'effort' if cfg.mode == 'torque' else 'position'
+        if needed not in fields:
+            return self._drop('missing_field', f'{cfg.mode} mode needs {needed}')
+        t = self._stepper.t
+        t_c = t
+        sec = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        if cfg.publish_clock and sec > 0 and abs(sec - t) <= 1.0:
+            t_c = sec          # stamped in the integrator's time (it owns /clock)
+        self._counts['accepted'] += 1
+        if cfg.mode == 'torque':
+            self._u_cmd, self._t_cmd = fields['effort'], t_c
+            return None
+        phi = fields['position']
+        interval = None
+        if self._last_phi is not None and t_c > self._last_phi[1]:
+            interval = t_c - self._last_phi[1]
+        recent = interval is not None and interval <= max(cfg.timeout, cfg.dt)
+        phi_ddot = None
+        if 'velocity' in fields:
+            phi_dot = fields['velocity']
+            if recent and self._last_phi[2] is not None:
+                phi_ddot = (phi_dot - self._last_phi[2]) / interval
+        elif recent:
+            phi_dot = (phi - self._last_phi[0]) / interval
+        else:
+            phi_dot = np.zeros(ell)
+        # Extrapolate at the commanded velocity across the delivery delay plus two
+        # command intervals (a late or lost command), never beyond the timeout.
+        spacing = interval if interval is not None else cfg.steps_per_publish * cfg.dt
+        hold = min(cfg.timeout, max(t - t_c, 0.0) + 2.0 * spacing)
+        u_ff = fields.get('effort') if (cfg.feedforward and not cfg.exact) else None
+        self._last_phi = (phi, t_c, fields.get('velocity'))
+        self._t_cmd = t_c
+        fresh = HeldReference(phi, phi_dot, t_c, hold, u_ff, phi_ddot)
+        # Blend from the current reference over one command interval: position and
+        # velocity stay continuous and the velocity is the rate of the path followed.
+        self._reference = BlendedReference(fresh, self._reference, t, spacing)
+        if cfg.servo is not None:
+            cfg.servo.reference = self._reference
+        return None
+
+    # -- stepping -----------------------------------------------------------------
+    def _expire_command(self):
+        cfg = self._cfg
+        self._counts['timeouts'] += 1
+        self._t_cmd = None
+        if cfg.mode == 'torque':
+            self._u_cmd = None
+            what = 'zero input'
+        else:
+            self._reference = self._reference.stopped(self._stepper.t)
+            if cfg.servo is not None:
+                cfg.servo.reference = self._reference
+            what = 'holding the shape'
+        self.get_logger().info(f'command stream stopped for {cfg.timeout} s: {what}')
+
+    def _advance(self, steps):
+        """Integrate ``steps`` steps, switching at the command timeout instant."""
+        cfg, stepper = self._cfg, self._stepper
+        while steps > 0:
+            k = steps
+            if self._t_cmd is not None:
+                left = self._t_cmd + cfg.timeout - stepper.t
+                if left < 0:
+                    self._expire_command()
+                    continue
+                k = min(k, max(1, int(math.ceil(left / cfg.dt - 1e-9))))
+            if cfg.exact:
+                ref, bit = self._reference, cfg.b_inv_t
+                stepper.step(theta=lambda t: bit @ ref.position(t),
+                             theta_dot=lambda t: bit @ ref.velocity(t), n=k)
+            elif cfg.servo is not None:
+                stepper.step(control=cfg.servo, n=k)
+            else:
+                stepper.step(u=self._u_cmd, n=k)
+            steps -= k
+
+    def _on_tick(self):
+        if self._fault.startswith('diverged'):
+            return
+        try:
+            self._tick()
+        except SimulationDivergedError as exc:
+            self._counts['divergences'] += 1
+            self._fault = f'diverged: {exc}'
+            self.get_logger().error(f'{exc}; stepping stopped until ~/reset or a new '
+                                    'step_size')
+        except Exception as exc:  # noqa: B902 - never let a callback raise
+            self._fault = f'tick: {exc!r}'
+            self.get_logger().error(self._fault, throttle_duration_sec=1.0)
+
+    def _tick(self):
+        cfg, stepper = self._cfg, self._stepper
+        start = time.perf_counter()
+        sim0 = stepper.t
+        if cfg.rtf == 0:
+            target = math.inf
+        else:
+            target = self._pace[1] + cfg.rtf * (start - self._pace[0])
+            if target - sim0 > MAX_LAG:
+                self._counts['overruns'] += 1
+                self._pace = (start, sim0)
+                target = sim0 + cfg.steps_per_publish * cfg.dt
+        while True:
+            k = cfg.steps_per_publish - stepper.steps % cfg.steps_per_publish
+            if stepper.t + (k - 1e-6) * cfg.dt > target:
+                break
+            self._advance(k)
+            self._publish()
+            if cfg.rtf == 0 or time.perf_counter() - start > TICK_BUDGET:
+                break
+        self._compute += time.perf_counter() - start
+
+    # -- output -------------------------------------------------------------------
+    def _stamp(self):
+        if self._cfg.publish_clock:
+            return stamp(self._stepper.t)
+        return self.get_clock().now().to_msg()
+
+    def _publish(self):
+        cfg, stepper, plant = self._cfg, self._stepper, self._cfg.plant
+        now = self._stamp()
+        if self._clock_pub is not None:
+            self._clock_pub.publish(ClockMsg(clock=now))
+        theta, theta_dot = stepper.theta, stepper.theta_dot
+        js = JointState()
+        js.header.stamp = now
+        js.name = cfg.names
+        js.position = (plant.B.T @ theta).tolist()
+        js.velocity = (plant.B.T @ theta_dot).tolist()
+        js.effort = [] if cfg.exact else stepper.u.tolist()
+        self._js_pub.publish(js)
+        self._odom_pub.publish(self._odometry(now, theta, theta_dot))
+
+    def _odometry(self, now, theta, theta_dot):
+        cfg, stepper, plant = self._cfg, self._stepper, self._cfg.plant
+        odom = Odometry()
+        odom.header.stamp = now
+        odom.header.frame_id = cfg.odom_frame
+        odom.child_frame_id = cfg.base_frame
+        pos = stepper.w + plant.com_offset(theta)
+        eps = 1e-6
+        vel = stepper.v + (plant.com_offset(theta + eps * theta_dot)
+                           - plant.com_offset(theta - eps * theta_dot)) / (2 * eps)
+        heading = getattr(plant, 'heading', None)
+        yaw = rate = 0.0
+        if callable(heading):
+            yaw = float(heading(theta))
+            rate = float(heading(theta + eps * theta_dot)
+                         - heading(theta - eps * theta_dot)) / (2 * eps)
+            odom.pose.pose.orientation.z = math.sin(yaw / 2)
+            odom.pose.pose.orientation.w = math.cos(yaw / 2)
+            odom.twist.twist.angular.z = rate
+        else:
+            odom.pose.pose.orientation.w = 1.0
+        p = odom.pose.pose.position
+        for attr, value in zip(('x', 'y', 'z'), pos):
+            setattr(p, attr, float(value))
+        # Twist in the child frame (nav_msgs convention): rotate by -yaw.
+        vx = float(vel[0])
+        vy = float(vel[1]) if len(vel) > 1 else 0.0
+        c, s = math.cos(yaw), math.sin(yaw)
+        lin = odom.twist.twist.linear
+        lin.x, lin.y = c * vx + s * vy, -s * vx + c * vy
+        lin.z = float(vel[2]) if len(vel) > 2 else 0.0
+        return odom
+
+    def _on_reset(self, request, response):
+        try:
+            self._stepper.reset()
+            self._clear_commands()
+            self._anchor()
+            self._window = (time.perf_counter(), 0.0, self._compute)
+            self._fault = ''
+            self._counts['resets'] += 1
+            self._publish()
+            response.success = True
+            response.message = json.dumps({'t': self._stepper.t, 'state': 'nominal posture '
+                                           'at rest', 'scenario': self._cfg.scenario})
+        except Exception as exc:  # noqa: B902 - a service must answer
+            response.success = False
+            response.message = f'reset failed: {exc}'
+        return response
+
+    def statistics(self):
+        """JSON-able counters and timing (what /diagnostics reports)."""
+        cfg, stepper = self._cfg, self._stepper
+        wall0, sim0, comp0 = self._window
+        wall, comp = time.perf_counter(), self._compute
+        sim = stepper.t
+        elapsed, spent = wall - wall0, comp - comp0
+        out = {
+            'scenario': cfg.scenario, 'dynamics': cfg.dynamics, 'input_mode': cfg.mode,
+            'shape_prescribed': cfg.exact, 'time': sim, 'steps': stepper.steps,
+            'step_size': cfg.dt, 'step_limit': cfg.step_limit,
+            'real_time_factor_achieved': (sim - sim0) / elapsed if elapsed > 0 else 0.0,
+            'real_time_factor_capacity': (sim - sim0) / spent if spent > 0 else 0.0,
+            'command_active': self._t_cmd is not None,
+            'fault': self._fault,
+        }
+        out.update({f'commands_{k}': v for k, v in self._counts.items()})
+        out.update({f'dropped_{k}': v for k, v in self._dropped.items()})
+        return out
+
+    def _on_diagnostics(self):
+        try:
+            stats = self.statistics()
+            self._window = (time.perf_counter(), self._stepper.t, self._compute)
+            if self._fault:
+                level, message = DiagnosticStatus.ERROR, self._fault
+            elif sum(self._dropped.values()):
+                level, message = DiagnosticStatus.WARN, 'malformed commands dropped'
+            else:
+                level, message = DiagnosticStatus.OK, 'running'
+            self._diag_pub.publish(diagnostic_array(self, 'plant_sim', level, message, stats,
+                                                    self._stamp()))
+        except Exception as exc:  # noqa: B902 - never let a callback raise
+            self.get_logger().error(f'diagnostics: {exc!r}', throttle_duration_sec=5.0)
+
+
+def main(args=None):
+    """Run the plant_sim node (console script ``plant_sim``)."""
+    return run_node(PlantSim, args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
