@@ -1,0 +1,23 @@
+# Cownose ray, radial grid with staggered joints (section 4.1.3), observed frequency, 2 body lengths/s.
+# Flapping-wing (batoid) rectifier, reference chapter 4; model choices in docs/batoid.md.
+# Velocity axes of the model are (y, x, z): speed is along the swimming direction y.
+# Actuators are the row curvatures (4.9), named <wing>_rRR_cCC (rows from the head,
+# columns from the body); their displacements are second differences in metres.
+/**:
+  ros__parameters:
+    scenario: cownose_radial_shifted
+    model: batoid
+    objective: power
+    speed: 0.3
+    frequency: 7.85
+    frequency_min: 0.5
+    frequency_max: 100.0
+    max_amplitude: 0.0
+    amplitude_measure: shape_norm
+    samples_per_cycle: 64
+    batoid:
+      species: cownose
+      grid: radial_shifted
+      body_dof: free
+      reduction: full
+      stagger: 0.5

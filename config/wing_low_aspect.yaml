@@ -1,0 +1,25 @@
+# Simple low-aspect-ratio rectangular wing (section 4.2.2): 15 rows x 5 columns, speed 2 chords/s.
+# Flapping-wing (batoid) rectifier, reference chapter 4; model choices in docs/batoid.md.
+# Velocity axes of the model are (y, x, z): speed is along the swimming direction y.
+# Actuators are the row curvatures (4.9), named <wing>_rRR_cCC (rows from the head,
+# columns from the body); their displacements are second differences in metres.
+/**:
+  ros__parameters:
+    scenario: wing_low_aspect
+    model: batoid
+    objective: power
+    speed: 0.3
+    frequency: 10.0
+    frequency_min: 0.5
+    frequency_max: 100.0
+    max_amplitude: 0.0
+    amplitude_measure: shape_norm
+    samples_per_cycle: 64
+    batoid:
+      species: atlantic
+      grid: simple
+      body_dof: free
+      reduction: full
+      aspect: low
+      simple_thickness: 0.005
+      twist_weight: 0.0

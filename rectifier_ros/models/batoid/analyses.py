@@ -1,0 +1,267 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Batoid analyses of section 4.2: modes, basic, observed and optimal gaits.
+
+Gait metrics are reported in physical units on the full wing: reduced
+models are expanded with their embedding first (``theta = T theta_r``).
+
+* tip amplitude: largest |z| over the outermost joints of the wings (m);
+* phase lag down the wing: unwrapped phase of z along the right wing's outer
+  edge (the last joint of each row, head to tail), first minus last (rad,
+  positive when the head leads, i.e. a wave travelling head to tail);
+* symmetry: 'symmetric' (z_L = z_R), 'antisymmetric' (z_L = -z_R) or 'mixed'.
+"""
+
+import numpy as np
+
+from . import data
+from ..registry import build_model, resolve_parameters
+from ...core.analysis import basic_gait, min_perturbation_gait, natural_modes
+from ...core.errors import InvalidArgumentError
+from ...core.solver import solve_optimal_gait, steady_speed
+
+OBJECTIVES = ('curvature', 'curvature_rate', 'power', 'actuation', 'actuation_rate')
+#: |z_L -+ z_R| / |z_L +- z_R| below which a gait counts as (anti)symmetric.
+SYMMETRY_TOL = 1e-6
+
+
+def expand(bundle, theta_hat):
+    """Full-model shape phasor ``T theta_hat`` (physical coordinates)."""
+    T = bundle.extras['embedding']
+    th = np.asarray(theta_hat, dtype=complex).reshape(-1)
+    if th.shape != (T.shape[1],):
+        raise InvalidArgumentError(
+            f'theta_hat has {th.size} entries; the model has {T.shape[1]} shape variables')
+    return T @ th
+
+
+def wing_heights(bundle, theta_hat):
+    """(z_left, z_right) joint-height phasors in m."""
+    grid = bundle.extras['grid']
+    full = expand(bundle, theta_hat)
+    nl = grid.left.size
+    return full[:nl], full[nl:nl + grid.right.size]
+
+
+def body_angles(bundle, theta_hat):
+    """Amplitudes (yaw, roll, pitch) in rad, zeros for the surge-only body."""
+    grid = bundle.extras['grid']
+    full = expand(bundle, theta_hat)
+    ang = full[grid.n_points:]
+    return np.abs(ang) if ang.size == 3 else np.zeros(3)
+
+
+def tip_amplitude(bundle, theta_hat):
+    """Largest amplitude over the outermost joints of both wings (m)."""
+    grid = bundle.extras['grid']
+    zl, zr = wing_heights(bundle, theta_hat)
+    return float(max(np.abs(zl[grid.left.tip()]).max(), np.abs(zr[grid.right.tip()]).max()))
+
+
+def tip_measure(bundle):
+    """Callable ``theta_hat -> tip amplitude`` (an ``amplitude_measure`` for the solver)."""
+    return lambda theta_hat: tip_amplitude(bundle, theta_hat)
+
+
+def edge_phases(bundle, theta_hat):
+    """Unwrapped phases of z along the right wing's outer edge, head to tail."""
+    grid = bundle.extras['grid']
+    _, zr = wing_heights(bundle, theta_hat)
+    return np.unwrap(np.angle(zr[grid.right.edge()]))
+
+
+def phase_lag(bundle, theta_hat):
+    """Phase lag down the wing: edge phase at the head minus at the tail (rad)."""
+    ph = edge_phases(bundle, theta_hat)
+    return float(ph[0] - ph[-1])
+
+
+def symmetry(bundle, theta_hat):
+    """('symmetric' | 'antisymmetric' | 'mixed', antisymmetric fraction in [0, 1])."""
+    zl, zr = wing_heights(bundle, theta_hat)
+    s = np.linalg.norm(zl + zr)
+    a = np.linalg.norm(zl - zr)
+    frac = float(a / max(np.hypot(s, a), np.finfo(float).tiny))
+    if frac <= SYMMETRY_TOL:
+        return 'symmetric', frac
+    if frac >= 1.0 - SYMMETRY_TOL:
+        return 'antisymmetric', frac
+    return 'mixed', frac
+
+
+def gait_metrics(bundle, gait):
+    """Return JSON-able metrics of a Gait: tip amplitude, phase lag, symmetry, body angles."""
+    th = gait.theta_hat
+    kind, frac = symmetry(bundle, th)
+    yaw, roll, pitch = body_angles(bundle, th)
+    return {'frequency': gait.omega, 'tip_amplitude': tip_amplitude(bundle, th),
+            'phase_lag': phase_lag(bundle, th), 'symmetry': kind,
+            'antisymmetric_fraction': frac,
+            'body_angles': {'yaw': float(yaw), 'roll': float(roll), 'pitch': float(pitch)},
+            'speed': float(gait.speed), 'cost': float(gait.cost)}
+
+
+# -- natural modes -------------------------------------------------------------
+def modes(bundle, count=10):
+    """Compute the first ``count`` undamped natural modes (rigid rotations skipped).
+
+    Returns a list of ``{'frequency', 'symmetry', 'tip_amplitude'}`` (mode
+    shapes J-normalized) and the :class:`NaturalModes` object.
+    """
+    nm = natural_modes(bundle.bilinear, count=count)
+    out = []
+    for k, w in enumerate(nm.frequencies):
+        shape = nm.shapes[:, k]
+        out.append({'frequency': float(w), 'symmetry': symmetry(bundle, shape)[0],
+                    'tip_amplitude': tip_amplitude(bundle, shape)})
+    return out, nm
+
+
+# -- basic gait (2.8) --------------------------------------------------------------
+def basic(params, omega=1.0):
+    """Compute the basic gait of section 4.2.2: body translating along y only, curvature measure.
+
+    ``params`` are batoid parameters; the surge-only, symmetric model is built
+    (the wings are independent there, footnote 1 of section 4.2.2, so the
+    symmetric and antisymmetric results coincide).  Returns
+    ``(bundle, BasicGait, metrics)`` with the gait normalized to unit
+    curvature, ``theta_hat^* T_c theta_hat = 1``.
+    """
+    p = dict(resolve_parameters('batoid', params))
+    p.update(body_dof='surge', reduction='symmetric')
+    bundle = build_model('batoid', p)
+    bg = basic_gait(bundle.bilinear, omega, weight='curvature')
+    th = bg.gait.theta_hat
+    metrics = {'frequency': float(omega), 'thrust_ratio': bg.thrust_ratio,
+               'phase_lag': phase_lag(bundle, th), 'tip_amplitude': tip_amplitude(bundle, th),
+               'speed_direction': float(np.sign(steady_speed(bundle.bilinear, th, omega)))}
+    return bundle, bg, metrics
+
+
+# -- observed gait (Table 4.4), (4.10) and Lemma 5 -------------------------------------
+def observed_wing(bundle, tip=None, lag=None):
+    """Return the wing phasor of Table 4.4: amplitude proportional to x^2, straight phase lag in y.
+
+    The amplitude is ``tip * (x / x_tip)^2`` (x from the midline, x_tip the
+    outermost joint), the phase ``lag * (y - y_tail) / (y_head - y_tail)``
+    (head leads).  Returns (z_left, z_right), symmetric.
+    """
+    grid = bundle.extras['grid']
+    obs = bundle.info.get('observed')
+    if obs is None and (tip is None or lag is None):
+        raise InvalidArgumentError('no observed gait for this grid; give tip and lag')
+    tip = obs['tip_amplitude'] if tip is None else float(tip)
+    lag = obs['phase_lag'] if lag is None else float(lag)
+    out = []
+    for w in grid.wings:
+        x = np.abs(w.joints[:, 0])
+        y = w.joints[:, 1]
+        amp = tip * (x / x.max()) ** 2
+        y_head, y_tail = y.max(), y.min()
+        phase = lag * (y - y_tail) / (y_head - y_tail)
+        out.append(amp * np.exp(1j * phase))
+    return tuple(out)
+
+
+def imposed_shape(bundle, z_left, z_right, omega, speed, passive_body=True):
+    r"""Model shape phasor for imposed wing heights; body angles respond passively.
+
+    The unactuated rows of (2.6) give the body angles,
+    :math:`Z_{bb}\hat\phi_b = -Z_{bz}\hat z` (or zero if not ``passive_body``).
+    """
+    T = bundle.extras['embedding']
+    grid = bundle.extras['grid']
+    full = np.zeros(T.shape[0], dtype=complex)
+    full[:grid.n_points] = np.concatenate((z_left, z_right))
+    th = T.T @ full            # orthonormal: the reduced coordinates of the wing part
+    m = bundle.bilinear
+    body = np.flatnonzero(np.all(m.B == 0, axis=1))
+    if body.size and passive_body:
+        Z = m.impedance(omega, speed)
+        wing = np.setdiff1d(np.arange(m.n), body)
+        th[body] = np.linalg.solve(Z[np.ix_(body, body)], -Z[np.ix_(body, wing)] @ th[wing])
+    return th
+
+
+def observed_analysis(bundle, omega=None, speed=None):
+    """Steady speed (4.10) of the observed gait and the Lemma 5 gait reaching ``speed``.
+
+    Defaults: the observed frequency of Table 4.4 and 2 body lengths per second.
+    """
+    obs = bundle.info.get('observed')
+    if obs is None:
+        raise InvalidArgumentError('no observed gait (Table 4.4) for this grid')
+    omega = obs['frequency'] if omega is None else float(omega)
+    speed = bundle.info['speed_nominal'] if speed is None else float(speed)
+    m = bundle.bilinear
+    zl, zr = observed_wing(bundle)
+    th_passive = imposed_shape(bundle, zl, zr, omega, speed)
+    th_fixed = imposed_shape(bundle, zl, zr, omega, speed, passive_body=False)
+    v_passive = steady_speed(m, th_passive, omega)
+    v_fixed = steady_speed(m, th_fixed, omega)
+    gait = min_perturbation_gait(m, th_passive, omega, speed)
+    return {
+        'frequency': omega, 'speed_target': speed,
+        'observed': {'speed': v_passive, 'speed_body_fixed': v_fixed,
+                     'tip_amplitude': tip_amplitude(bundle, th_passive),
+                     'phase_lag': phase_lag(bundle, th_passive)},
+        'perturbed': {'speed': float(gait.speed), **gait_metrics(bundle, gait),
+                      'distance': float(np.linalg.norm(gait.theta_hat - th_passive)),
+                      'observed_norm': float(np.linalg.norm(th_passive))},
+        'theta_observed': th_passive, 'gait': gait,
+    }
+
+
+# -- optimal gaits (section 4.2.3) ------------------------------------------------------
+def optimal(bundle, objective, frequency=None, frequency_range=(0.3, 300.0), max_tip=None,
+            speed=None):
+    """Solve one optimal gait problem and attach the batoid metrics.
+
+    ``frequency`` fixes omega (e.g. the observed one), otherwise the range is
+    searched; ``max_tip`` bounds the tip amplitude through beta (3.2).
+    Returns ``(GaitResult, metrics or None)``.
+    """
+    speed = bundle.info['speed_nominal'] if speed is None else float(speed)
+    kw = {}
+    if max_tip is not None:
+        kw = {'max_amplitude': float(max_tip), 'amplitude_measure': tip_measure(bundle)}
+    if frequency is not None:
+        res = solve_optimal_gait(bundle.bilinear, objective, speed, frequency=frequency, **kw)
+    else:
+        res = solve_optimal_gait(bundle.bilinear, objective, speed,
+                                 frequency_range=frequency_range, **kw)
+    metrics = None if res.gait is None else {'status': res.status, 'beta': res.beta,
+                                             **gait_metrics(bundle, res.gait)}
+    return res, metrics
+
+
+def optimal_table(bundle, objectives=OBJECTIVES, frequency_range=(0.3, 300.0)):
+    """Optimal gaits at the observed frequency and at the best frequency, per objective."""
+    obs = bundle.info.get('observed')
+    rows = {}
+    for obj in objectives:
+        row = {}
+        if obs is not None:
+            row['observed_frequency'] = optimal(bundle, obj, frequency=obs['frequency'])[1]
+        res, met = optimal(bundle, obj, frequency_range=frequency_range)
+        row['global'] = met if met is not None else {'status': res.status}
+        row['global']['message'] = res.message
+        rows[obj] = row
+    return rows
+
+
+def observed_frequency(species):
+    """Observed flapping frequency of Table 4.4 (rad/s)."""
+    return data.OBSERVED[species][0]
