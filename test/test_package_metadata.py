@@ -93,18 +93,27 @@ def test_manifest_identity(manifest, setup_kwargs):
     assert [e.text for e in manifest.findall('export/build_type')] == ['ament_python']
 
 
-def test_manifest_dependencies(manifest):
-    exec_depends = texts(manifest, 'exec_depend')
-    assert sorted(exec_depends) == sorted(ROS_EXEC_DEPENDS + tuple(ROSDEP_MODULES))
+def declared(tag):
+    root = ET.parse(os.path.join(ROOT, 'package.xml')).getroot()
+    return [e.text.strip() for e in root.findall(tag)]
+
+
+def test_manifest_dependencies():
+    exec_depends = declared('exec_depend')
+    assert set(ROS_EXEC_DEPENDS) | set(ROSDEP_MODULES) <= set(exec_depends)
     assert len(set(exec_depends)) == len(exec_depends), 'duplicate <exec_depend>'
-    assert set(TEST_DEPENDS) <= set(texts(manifest, 'test_depend'))
-    assert not manifest.findall('build_depend'), 'an ament_python package builds from source'
+    assert set(TEST_DEPENDS) <= set(declared('test_depend'))
+    assert not declared('build_depend'), 'an ament_python package needs no <build_depend>'
 
 
-@pytest.mark.parametrize('module', ROS_EXEC_DEPENDS + tuple(ROSDEP_MODULES.values()))
-def test_exec_depend_is_installed(module):
-    # requirements.txt must provide every runtime dependency that package.xml declares.
-    assert importlib.util.find_spec(module) is not None, f'{module} is not importable'
+@pytest.mark.parametrize('key', declared('exec_depend'))
+def test_exec_depend_is_installed(key):
+    # requirements.txt must provide every runtime dependency that package.xml declares:
+    # a ROS package imports under its own name, a rosdep key through ROSDEP_MODULES.
+    if key.startswith('python3-'):
+        assert key in ROSDEP_MODULES, f'add the module of rosdep key {key} to ROSDEP_MODULES'
+    module = ROSDEP_MODULES.get(key, key)
+    assert importlib.util.find_spec(module) is not None, f'{module} ({key}) is not importable'
 
 
 def test_setup_cfg_puts_scripts_where_ros2_run_looks():
