@@ -1,0 +1,628 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The ``gait_planner`` node: globally optimal gaits (Theorem 1, eq. 3.8) for ROS 2.
+
+A thin adapter: parameters -> :class:`~rectifier_ros.scenarios.Scenario` (model
+built by :mod:`rectifier_ros.models.registry`) -> ``Scenario.plan()``
+(:func:`~rectifier_ros.core.solver.solve_optimal_gait`) -> ``gait`` message
+(:func:`~rectifier_ros.nodes.messages.gait_to_trajectory`).  No numerics here.
+
+Parameters and their precedence (highest first):
+
+1. explicit values: ``--params-file`` (``/**: ros__parameters:`` with nested
+   family blocks, e.g. ``config/leech.yaml``), ``-p name:=value``,
+   ``parameter_overrides``;
+2. the shipped scenario named by ``scenario`` (a name such as ``leech`` or a
+   path to a YAML file): its values become the declared defaults;
+3. the schema defaults (:data:`~rectifier_ros.scenarios.PLANNING_PARAMETERS`,
+   the family's ``PARAMETERS``, :data:`NODE_PARAMETERS`).
+
+``scenario`` (default ``''`` = none) and ``model`` (the family) are read-only.
+``<family>.nominal_speed = 0`` follows ``speed``, as in the scenario loader.
+A set of parameters is validated as a whole (cross checks, and the model is
+built); an invalid set is rejected with the reason and the old values stay.
+Several dependent values (``frequency_min`` and ``frequency_max``) must be
+changed in one ``set_parameters_atomically`` call.
+
+Interfaces (relative names): service ``~/plan_gait`` (std_srvs/Trigger, JSON
+message), topic ``gait`` (JointTrajectory, reliable + transient local, depth 1),
+subscription ``cmd_vel`` (geometry_msgs/Twist), ``/diagnostics``.
+
+``cmd_vel``: ``linear.x`` is the target average speed in the scenario's own
+sign convention (the first axis of the model's body velocity v; for the leech
+negative = head first).  Other fields are ignored.  The value is written to the
+``speed`` parameter when the (rate-limited) re-plan runs, so ``speed`` always
+shows the commanded target; |linear.x| < ``cmd_vel_deadband`` and non-finite
+values are ignored and counted.
+
+Plan outcomes (``status`` in the JSON): ``ok``, ``invalid`` (the parameters do
+not make a problem), ``infeasible``, ``unbounded``, ``boundary`` (optimum at an
+end of the searched range), ``amplitude`` (refused by the small-oscillation
+bound), ``failed`` (numerical failure), ``error`` (internal, logged).  Only
+``ok`` publishes; otherwise the last good gait stays latched.
+
+Solving runs in the executor thread: a callback is blocked for one solve
+(leech: about 0.1 s; a batoid wing with its default grid: tens of seconds).
+"""
+
+from dataclasses import dataclass, replace as dc_replace
+import json
+import math
+import sys
+import threading
+import time
+import traceback
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import Twist
+import numpy as np
+from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from std_srvs.srv import Trigger
+from trajectory_msgs.msg import JointTrajectory
+
+from .messages import check_names, gait_to_trajectory, MAX_JOINTS, MAX_POINTS
+from .ros_util import add_validator, declare, diagnostic_array, LATCHED_QOS
+from .ros_util import parameter_values, run_node
+from ..core.errors import InvalidArgumentError, RectifierValueError
+from ..core.solver import AMPLITUDE_MEASURES
+from ..core.threads import limit_blas_threads
+from ..core.validation import check_frequency_range
+from ..models import registry
+from ..models.registry import ParameterSpec
+from ..scenarios import check_planning, find_scenario, PLANNING_PARAMETERS, read_parameters
+from ..scenarios import Scenario
+
+NODE_PARAMETERS = (
+    ParameterSpec('joint_names', [], "actuator names in model order ([] = the model's)",
+                  kind='string_array'),
+    ParameterSpec('plan_on_start', True, 'plan once when the node starts spinning'),
+    ParameterSpec('replan_on_change', True,
+                  're-plan after an accepted change of a planning or model parameter'),
+    ParameterSpec('cmd_vel_min_interval', 0.2,
+                  'minimum wall time between automatic re-plans (cmd_vel and parameter '
+                  'changes), s; bursts are coalesced and the latest value wins',
+                  min=0.0, max=3600.0),
+    ParameterSpec('cmd_vel_deadband', 1e-3,
+                  'cmd_vel linear.x with a smaller magnitude is ignored (m/s)',
+                  min=0.0, max=100.0),
+    ParameterSpec('max_shape_amplitude', 1.0,
+                  'small-oscillation bound: refuse gaits whose amplitude (see '
+                  'max_shape_amplitude_measure; rad for a link chain) exceeds it',
+                  min=1e-9, max=1e6),
+    ParameterSpec('max_shape_amplitude_measure', 'actuator_max',
+                  'amplitude checked against max_shape_amplitude: shape_norm = ||theta_hat||, '
+                  'shape_max = max |theta_hat_i|, actuator_max = max |phi_hat_i|, '
+                  'actuator_norm = ||phi_hat||', choices=AMPLITUDE_MEASURES),
+    ParameterSpec('allow_large_amplitude', False,
+                  'publish gaits beyond max_shape_amplitude anyway'),
+)
+READ_ONLY = ('scenario', 'model')
+#: Changes of these (and of every ``<family>.*``) re-plan when replan_on_change.
+REPLAN_NAMES = frozenset(s.name for s in PLANNING_PARAMETERS) | {
+    'joint_names', 'max_shape_amplitude', 'max_shape_amplitude_measure',
+    'allow_large_amplitude'}
+STATUSES = ('ok', 'invalid', 'infeasible', 'unbounded', 'boundary', 'amplitude', 'failed',
+            'error')
+DIAGNOSTICS_PERIOD = 1.0
+#: How often a waiting solve checks for shutdown (s).
+SHUTDOWN_POLL = 0.05
+BUNDLE_CACHE = 4
+
+
+@dataclass(frozen=True, eq=False)
+class PlanOutcome:
+    """One plan attempt: ``ok``, ``status`` (see :data:`STATUSES`), JSON-able ``payload``."""
+
+    ok: bool
+    status: str
+    payload: dict
+
+    def to_json(self):
+        """Strict JSON text of the payload (non-finite numbers become null)."""
+        return json.dumps(_jsonable(self.payload), allow_nan=False, sort_keys=True)
+
+
+@dataclass(frozen=True, eq=False)
+class _Config:
+    scenario: Scenario
+    values: dict
+
+
+class _Shutdown(Exception):
+    """The context was shut down while a solve was running."""
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, (bool, str)) or obj is None:
+        return obj
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    return str(obj)
+
+
+def _freeze(value):
+    if isinstance(value, (str, bytes)):
+        return value
+    try:
+        return tuple(value)
+    except TypeError:
+        return value
+
+
+def amplitude_measures(gait):
+    """Amplitude measures of a gait (those of the solver's ``amplitude_measure``)."""
+    phi = gait.amplitudes
+    return {'shape_norm': gait.shape_amplitude,
+            'shape_max': float(np.max(np.abs(gait.theta_hat))),
+            'actuator_max': float(np.max(phi)),
+            'actuator_norm': float(np.linalg.norm(phi))}
+
+
+class GaitPlanner(Node):
+    """
+    The gait planner node (see the module docstring).
+
+    Keyword arguments go to ``rclpy.node.Node`` (``context``, ``namespace``,
+    ``cli_args``, ``parameter_overrides``).  A parameter set that does not
+    make a model raises a :class:`~rectifier_ros.core.errors.RectifierValueError`.
+    """
+
+    def __init__(self, **kwargs):
+        self._counts = dict.fromkeys(
+            ('plan_attempts', 'plans_served', 'plan_failures', 'rejected_parameter_sets',
+             'cmd_vel_received', 'cmd_vel_ignored_deadband', 'cmd_vel_ignored_nonfinite',
+             'cmd_vel_unchanged', 'cmd_vel_rejected', 'replans_coalesced'), 0)
+        super().__init__('gait_planner', **kwargs)
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._bundles = {}
+        self._candidate = None
+        self._suppress_replan = False
+        self._pending_reasons = set()
+        self._pending_speed = None
+        self._trailing_timer = None
+        self._last_auto = -math.inf
+        self._last = None
+        self._gait = None
+        self._scenario_path = None
+        self._family = None
+        try:
+            values = self._declare_parameters()
+            self._config = self._configure(values)
+        except Exception:
+            self.destroy_node()
+            raise
+        self._gait_pub = self.create_publisher(JointTrajectory, 'gait', LATCHED_QOS)
+        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_service(Trigger, '~/plan_gait', self._on_plan_gait)
+        self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, 10)
+        self._replan_guard = self.create_guard_condition(self._on_replan_guard)
+        self.create_timer(DIAGNOSTICS_PERIOD, self._on_diagnostics_timer)
+        add_validator(self, self._validate)
+        self.add_post_set_parameters_callback(self._on_parameters_set)
+        if values['plan_on_start']:
+            self._one_shot(0.0, lambda: self._plan('start', automatic=True))
+
+    # -- public state -----------------------------------------------------------------
+    @property
+    def counts(self):
+        """Return a copy of the counters reported on /diagnostics."""
+        return dict(self._counts)
+
+    @property
+    def last_outcome(self):
+        """Return the :class:`PlanOutcome` of the last plan attempt, or None."""
+        return self._last
+
+    @property
+    def gait(self):
+        """Return the last published :class:`~rectifier_ros.core.gait.Gait`, or None."""
+        return self._gait
+
+    @property
+    def model(self):
+        """Return the bilinear rectifier that the next plan uses."""
+        return self._config.scenario.model
+
+    # -- parameters -------------------------------------------------------------------
+    def _declare_spec(self, name, spec, defaults, read_only=False, upper=None):
+        try:
+            default = spec.check(defaults.get(name, spec.default))
+        except RectifierValueError as exc:
+            raise InvalidArgumentError(
+                f'scenario file {self._scenario_path}: {name}: {exc}') from None
+        lo, hi = spec.min, spec.max
+        if upper is not None:
+            hi = upper if hi is None else min(hi, upper)
+        rng = None
+        if lo is not None or hi is not None:
+            rng = (-math.inf if lo is None else lo, math.inf if hi is None else hi)
+        kind = spec.type_name
+        try:
+            return declare(self, name, default, spec.description, rng, choices=spec.choices,
+                           read_only=read_only,
+                           array_type=kind if kind.endswith('_array') else None)
+        except InvalidParameterTypeException:
+            raise InvalidArgumentError(
+                f'parameter {name} must be of type {kind} (write floats as floats, '
+                'e.g. 1.0)') from None
+        except InvalidParameterValueException as exc:
+            raise InvalidArgumentError(f'parameter {name}: {exc}') from None
+
+    def _declare_parameters(self):
+        specs = {s.name: s for s in PLANNING_PARAMETERS}
+        scenario = self._declare_spec('scenario', specs['scenario'], {}, read_only=True)
+        defaults = {}
+        if scenario.strip():
+            self._scenario_path = find_scenario(scenario.strip())
+            defaults = read_parameters(self._scenario_path)
+        family = self._declare_spec('model', specs['model'], defaults, read_only=True)
+        module = registry.family_module(family)
+        self._family = family
+        for spec in PLANNING_PARAMETERS:
+            if spec.name not in READ_ONLY:
+                upper = MAX_POINTS if spec.name == 'samples_per_cycle' else None
+                self._declare_spec(spec.name, spec, defaults, upper=upper)
+        for spec in module.PARAMETERS:
+            self._declare_spec(f'{family}.{spec.name}', spec, defaults)
+        for spec in NODE_PARAMETERS:
+            self._declare_spec(spec.name, spec, defaults)
+        overrides = getattr(self, '_parameter_overrides', {})
+        unknown = sorted(n for n in overrides
+                         if n.startswith(f'{family}.') and not self.has_parameter(n))
+        if unknown:
+            self.get_logger().warning(f'ignoring unknown {family} parameters: '
+                                      + ', '.join(unknown))
+        return parameter_values(self)
+
+    def _bundle(self, family, params):
+        key = (family, tuple(sorted((k, _freeze(v)) for k, v in params.items())))
+        if key not in self._bundles:
+            try:
+                bundle = registry.build_model(family, params)
+            except RectifierValueError as exc:
+                raise type(exc)(f'{family}: {exc}') from None
+            except np.linalg.LinAlgError as exc:
+                raise InvalidArgumentError(f'{family}: model cannot be built: {exc}') from None
+            while len(self._bundles) >= BUNDLE_CACHE:
+                self._bundles.pop(next(iter(self._bundles)))
+            self._bundles[key] = bundle
+        return self._bundles[key]
+
+    def _configure(self, values):
+        """Check a whole parameter set and build its model; raise with the reason."""
+        family = self._family
+        planning = check_planning({s.name: values[s.name] for s in PLANNING_PARAMETERS})
+        lo, hi = planning['frequency_min'], planning['frequency_max']
+        if lo > 0 and hi > 0:
+            check_frequency_range((lo, hi))
+        if planning['samples_per_cycle'] > MAX_POINTS:
+            raise InvalidArgumentError(f'samples_per_cycle must be at most {MAX_POINTS}')
+        for spec in NODE_PARAMETERS:
+            spec.check(values[spec.name])
+        module = registry.family_module(family)
+        params = {s.name: values[f'{family}.{s.name}'] for s in module.PARAMETERS}
+        if params.get('nominal_speed', None) == 0:
+            params['nominal_speed'] = planning['speed']
+        params = registry.resolve_parameters(family, params)
+        bundle = self._bundle(family, params)
+        names = tuple(values['joint_names'])
+        count = bundle.bilinear.n_actuators
+        if count > MAX_JOINTS:
+            raise InvalidArgumentError(f'{family}: {count} actuators; the gait message '
+                                       f'carries at most {MAX_JOINTS}')
+        if names:
+            check_names(names)
+            if len(names) != count:
+                raise InvalidArgumentError(
+                    f'joint_names has {len(names)} entries; the {family} model has {count} '
+                    f'actuators ({", ".join(bundle.bilinear.actuator_names)})')
+            bundle = dc_replace(bundle, bilinear=bundle.bilinear.replace(actuator_names=names))
+        scenario = Scenario(name=planning['scenario'] or family, path=self._scenario_path,
+                            family=family, planning=planning, model_parameters=params,
+                            _bundle=bundle)
+        return _Config(scenario=scenario, values=dict(values))
+
+    def _validate(self, candidate, changed):
+        try:
+            config = self._configure(candidate)
+        except ValueError:
+            self._candidate = None
+            raise
+        key = tuple(sorted((k, _freeze(v)) for k, v in candidate.items()))
+        self._candidate = (key, config)
+
+    def _on_parameters_set(self, params):
+        try:
+            values = parameter_values(self)
+            key = tuple(sorted((k, _freeze(v)) for k, v in values.items()))
+            if self._candidate is not None and self._candidate[0] == key:
+                self._config = self._candidate[1]
+            else:
+                self._config = self._configure(values)
+            self._candidate = None
+            names = {p.name for p in params}
+            relevant = any(n in REPLAN_NAMES or n.startswith(f'{self._family}.')
+                           for n in names)
+            if relevant and values['replan_on_change'] and not self._suppress_replan:
+                self._replan_guard.trigger()
+        except Exception:  # noqa: B902 - a callback must never raise
+            self.get_logger().error('adopting parameters failed:\n' + traceback.format_exc())
+
+    def set_parameters(self, parameter_list):
+        """Set parameters (rclpy semantics), counting rejected sets for /diagnostics."""
+        results = super().set_parameters(parameter_list)
+        self._counts['rejected_parameter_sets'] += sum(not r.successful for r in results)
+        return results
+
+    def set_parameters_atomically(self, parameter_list):
+        """Set parameters atomically (rclpy semantics), counting a rejection."""
+        result = super().set_parameters_atomically(parameter_list)
+        self._counts['rejected_parameter_sets'] += int(not result.successful)
+        return result
+
+    # -- planning ---------------------------------------------------------------------
+    def _guarded(self, fn, what):
+        try:
+            fn()
+        except Exception:  # noqa: B902 - no exception may escape into the executor
+            self.get_logger().error(f'{what} failed:\n' + traceback.format_exc())
+
+    def _one_shot(self, delay, fn):
+        holder = []
+
+        def fire():
+            timer = holder[0]
+            timer.cancel()
+            self.destroy_timer(timer)
+            self._guarded(fn, 'timer callback')
+
+        holder.append(self.create_timer(max(float(delay), 1e-4), fire, clock=self._steady))
+        return holder[0]
+
+    def _failure(self, status, reason, trigger, summary=None):
+        payload = dict(summary or {})
+        payload.update(status=status, reason=reason, trigger=trigger, published=False,
+                       latched_gait=self._gait is not None)
+        return PlanOutcome(False, status, payload)
+
+    def _amplitude_refusal(self, gait, values):
+        measure = values['max_shape_amplitude_measure']
+        bound = values['max_shape_amplitude']
+        value = amplitude_measures(gait)[measure]
+        if value <= bound or values['allow_large_amplitude']:
+            return None
+        return (f'refused: {measure} amplitude {value:.6g} exceeds max_shape_amplitude = '
+                f'{bound:g}. The bilinear model (2.6) linearizes the dynamics about the '
+                'nominal posture and holds for small oscillations only, so the predicted '
+                'speed and cost of this gait cannot be trusted. Lower |speed|, bound the '
+                'optimization with max_amplitude (beta blend, 3.2), or set '
+                'allow_large_amplitude: true to accept it.')
+
+    def _solve(self, trigger):
+        config = self._config
+        values = config.values
+        self.get_logger().info(f'planning ({trigger}): {config.scenario.family}, objective '
+                               f'{values["objective"]}, speed {values["speed"]:g}')
+        try:
+            result = self._run_solver(config.scenario)
+        except RectifierValueError as exc:
+            return self._failure('invalid', str(exc), trigger)
+        except np.linalg.LinAlgError as exc:
+            return self._failure('failed', f'numerical failure: {exc}', trigger)
+        summary = result.summary()
+        summary.update(model=config.scenario.family, scenario=values['scenario'])
+        if result.status != 'ok':
+            return self._failure(result.status, result.message, trigger, summary)
+        if not self.context.ok():
+            raise _Shutdown()
+        gait = result.gait
+        measures = amplitude_measures(gait)
+        summary['amplitude_check'] = {
+            'measure': values['max_shape_amplitude_measure'],
+            'value': measures[values['max_shape_amplitude_measure']],
+            'bound': values['max_shape_amplitude'],
+            'allow_large_amplitude': values['allow_large_amplitude']}
+        summary['max_actuator_amplitude'] = measures['actuator_max']
+        refusal = self._amplitude_refusal(gait, values)
+        if refusal:
+            return self._failure('amplitude', refusal, trigger, summary)
+        msg = gait_to_trajectory(gait, values['samples_per_cycle'],
+                                 stamp=self.get_clock().now().to_msg())
+        self._gait_pub.publish(msg)
+        self._gait = gait
+        summary.update(status='ok', trigger=trigger, published=True,
+                       samples_per_cycle=values['samples_per_cycle'])
+        self.get_logger().info(
+            f'gait published: omega {gait.omega:.6g} rad/s, predicted speed {gait.speed:.6g} '
+            f'm/s, cost {gait.cost:.6g}, solve {result.solve_time:.3g} s')
+        return PlanOutcome(True, 'ok', summary)
+
+    def _run_solver(self, scenario):
+        """
+        Run ``scenario.plan()`` in a daemon thread and wait for it.
+
+        The executor callback still waits for the whole solve; the thread
+        only lets a shutdown (SIGINT / SIGTERM) end the wait at once instead
+        of after the solve.
+        """
+        box = {}
+        done = threading.Event()
+
+        def work():
+            try:
+                box['result'] = scenario.plan()
+            except BaseException as exc:  # noqa: B902 - re-raised in the caller
+                box['error'] = exc
+            finally:
+                done.set()
+
+        threading.Thread(target=work, name='gait_planner_solve', daemon=True).start()
+        while not done.wait(SHUTDOWN_POLL):
+            if not self.context.ok():
+                raise _Shutdown()
+        if 'error' in box:
+            raise box['error']
+        return box['result']
+
+    def _plan(self, trigger, automatic=False):
+        """Plan with the current parameters; publish on success; never raise."""
+        if automatic:
+            self._last_auto = time.monotonic()
+        self._counts['plan_attempts'] += 1
+        try:
+            outcome = self._solve(trigger)
+        except _Shutdown:
+            outcome = self._failure('error', 'shutting down during the solve', trigger)
+            self._last = outcome
+            return outcome
+        except Exception as exc:  # noqa: B902 - report, log and keep serving
+            self.get_logger().error('planning failed:\n' + traceback.format_exc())
+            outcome = self._failure('error', f'internal error: {exc!r}', trigger)
+        self._record(outcome)
+        return outcome
+
+    def _record(self, outcome):
+        self._last = outcome
+        if outcome.ok:
+            self._counts['plans_served'] += 1
+        else:
+            self._counts['plan_failures'] += 1
+            self.get_logger().warning(
+                f'plan {outcome.status} ({outcome.payload.get("trigger")}): '
+                f'{outcome.payload.get("reason")}')
+        self._publish_diagnostics()
+
+    def _on_plan_gait(self, request, response):
+        try:
+            outcome = self._plan('service')
+            response.success = outcome.ok
+            response.message = outcome.to_json()
+        except Exception as exc:  # noqa: B902 - a service callback must answer
+            self.get_logger().error('plan_gait failed:\n' + traceback.format_exc())
+            response.success = False
+            response.message = json.dumps({'status': 'error', 'reason': repr(exc)})
+        return response
+
+    # -- automatic re-planning (parameters, cmd_vel): rate-limited, latest wins ---------
+    def _request_plan(self, reason):
+        self._pending_reasons.add(reason)
+        if self._trailing_timer is not None:
+            self._counts['replans_coalesced'] += 1
+            return
+        interval = self._config.values['cmd_vel_min_interval']
+        wait = self._last_auto + interval - time.monotonic()
+        if wait <= 0:
+            self._run_pending()
+        else:
+            self._trailing_timer = self._one_shot(wait, self._run_pending)
+
+    def _run_pending(self):
+        self._trailing_timer = None
+        reasons, self._pending_reasons = self._pending_reasons, set()
+        speed, self._pending_speed = self._pending_speed, None
+        if speed is not None and not self._apply_speed(speed):
+            reasons.discard('cmd_vel')
+        if reasons == {'cmd_vel'} and self._gait is not None and self._last.ok and \
+                self._gait.speed_target == self._config.values['speed']:
+            self._counts['cmd_vel_unchanged'] += 1
+            return
+        if reasons:
+            self._plan('+'.join(sorted(reasons)), automatic=True)
+
+    def _apply_speed(self, speed):
+        """Write a commanded speed to the ``speed`` parameter; False if rejected."""
+        if speed == self._config.values['speed']:
+            return True
+        self._suppress_replan = True
+        try:
+            result = self.set_parameters([Parameter('speed', Parameter.Type.DOUBLE, speed)])[0]
+        finally:
+            self._suppress_replan = False
+        if result.successful:
+            return True
+        self._counts['cmd_vel_rejected'] += 1
+        self._record(self._failure('invalid', f'cmd_vel linear.x = {speed:g} rejected: '
+                                   f'{result.reason}', 'cmd_vel'))
+        return False
+
+    def _on_replan_guard(self):
+        self._guarded(lambda: self._request_plan('parameters'), 're-plan')
+
+    def _on_cmd_vel(self, msg):
+        try:
+            self._counts['cmd_vel_received'] += 1
+            speed = float(msg.linear.x)
+            if not math.isfinite(speed):
+                self._counts['cmd_vel_ignored_nonfinite'] += 1
+                self.get_logger().warning(f'ignoring non-finite cmd_vel linear.x = {speed}',
+                                          throttle_duration_sec=5.0)
+                return
+            if abs(speed) < self._config.values['cmd_vel_deadband']:
+                self._counts['cmd_vel_ignored_deadband'] += 1
+                return
+            self._pending_speed = speed
+            self._request_plan('cmd_vel')
+        except Exception:  # noqa: B902 - a subscription callback must never raise
+            self.get_logger().error('cmd_vel failed:\n' + traceback.format_exc())
+
+    # -- diagnostics ------------------------------------------------------------------
+    def _publish_diagnostics(self):
+        if not self.context.ok():
+            return
+        last = self._last
+        values = dict(self._counts)
+        if last is None:
+            level, message = DiagnosticStatus.OK, 'no plan yet'
+        else:
+            p = last.payload
+            values.update(last_outcome=last.status, last_trigger=p.get('trigger'),
+                          last_reason=p.get('reason', p.get('message', '')),
+                          solve_time=p.get('solve_time'))
+            if last.ok:
+                level, message = DiagnosticStatus.OK, 'gait published'
+            elif self._gait is not None:
+                level = DiagnosticStatus.WARN
+                message = f'last plan {last.status}; previous gait still latched'
+            else:
+                level, message = DiagnosticStatus.ERROR, f'last plan {last.status}; no gait'
+        if self._gait is not None:
+            values.update(frequency=self._gait.omega, period=self._gait.period,
+                          speed_target=self._gait.speed_target,
+                          speed_predicted=self._gait.speed, cost=self._gait.cost)
+        values.update(model=self._family, speed_parameter=self._config.values['speed'])
+        self._diag_pub.publish(diagnostic_array(self, 'gait planner', level, message, values))
+
+    def _on_diagnostics_timer(self):
+        self._guarded(self._publish_diagnostics, 'diagnostics')
+
+
+def main(args=None):
+    """Run the gait_planner node (console script ``gait_planner``)."""
+    limit_blas_threads(1)
+    return run_node(GaitPlanner, args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
