@@ -196,7 +196,7 @@ class GaitTarget:
 
     @property
     def n_joints(self):
-        """Number of actuators."""
+        """Count of actuators."""
         return self.phi_hat.size
 
     @property
@@ -275,7 +275,7 @@ class JointLimits:
 
     @property
     def n_joints(self):
-        """Number of joints."""
+        """Count of joints."""
         return self.position.size
 
     @property
@@ -597,7 +597,7 @@ class CPG:
 
     @property
     def limits(self):
-        """The current :class:`JointLimits`."""
+        """Joint limits in force (:class:`JointLimits`)."""
         return self._limits
 
     def set_scales(self, amplitude_scale=None, frequency_scale=None):
@@ -615,7 +615,7 @@ class CPG:
     # -- gait, start and stop --------------------------------------------------
     @property
     def target(self):
-        """The current :class:`GaitTarget` (None before the first gait)."""
+        """Gait being converged to (:class:`GaitTarget`; None before the first)."""
         return self._target
 
     @property
@@ -747,7 +747,7 @@ class CPG:
 
     @property
     def feedback(self):
-        """The current phase correction f (rad/s)."""
+        """Phase correction f in force (rad/s)."""
         return self._fb
 
     # -- integration ---------------------------------------------------------------
@@ -845,27 +845,27 @@ class CPG:
     # -- introspection ---------------------------------------------------------------
     @property
     def last(self):
-        """The last :class:`CPGSample` returned by :meth:`step` (None before)."""
+        """Last :class:`CPGSample` returned by :meth:`step` (None before)."""
         return self._last
 
     @property
     def omega(self):
-        """Current frequency state (rad/s)."""
+        """Frequency state (rad/s)."""
         return float(self._z[0])
 
     @property
     def amplitudes(self):
-        """Current amplitude states ``r_i``."""
+        """Amplitude states ``r_i``."""
         return self._z[self._sl['r']].copy()
 
     @property
     def offsets(self):
-        """Current offset states ``c_i``."""
+        """Offset states ``c_i``."""
         return self._z[self._sl['c']].copy()
 
     @property
     def phases(self):
-        """Current actuator phases ``psi_i`` wrapped to [-pi, pi)."""
+        """Actuator phases ``psi_i`` wrapped to [-pi, pi)."""
         return wrap_angle(self._theta + self._delta - self._z[self._sl['e']])
 
     @property
@@ -890,7 +890,7 @@ class CPG:
 
     @property
     def limit_scale(self):
-        """The amplitude scale s <= 1 imposed by the limits."""
+        """Amplitude scale s <= 1 imposed by the limits."""
         return self._scale
 
     @property
