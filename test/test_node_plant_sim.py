@@ -373,7 +373,8 @@ def test_reset_service_returns_to_nominal_posture_at_t0(harness):
 # -- the joint servo (n > l) ---------------------------------------------------------------
 def test_shape_mode_with_fewer_actuators_uses_joint_servo(harness):
     # 3 shape variables, 2 joints: phi does not fix theta, so the servo tracks phi with
-    # poles at -200 and -(200 + D/J) 1/s: after 0.5 s the error is < 1e-6 rad.
+    # poles at -200 and -(200 + D/J) 1/s.  The reference blends in over engage_time =
+    # 0.5 s; 0.5 s later the error is < 1e-6 rad.
     h = harness(params={'scenario': 'chain', 'input_mode': 'shape', 'real_time_factor': 0.0,
                         'publish_clock': True, 'command_timeout': 5.0})
     stats = h.node.statistics()
@@ -381,7 +382,7 @@ def test_shape_mode_with_fewer_actuators_uses_joint_servo(harness):
     h.commands.publish(JointState(name=['joint_2', 'joint_1'], position=[-0.1, 0.2]))
     assert h.spin(lambda: h.node.statistics()['commands_accepted'] == 1, 10.0)
     t_on = h.node.statistics()['time']
-    assert h.spin(lambda: h.states and t_of(h.states[-1]) > t_on + 0.5, 20.0)
+    assert h.spin(lambda: h.states and t_of(h.states[-1]) > t_on + 1.0, 20.0)
     last = h.states[-1]
     np.testing.assert_allclose(last.position, [0.2, -0.1], atol=1e-6)
     np.testing.assert_allclose(last.velocity, 0.0, atol=1e-5)

@@ -23,7 +23,8 @@ from rectifier_ros.core.errors import InvalidArgumentError
 from rectifier_ros.core.gait import Gait
 from rectifier_ros.core.model import BilinearRectifier
 from rectifier_ros.core.plant import BilinearPlant, Plant
-from rectifier_ros.core.simulate import PlantStepper, rk4_step_limit, simulate
+from rectifier_ros.core.simulate import BlendedReference, HeldReference, JointServo
+from rectifier_ros.core.simulate import PlantStepper, rk4_step_limit, servo_gains, simulate
 from rectifier_ros.core.simulate import SimulationDivergedError
 from scipy.linalg import expm
 
@@ -363,3 +364,74 @@ def test_default_step_respects_stability_limit():
     res = simulate(plant, gait, periods=2, mode='torque', samples_per_period=16)
     assert res.dt <= 0.5 * limit
     assert np.all(np.isfinite(res.v))
+
+
+# -- references and servo used by the plant node --------------------------------------------
+def test_held_reference_extrapolates_then_holds():
+    # Second-order Taylor extrapolation for t - t_c < hold, then the position is held:
+    # exact arithmetic on these values (tolerance 1e-15).
+    ref = HeldReference([1.0], [2.0], t_c=1.0, hold=0.5, phi_ddot=[-4.0])
+    assert ref.position(0.5)[0] == 1.0                    # before t_c: the command itself
+    assert ref.position(1.25)[0] == pytest.approx(1.0 + 2.0 * 0.25 - 2.0 * 0.0625, abs=1e-15)
+    assert ref.velocity(1.25)[0] == pytest.approx(2.0 - 4.0 * 0.25, abs=1e-15)
+    assert ref.position(3.0)[0] == pytest.approx(1.0 + 2.0 * 0.5 - 2.0 * 0.25, abs=1e-15)
+    assert ref.velocity(3.0)[0] == 0.0
+    stopped = ref.stopped(1.25)
+    assert stopped.position(9.0)[0] == pytest.approx(ref.position(1.25)[0], abs=1e-15)
+    assert stopped.velocity(1.25)[0] == 0.0 and stopped.u_ff is None
+
+
+def test_blended_reference_is_continuous_and_consistent():
+    # At the switch the blend equals the old reference in position and velocity, after
+    # the blend time it is the new one, and its velocity is the derivative of its
+    # position (central differences, h = 1e-6: error ~1e-9).
+    old = HeldReference([0.0, 1.0], [1.0, 0.0], t_c=0.0, hold=10.0)
+    new = HeldReference([0.5, 0.8], [-1.0, 2.0], t_c=0.1, hold=10.0, phi_ddot=[3.0, 0.0])
+    ref = BlendedReference(new, old, t_s=0.2, blend=0.05)
+    np.testing.assert_allclose(ref.position(0.2), old.position(0.2), atol=1e-15)
+    np.testing.assert_allclose(ref.velocity(0.2), old.velocity(0.2), atol=1e-15)
+    np.testing.assert_allclose(ref.position(0.26), new.position(0.26), atol=1e-15)
+    for t in (0.21, 0.225, 0.249):
+        num = (ref.position(t + 1e-6) - ref.position(t - 1e-6)) / 2e-6
+        np.testing.assert_allclose(ref.velocity(t), num, atol=1e-7)
+
+
+def test_servo_gains_place_the_closed_loop_poles():
+    # J = j I, D = d I, phi = B^T theta with 3 shape variables and 2 joints: in the
+    # actuated subspace the loop is s^2 + (d/j + 2 wn) s + wn^2 + wn d/j (zeta = 1), roots
+    # -wn and -(wn + d/j); the unactuated direction keeps j s^2 + d s (roots 0, -d/j).
+    j, d, wn = 0.01, 1.0, 200.0
+    B = np.array([[1.0, 0.0], [-1.0, 1.0], [0.0, -1.0]])
+    kp, kd = servo_gains(j * np.eye(3), B, d * np.eye(3), wn, 1.0)
+    closed = np.block([[np.zeros((3, 3)), np.eye(3)],
+                       [-(B @ kp @ B.T) / j, -(d * np.eye(3) + B @ kd @ B.T) / j]])
+    eig = np.sort(np.linalg.eigvals(closed).real)
+    expected = np.sort([-wn, -wn, -(wn + d / j), -(wn + d / j), 0.0, -d / j])
+    np.testing.assert_allclose(eig, expected, rtol=1e-6, atol=1e-6)
+    with pytest.raises(InvalidArgumentError, match='`bandwidth`'):
+        servo_gains(np.eye(3), B, np.eye(3), 0.0)
+
+
+def test_joint_servo_tracks_a_moving_reference():
+    # Closed loop of the disk-mass plant (B = I) with the servo following a circle: the
+    # poles are -200 and -(200 + 150) 1/s, so after 1 s the tracking error of the
+    # 1 Hz, 0.3 rad circle is the lag of the loop, < 1e-2 rad; with the plant's own
+    # force as feedforward it is only the RK4 error (< 1e-6).
+    model = disk_mass(point_mass=0.01, k=1.0)
+    plant = BilinearPlant(model)
+    kp, kd = servo_gains(model.J, model.B, model.D, 200.0)
+
+    class Circle:
+        u_ff = None
+
+        def position(self, t):
+            return 0.3 * np.array([math.cos(OMEGA * t), math.sin(OMEGA * t)])
+
+        def velocity(self, t):
+            return 0.3 * OMEGA * np.array([-math.sin(OMEGA * t), math.cos(OMEGA * t)])
+
+    servo = JointServo(model.B, kp, kd, 2, Circle())
+    stepper = PlantStepper(plant, 1e-3, x0=plant.initial_state(theta=[0.3, 0.0]))
+    stepper.step(control=servo, n=1000)
+    assert np.max(np.abs(stepper.theta - Circle().position(stepper.t))) < 1e-2
+    assert np.all(np.isfinite(stepper.u))

@@ -29,7 +29,9 @@ Input modes:
   when the node owns /clock (else at its arrival) and extrapolated to the
   integration steps (second order when velocities are sent: the
   acceleration is differenced from successive velocities) over the delivery
-  delay plus two command intervals, then held.  When the actuators cover the
+  delay plus two command intervals, then held.  Each new command is blended
+  in (position and velocity continuous) over one command interval, a stream
+  that starts over ``engage_time``.  When the actuators cover the
   shape (``l == n``, B invertible) the shape is prescribed exactly,
   theta = B^-T phi, and only (w, v) is integrated.  Otherwise phi does not
   determine theta (a link chain's global orientation is unactuated), so the
@@ -161,6 +163,9 @@ class PlantSim(Node):
                 (0.0, 100.0))
         declare(self, 'servo_feedforward', True, 'shape mode joint servo: add the command '
                 'effort as feedforward')
+        declare(self, 'engage_time', 0.5, 'shape mode: blend from the current shape into a '
+                'command stream that starts (after start-up, ~/reset or a timeout) over this '
+                'time (s)', (0.0, 60.0))
         declare(self, 'odom_frame', 'odom', 'Odometry header.frame_id')
         declare(self, 'base_frame', 'base_link', 'Odometry child_frame_id')
 
@@ -230,6 +235,7 @@ class PlantSim(Node):
             rtf=float(values['real_time_factor']), names=names,
             index={nm: i for i, nm in enumerate(names)},
             feedforward=bool(values['servo_feedforward']),
+            engage_time=float(values['engage_time']),
             odom_frame=str(values['odom_frame']), base_frame=str(values['base_frame']),
             step_limit=limit,
             b_inv_t=np.linalg.inv(plant.B.T) if exact else None)
@@ -358,12 +364,15 @@ class PlantSim(Node):
         spacing = interval if interval is not None else cfg.steps_per_publish * cfg.dt
         hold = min(cfg.timeout, max(t - t_c, 0.0) + 2.0 * spacing)
         u_ff = fields.get('effort') if (cfg.feedforward and not cfg.exact) else None
+        engaging = self._t_cmd is None
         self._last_phi = (phi, t_c, fields.get('velocity'))
         self._t_cmd = t_c
         fresh = HeldReference(phi, phi_dot, t_c, hold, u_ff, phi_ddot)
-        # Blend from the current reference over one command interval: position and
-        # velocity stay continuous and the velocity is the rate of the path followed.
-        self._reference = BlendedReference(fresh, self._reference, t, spacing)
+        # Blend from the current reference over one command interval (over engage_time
+        # when a stream starts): position and velocity stay continuous and the velocity
+        # is the rate of the path followed.
+        blend = cfg.engage_time if engaging else spacing
+        self._reference = BlendedReference(fresh, self._reference, t, max(blend, cfg.dt))
         if cfg.servo is not None:
             cfg.servo.reference = self._reference
         return None
