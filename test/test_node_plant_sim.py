@@ -453,3 +453,28 @@ def test_process_reports_bad_configuration_without_traceback():
     assert proc.returncode == 2
     assert 'error: dynamics must be one of bilinear, nonlinear' in err
     assert 'Traceback' not in err
+
+
+def test_shipped_leech_scenario_nonlinear_with_servo(ros_context, spin_until):
+    # The real loader: config/leech.yaml (18 links, 17 joints) through load_scenario.
+    # The nonlinear plant is accepted, shape mode needs the servo (n = 18 > l = 17), and
+    # 17 joint states are published from the nominal (straight) posture at rest.
+    node = PlantSim(context=ros_context, parameter_overrides=[
+        Parameter('scenario', value='leech'), Parameter('dynamics', value='nonlinear'),
+        Parameter('input_mode', value='shape'), Parameter('real_time_factor', value=0.0)])
+    probe = Node('probe', context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    executor.add_node(probe)
+    states = []
+    probe.create_subscription(JointState, 'joint_states', states.append, 10)
+    try:
+        stats = node.statistics()
+        assert stats['dynamics'] == 'nonlinear' and stats['shape_prescribed'] is False
+        assert spin_until(executor, lambda: len(states) >= 3, 20.0)
+        assert len(states[-1].name) == 17 and len(states[-1].effort) == 17
+        np.testing.assert_allclose(states[-1].position, 0.0, atol=1e-9)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        probe.destroy_node()
