@@ -420,6 +420,15 @@ class GaitPlanner(Node):
                 'optimization with max_amplitude (beta blend, 3.2), or set '
                 'allow_large_amplitude: true to accept it.')
 
+    def _summary(self, result):
+        try:
+            return result.summary()
+        except (TypeError, ValueError) as exc:    # keep the status even if a field is bad
+            self.get_logger().warning(f'incomplete solver summary ({exc!r})')
+            return {'status': result.status, 'message': result.message,
+                    'solve_time': result.solve_time, 'beta': result.beta,
+                    **(result.gait.summary() if result.gait is not None else {})}
+
     def _solve(self, trigger):
         config = self._config
         values = config.values
@@ -431,7 +440,7 @@ class GaitPlanner(Node):
             return self._failure('invalid', str(exc), trigger)
         except np.linalg.LinAlgError as exc:
             return self._failure('failed', f'numerical failure: {exc}', trigger)
-        summary = result.summary()
+        summary = self._summary(result)
         summary.update(model=config.scenario.family, scenario=values['scenario'])
         if result.status != 'ok':
             return self._failure(result.status, result.message, trigger, summary)
