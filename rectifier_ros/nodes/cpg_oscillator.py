@@ -1,0 +1,602 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The ``cpg_oscillator`` node: plays the latched ``gait`` through a CPG.
+
+Subscribes ``gait`` (trajectory_msgs/JointTrajectory, reliable + transient
+local), recovers the gait exactly (:func:`~rectifier_ros.core.harmonic.fit_trajectory`)
+and drives a :class:`~rectifier_ros.core.cpg.CPG` toward it.  On a timer of
+the node clock at ``rate_hz`` it publishes, stamped with the time its values
+hold, any of
+
+* ``joint_commands`` (sensor_msgs/JointState: name, position, velocity, effort),
+* ``commands`` (std_msgs/Float64MultiArray: positions in joint order),
+* ``joint_trajectory`` (trajectory_msgs/JointTrajectory: a rolling window of
+  ``window_duration`` seconds with positions and velocities, header.stamp =
+  window start, sent every ``window_duration / 2``).
+
+Services ``~/start`` and ``~/stop`` (std_srvs/Trigger) fade in and out; the
+watchdog (no valid gait for ``gait_timeout`` s, or a node clock that stalls or
+is zero for ``clock_timeout`` s of wall time) fades to the nominal posture
+and says so on ``/diagnostics``.  While the clock stalls, the fade is played
+on the wall clock with stamps extrapolated from the last node-clock stamp.
+Malformed gaits are rejected (throttled warning, counter); the current gait
+continues.  Optional sensory feedback from ``joint_states`` (entrainment).
+"""
+
+import math
+import sys
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+import numpy as np
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+from rclpy.utilities import remove_ros_args
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
+from trajectory_msgs.msg import JointTrajectory
+
+from .messages import (check_names, joint_state_positions, JointStateWriter, MAX_GAIT_BYTES,
+                       MultiArrayWriter, trajectory_arrays, window_to_trajectory)
+from .ros_util import (add_validator, declare, diagnostic_array, LATCHED_QOS, run_node,
+                       STREAM_QOS, STREAM_SUB_QOS)
+from ..core.cpg import CPG, GaitTarget, JointLimits, settling_rate
+from ..core.errors import InvalidArgumentError
+from ..core.harmonic import fit_trajectory
+
+OUTPUTS = ('joint_state', 'float64_multi_array', 'joint_trajectory')
+TOPICS = {'joint_state': 'joint_commands', 'float64_multi_array': 'commands',
+          'joint_trajectory': 'joint_trajectory'}
+#: Most points in one trajectory window.
+MAX_WINDOW_POINTS = 500
+#: Measured joint states older than this (s, node clock) no longer feed back.
+FEEDBACK_STALE = 0.5
+NS = 1_000_000_000
+
+
+def parse_outputs(value):
+    """Return the tuple of outputs named by a string, comma list or string array."""
+    items = value.split(',') if isinstance(value, str) else list(value)
+    out = tuple(str(x).strip() for x in items if str(x).strip())
+    if not out:
+        raise InvalidArgumentError(f'output must name at least one of {", ".join(OUTPUTS)}')
+    bad = [x for x in out if x not in OUTPUTS]
+    if bad:
+        raise InvalidArgumentError(
+            f'output {", ".join(bad)} unknown; expected one or more of {", ".join(OUTPUTS)}')
+    if len(set(out)) != len(out):
+        raise InvalidArgumentError('output lists an output twice')
+    return out
+
+
+class _TickStats:
+    """Ring buffer of wall-clock periods between ticks (for diagnostics)."""
+
+    def __init__(self, size=4096):
+        self.periods = np.zeros(size)
+        self.count = 0
+        self.last = None
+
+    def tick(self, now):
+        if self.last is not None:
+            self.periods[self.count % self.periods.size] = now - self.last
+            self.count += 1
+        self.last = now
+
+    def summary(self):
+        n = min(self.count, self.periods.size)
+        if n == 0:
+            return {}
+        p = self.periods[:n] if self.count <= self.periods.size else self.periods
+        return {'rate_hz': 1.0 / float(np.mean(p)),
+                'period_p50_ms': 1e3 * float(np.percentile(p, 50)),
+                'period_p99_ms': 1e3 * float(np.percentile(p, 99)),
+                'period_max_ms': 1e3 * float(np.max(p))}
+
+
+class CpgOscillator(Node):
+    """The CPG oscillator node (see the module docstring)."""
+
+    def __init__(self, node_name='cpg_oscillator', **kwargs):
+        """Declare parameters and create the subscriptions, services and timers."""
+        super().__init__(node_name, **kwargs)
+        self._declare_parameters()
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._cpg = None
+        self._names = None
+        self._index = {}
+        self._has_effort = False
+        self._user_running = bool(self._p['autostart'])
+        self._hold = ''
+        self._counters = dict.fromkeys(
+            ('gaits_received', 'gaits_accepted', 'gaits_rejected', 'feedback_rejected',
+             'ticks', 'clock_jumps', 'windows'), 0)
+        self._last_rejection = ''
+        self._last_ns = None
+        self._last_tick_wall = None
+        self._born = None
+        self._last_gait_ns = None
+        self._stall_anchor = None
+        self._next_window_ns = None
+        self._measured = None
+        self._stats = _TickStats()
+        self._writers = {}
+        self._outs = {}
+        self._configure_outputs(parse_outputs(self._p['output']))
+        self._gait_sub = self.create_subscription(JointTrajectory, 'gait', self._on_gait,
+                                                  LATCHED_QOS, raw=True)
+        self._feedback_sub = None
+        self._configure_feedback()
+        self.create_service(Trigger, '~/start', self._on_start)
+        self.create_service(Trigger, '~/stop', self._on_stop)
+        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._tick_timer = self.create_timer(1.0 / self._p['rate_hz'], self._on_tick)
+        self._stall_timer = self.create_timer(1.0 / self._p['rate_hz'], self._on_stall_tick,
+                                              clock=self._steady, autostart=False)
+        self.create_timer(0.05, self._on_watchdog, clock=self._steady)
+        self.create_timer(1.0, self._publish_diagnostics, clock=self._steady)
+        add_validator(self, self._validate)
+        self.add_post_set_parameters_callback(self._apply)
+
+    # -- parameters ------------------------------------------------------------
+    def _declare_parameters(self):
+        p = {}
+        p['rate_hz'] = declare(self, 'rate_hz', 100.0,
+                               'Command publication rate (Hz), node clock', (1.0, 1000.0))
+        p['transition_time'] = declare(
+            self, 'transition_time', 2.0,
+            'Time (s) within which a new gait, scale, start or stop settles (to 0.1 %)',
+            (0.05, 60.0))
+        p['amplitude_scale'] = declare(self, 'amplitude_scale', 1.0,
+                                       'Scale of the planned amplitudes', (0.0, 5.0))
+        p['frequency_scale'] = declare(self, 'frequency_scale', 1.0,
+                                       'Scale of the planned frequency', (0.05, 20.0))
+        for kind, unit in (('position', 'rad or m'), ('velocity', 'rad/s or m/s'),
+                           ('acceleration', 'rad/s^2 or m/s^2')):
+            name = f'{kind}_limits'
+            p[name] = declare(
+                self, name, [], f'Symmetric {kind} limit per joint ({unit}); empty = none, '
+                'one value = every joint', array_type='double_array')
+        p['limit_margin'] = declare(self, 'limit_margin', 0.1,
+                                    'Fraction of each limit kept free for transitions',
+                                    (0.0, 0.9))
+        desc = ParameterDescriptor(
+            description='Outputs: joint_state (joint_commands), float64_multi_array '
+                        '(commands), joint_trajectory (joint_trajectory); a string, a comma '
+                        'separated string or a string array', dynamic_typing=True,
+            additional_constraints='one or more of: ' + ', '.join(OUTPUTS))
+        p['output'] = self.declare_parameter('output', 'joint_state', desc).value
+        p['window_duration'] = declare(self, 'window_duration', 1.0,
+                                       'Length (s) of each joint_trajectory window',
+                                       (0.01, 10.0))
+        p['feedback_gain'] = declare(
+            self, 'feedback_gain', 0.0, 'Phase entrainment gain (rad/s) from joint_states; '
+            '0 = off; at most the transition rate of transition_time', (0.0, 100.0))
+        p['gait_timeout'] = declare(
+            self, 'gait_timeout', 0.0, 'Fade to the nominal posture when no valid gait has '
+            'been received for this long (s, node clock); 0 = never', (0.0, 86400.0))
+        p['clock_timeout'] = declare(
+            self, 'clock_timeout', 1.0, 'Fade to the nominal posture when the node clock '
+            'has not advanced (or is zero) for this long (s, wall clock)', (0.05, 60.0))
+        p['autostart'] = declare(self, 'autostart', True,
+                                 'Start oscillating as soon as a gait is received')
+        p['joint_names'] = declare(
+            self, 'joint_names', [], 'Joints to drive, in output order; empty = those of '
+            'the first gait (gaits must then name exactly these joints)',
+            array_type='string_array', constraints='fixed at start-up')
+        p['harmonic_tolerance'] = declare(
+            self, 'harmonic_tolerance', 1e-6, 'Relative residual beyond which a gait is '
+            'rejected as not a single harmonic', (1e-12, 0.1))
+        p['planned_speed'] = declare(
+            self, 'planned_speed', 0.0, 'Speed (m/s) the planner predicts for the gait '
+            '(the message does not carry it); 0 = unknown', (-100.0, 100.0))
+        self._p = p
+        self._check(p)
+
+    def _check(self, values):
+        """Validate a whole parameter set; raise InvalidArgumentError with the reason."""
+        parse_outputs(values['output'])
+        joints = list(values['joint_names'] or [])  # an unset empty array reads as None
+        if joints:
+            check_names(joints, 'joint_names')
+        n = len(joints) or (len(self._names) if getattr(self, '_names', None) else None)
+        for name in ('position_limits', 'velocity_limits', 'acceleration_limits'):
+            vals = list(values[name] or [])
+            if any(not (x > 0) for x in vals):
+                raise InvalidArgumentError(f'{name} must be positive (inf = none)')
+            if n is not None and len(vals) not in (0, 1, n):
+                raise InvalidArgumentError(
+                    f'{name} has {len(vals)} entries; expected 0, 1 or {n} (one per joint)')
+        rate = settling_rate(values['transition_time'])
+        if values['feedback_gain'] > rate:
+            raise InvalidArgumentError(
+                f'feedback_gain {values["feedback_gain"]} exceeds {rate:.3g} rad/s, the '
+                f'transition rate of transition_time {values["transition_time"]} s')
+
+    def _validate(self, candidate, changed):
+        if 'joint_names' in changed and list(changed['joint_names'] or []) != list(
+                self._p['joint_names'] or []):
+            raise InvalidArgumentError('joint_names is fixed at start-up (set it as a '
+                                       'parameter override or in the params file)')
+        self._check({k: candidate[k] for k in self._p})
+
+    def _apply(self, params):
+        changed = {p.name: p.value for p in params if p.name in self._p}
+        try:
+            self._p.update(changed)
+            if 'output' in changed:
+                self._configure_outputs(parse_outputs(self._p['output']))
+            if 'rate_hz' in changed:
+                self._tick_timer.timer_period_ns = int(NS / self._p['rate_hz'])
+                self._stall_timer.timer_period_ns = int(NS / self._p['rate_hz'])
+            if 'feedback_gain' in changed:
+                self._configure_feedback()
+            if self._cpg is not None:
+                self._configure_cpg(self._cpg)
+        except Exception as exc:  # noqa: B902 - never raise into the executor
+            self.get_logger().error(f'applying parameters failed: {exc!r}')
+
+    def _limits(self, n):
+        return JointLimits.from_sequences(n, self._p['position_limits'] or [],
+                                          self._p['velocity_limits'] or [],
+                                          self._p['acceleration_limits'] or [])
+
+    def _configure_cpg(self, cpg):
+        # Order matters: the feedback gain is checked against the transition rate.
+        if self._p['feedback_gain'] <= cpg.rate:
+            cpg.set_transition_time(self._p['transition_time'])
+            cpg.set_feedback_gain(self._p['feedback_gain'])
+        else:
+            cpg.set_feedback_gain(self._p['feedback_gain'])
+            cpg.set_transition_time(self._p['transition_time'])
+        cpg.set_limits(self._limits(cpg.n_joints), self._p['limit_margin'])
+        cpg.set_scales(self._p['amplitude_scale'], self._p['frequency_scale'])
+
+    # -- outputs -----------------------------------------------------------------
+    def _configure_outputs(self, outputs):
+        types = {'joint_state': JointState, 'float64_multi_array': Float64MultiArray,
+                 'joint_trajectory': JointTrajectory}
+        for key in list(self._outs):
+            if key not in outputs:
+                self.destroy_publisher(self._outs.pop(key))
+        for key in outputs:
+            if key not in self._outs:
+                self._outs[key] = self.create_publisher(types[key], TOPICS[key], STREAM_QOS)
+        self._outputs = outputs
+        self._next_window_ns = None
+        self._make_writers()
+
+    def _make_writers(self):
+        if self._names is None:
+            self._writers = {}
+            return
+        self._writers = {'joint_state': JointStateWriter(self._names, self._has_effort),
+                         'float64_multi_array': MultiArrayWriter(self._names)}
+
+    def _publish(self, stamp_ns, sample):
+        pubs = self._outs
+        if 'joint_state' in pubs:
+            pubs['joint_state'].publish(self._writers['joint_state'].write(
+                stamp_ns, sample.position, sample.velocity, sample.effort))
+        if 'float64_multi_array' in pubs:
+            pubs['float64_multi_array'].publish(
+                self._writers['float64_multi_array'].write(sample.position))
+        if 'joint_trajectory' in pubs and (self._next_window_ns is None
+                                           or stamp_ns >= self._next_window_ns):
+            duration = self._p['window_duration']
+            spacing = max(1.0 / self._p['rate_hz'], duration / MAX_WINDOW_POINTS)
+            offsets = np.arange(int(math.floor(duration / spacing + 1e-9)) + 1) * spacing
+            win = self._cpg.preview(offsets)
+            pubs['joint_trajectory'].publish(window_to_trajectory(
+                self._names, stamp_ns, offsets, win.position, win.velocity))
+            self._next_window_ns = stamp_ns + int(duration * NS / 2)
+            self._counters['windows'] += 1
+
+    # -- gait ----------------------------------------------------------------------
+    def _on_gait(self, raw):
+        self._counters['gaits_received'] += 1
+        try:
+            self._accept_gait(raw)
+        except (InvalidArgumentError, ValueError, TypeError) as exc:
+            self._reject(str(exc))
+        except Exception as exc:  # noqa: B902 - never raise into the executor
+            self._reject(f'could not read the gait message ({exc!r})')
+
+    def _reject(self, reason):
+        self._counters['gaits_rejected'] += 1
+        self._last_rejection = reason
+        self.get_logger().warning(f'rejected gait: {reason}; the current gait continues',
+                                  throttle_duration_sec=5.0)
+
+    def _accept_gait(self, raw):
+        if len(raw) > MAX_GAIT_BYTES:
+            raise InvalidArgumentError(
+                f'gait message is {len(raw)} bytes (at most {MAX_GAIT_BYTES})')
+        arrays = trajectory_arrays(deserialize_message(raw, JointTrajectory))
+        wanted = tuple(self._p['joint_names'] or ()) or self._names or arrays.names
+        if set(arrays.names) != set(wanted):
+            missing = sorted(set(wanted) - set(arrays.names))
+            extra = sorted(set(arrays.names) - set(wanted))
+            raise InvalidArgumentError(
+                f'gait joints differ from the driven joints ({len(wanted)}): missing '
+                f'{missing or "none"}, unknown {extra or "none"}')
+        order = [arrays.names.index(nm) for nm in wanted]
+
+        def pick(x):
+            return None if x is None else x[:, order]
+
+        fit = fit_trajectory(arrays.t, pick(arrays.positions), pick(arrays.velocities),
+                             pick(arrays.accelerations), pick(arrays.efforts),
+                             rtol=self._p['harmonic_tolerance'])
+        speed = self._p['planned_speed'] or float('nan')
+        target = GaitTarget.from_fit(fit, names=wanted, speed=speed)
+        limits = self._limits(len(wanted))  # raises if a limit list has the wrong length
+        if self._cpg is None:
+            cpg = CPG(len(wanted), transition_time=self._p['transition_time'],
+                      limits=limits, limit_margin=self._p['limit_margin'])
+            self._configure_cpg(cpg)
+            cpg.set_gait(target, initial_position=self._initial_position(wanted))
+            self._cpg, self._names = cpg, wanted
+            self._born = self._steady.now().nanoseconds
+            self._index = {nm: k for k, nm in enumerate(wanted)}
+            self._has_effort = arrays.efforts is not None
+            self._make_writers()
+        else:
+            self._cpg.set_gait(target)
+            if self._has_effort != (arrays.efforts is not None):
+                self._has_effort = arrays.efforts is not None
+                self._make_writers()
+        self._counters['gaits_accepted'] += 1
+        self._last_gait_ns = self.get_clock().now().nanoseconds
+        if self._hold.startswith('no valid gait'):
+            self._hold = ''
+        self._update_running()
+        self.get_logger().info(
+            f'gait accepted: {len(wanted)} joints, omega {fit.omega:.4g} rad/s, '
+            f'limit scale {self._cpg.limit_scale:.3g}', throttle_duration_sec=1.0)
+
+    def _initial_position(self, names):
+        """Measured positions to fade in from, when feedback measured every joint."""
+        if self._measured is None:
+            return None
+        pos, mask = self._measured[0], self._measured[1]
+        return pos if mask.all() and len(pos) == len(names) else None
+
+    # -- start / stop / watchdog ------------------------------------------------------
+    def _update_running(self):
+        if self._cpg is None:
+            return
+        if self._user_running and not self._hold:
+            self._cpg.start()
+        else:
+            self._cpg.stop()
+
+    def _on_start(self, request, response):
+        self._user_running = True
+        if self._cpg is None:
+            response.success = False
+            response.message = 'no gait received yet: will start when one arrives'
+            return response
+        self._update_running()
+        response.success = True
+        response.message = (f'held by the watchdog ({self._hold}): will start when it clears'
+                            if self._hold else
+                            f'starting: fading in over {self._p["transition_time"]} s')
+        return response
+
+    def _on_stop(self, request, response):
+        self._user_running = False
+        self._update_running()
+        response.success = True
+        response.message = (f'stopping: fading to the nominal posture over '
+                            f'{self._p["transition_time"]} s' if self._cpg is not None
+                            else 'stopped (no gait yet)')
+        return response
+
+    def _set_hold(self, reason):
+        if reason != self._hold:
+            if reason:
+                self.get_logger().warning(f'watchdog: {reason}; fading to the nominal posture')
+            else:
+                self.get_logger().info(f'watchdog cleared ({self._hold})')
+            self._hold = reason
+            self._update_running()
+
+    def _on_watchdog(self):
+        """Hold the oscillator when the node clock is zero or stops advancing."""
+        try:
+            if self._cpg is None:
+                return
+            now = self._steady.now().nanoseconds
+            last = self._last_tick_wall if self._last_tick_wall is not None else self._born
+            timeout = self._p['clock_timeout']
+            if (now - last) * 1e-9 > timeout:
+                zero = self.get_clock().now().nanoseconds == 0
+                self._set_hold(f'node clock {"is zero" if zero else "stalled"} for more '
+                               f'than {timeout} s')
+                if self._last_ns is not None:
+                    self._start_stall(now)
+        except Exception as exc:  # noqa: B902 - never raise into the executor
+            self.get_logger().error(f'watchdog failed: {exc!r}', throttle_duration_sec=5.0)
+
+    def _start_stall(self, now):
+        if self._stall_anchor is None:
+            self._stall_anchor = (now, self._last_ns)
+            self._stall_timer.reset()
+
+    def _on_stall_tick(self):
+        """Play the fade on the wall clock while the node clock stands still."""
+        try:
+            if self._stall_anchor is None or self._cpg is None:
+                self._stall_timer.cancel()
+                return
+            wall0, base = self._stall_anchor
+            stamp = base + (self._steady.now().nanoseconds - wall0)
+            if stamp > self._last_ns:
+                self._emit(stamp, (stamp - self._last_ns) * 1e-9)
+        except Exception as exc:  # noqa: B902 - never raise into the executor
+            self.get_logger().error(f'stall tick failed: {exc!r}', throttle_duration_sec=5.0)
+
+    def _end_stall(self):
+        self._stall_anchor = None
+        self._stall_timer.cancel()
+        if self._hold.startswith('node clock'):
+            self._set_hold('')
+
+    # -- the tick --------------------------------------------------------------------------
+    def _on_tick(self):
+        try:
+            now_ns = self.get_clock().now().nanoseconds
+            if now_ns == 0:
+                return  # time uninitialized (use_sim_time before /clock): the watchdog says so
+            self._last_tick_wall = self._steady.now().nanoseconds
+            if self._stall_anchor is not None:
+                self._end_stall()
+            if self._cpg is None:
+                return
+            if self._last_ns is not None and now_ns <= self._last_ns:
+                if now_ns < self._last_ns:  # clock jumped back (sim time reset)
+                    self._counters['clock_jumps'] += 1
+                    self._last_ns = now_ns
+                    self._next_window_ns = None
+                return
+            dt = 0.0 if self._last_ns is None else (now_ns - self._last_ns) * 1e-9
+            timeout = self._p['gait_timeout']
+            if (timeout > 0 and self._last_gait_ns is not None
+                    and (now_ns - self._last_gait_ns) * 1e-9 > timeout):
+                self._set_hold(f'no valid gait for more than {timeout} s')
+            self._emit(now_ns, dt)
+        except Exception as exc:  # noqa: B902 - never raise into the executor
+            self.get_logger().error(f'tick failed: {exc!r}', throttle_duration_sec=5.0)
+
+    def _emit(self, stamp_ns, dt):
+        if self._measured is not None and (stamp_ns - self._measured[2]) * 1e-9 > FEEDBACK_STALE:
+            self._cpg.clear_feedback()
+        sample = self._cpg.step(dt)
+        self._last_ns = stamp_ns
+        self._counters['ticks'] += 1
+        self._stats.tick(time.monotonic())
+        self._publish(stamp_ns, sample)
+
+    # -- feedback --------------------------------------------------------------------------
+    def _configure_feedback(self):
+        want = self._p['feedback_gain'] > 0
+        if want and self._feedback_sub is None:
+            self._feedback_sub = self.create_subscription(
+                JointState, 'joint_states', self._on_joint_states, STREAM_SUB_QOS)
+        elif not want and self._feedback_sub is not None:
+            self.destroy_subscription(self._feedback_sub)
+            self._feedback_sub = None
+            self._measured = None
+
+    def _on_joint_states(self, msg):
+        try:
+            if self._names is None:
+                return
+            pos, mask = joint_state_positions(msg, self._index)
+            if not mask.any():
+                raise InvalidArgumentError('joint_states names none of the driven joints')
+            self._measured = (pos, mask, self.get_clock().now().nanoseconds)
+            if self._cpg is not None:
+                self._cpg.set_feedback(pos, mask)
+        except (InvalidArgumentError, ValueError) as exc:
+            self._counters['feedback_rejected'] += 1
+            self.get_logger().warning(f'ignored joint_states: {exc}', throttle_duration_sec=5.0)
+
+    # -- diagnostics -----------------------------------------------------------------------
+    def diagnostics(self):
+        """Return the diagnostic ``(level, message, values)`` of the oscillator."""
+        cpg = self._cpg
+        values = dict(self._counters)
+        values.update(last_rejection=self._last_rejection, watchdog=self._hold or 'ok',
+                      user_running=self._user_running, outputs=','.join(self._outputs))
+        if cpg is None:
+            clock_ns = self.get_clock().now().nanoseconds
+            msg = ('waiting for /clock (node clock is zero)' if clock_ns == 0
+                   else 'waiting for a gait on ' + self.resolve_topic_name('gait'))
+            return DiagnosticStatus.WARN, msg, values
+        values.update(
+            state=cpg.state, joints=len(self._names), frequency=cpg.omega,
+            target_frequency=cpg.target_omega, amplitude_scale_applied=cpg.limit_scale,
+            limit_binding=cpg.limit_binding or 'none', speed_ratio=cpg.speed_ratio,
+            planned_speed=self._p['planned_speed'] or 'unknown',
+            achievable_speed=(cpg.achievable_speed if self._p['planned_speed'] else 'unknown'),
+            limiter_active=cpg.limiter_active, feedback=cpg.feedback)
+        values.update(self._stats.summary())
+        level = DiagnosticStatus.OK
+        msg = cpg.state
+        if self._hold:
+            level, msg = DiagnosticStatus.WARN, f'{cpg.state} (watchdog: {self._hold})'
+        elif cpg.limit_scale < 1.0 or cpg.limiter_active:
+            level = DiagnosticStatus.WARN
+            msg = (f'{cpg.state}; amplitude scaled to {cpg.limit_scale:.3g} by the limits, '
+                   f'speed about {cpg.speed_ratio:.3g} of planned')
+        return level, msg, values
+
+    def _publish_diagnostics(self):
+        try:
+            level, msg, values = self.diagnostics()
+            self._diag_pub.publish(diagnostic_array(self, 'cpg_oscillator', level, msg, values))
+        except Exception as exc:  # noqa: B902 - never raise into the executor
+            self.get_logger().error(f'diagnostics failed: {exc!r}', throttle_duration_sec=5.0)
+
+    # -- introspection for tests and the demo -----------------------------------------------
+    @property
+    def cpg(self):
+        """CPG state machine (:class:`CPG`; None before the first gait)."""
+        return self._cpg
+
+    @property
+    def counters(self):
+        """Counters: gaits received / accepted / rejected, ticks, windows, ..."""
+        return dict(self._counters)
+
+    @property
+    def last_rejection(self):
+        """Reason of the last rejected gait ('' if none)."""
+        return self._last_rejection
+
+    @property
+    def watchdog(self):
+        """Reason the watchdog holds the oscillator ('' when it does not)."""
+        return self._hold
+
+
+def executor_factory(name='single'):
+    """Return a factory of the executor named ``'single'`` or ``'events'``."""
+    if name == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor
+    if name == 'single':
+        return SingleThreadedExecutor
+    raise InvalidArgumentError(f'unknown executor {name!r}; expected single or events')
+
+
+def main(args=None):
+    """Run the node (``ros2 run rectifier_ros cpg_oscillator``)."""
+    argv = remove_ros_args(sys.argv if args is None else args)
+    name = 'single'
+    for arg in argv[1:]:
+        if arg.startswith('--executor='):
+            name = arg.split('=', 1)[1]
+    return run_node(CpgOscillator, args=args, executor_factory=executor_factory(name))
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
