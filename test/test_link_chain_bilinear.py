@@ -31,6 +31,7 @@ from rectifier_ros.models.link_chain import (appendix_matrices, bilinear_matrice
                                              bilinearize, bow_posture, LinkChain,
                                              LinkChainPlant, nominal_stiffness,
                                              straight_matrices)
+from rectifier_ros.scenarios import load_scenario
 
 KEYS = ('J', 'D', 'K', 'A0', 'Lambda', 'Q0', 'Q1', 'Q2')
 
@@ -216,3 +217,19 @@ def test_thrust_agrees_to_second_order_as_amplitude_vanishes():
         errors.append(abs(vn / vb - 1))
     assert errors[1] < errors[0] / 30
     assert errors[1] < 1e-3
+
+
+def test_torque_driven_plants_agree_at_small_amplitude():
+    # (d) Open-loop torque input from rest: at a small amplitude the nonlinear and bilinear
+    # chains swim at the same average speed (measured 2e-6 relative at 3% of the optimal
+    # input; required 1e-3), and the mismatch shrinks with the amplitude.
+    sc = load_scenario('leech')
+    gait = sc.plan(objective='power').gait
+    mismatch = []
+    for eps in (0.1, 0.03):
+        g = gait.scaled(eps)
+        vb = simulate(BilinearPlant(sc.model), g, periods=8, mode='torque').average_speed()
+        vn = simulate(sc.bundle.nonlinear, g, periods=8, mode='torque').average_speed()
+        assert vb < 0 and vn < 0
+        mismatch.append(abs(vn / vb - 1))
+    assert mismatch[1] < 1e-3 and mismatch[1] < mismatch[0]

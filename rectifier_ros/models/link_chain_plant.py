@@ -137,40 +137,40 @@ class LinkChainPlant(Plant):
         self._bv = self._b.view(float).reshape(n, 2)
         self._cb = np.zeros(2 * n, dtype=complex)         # [f; z o theta_dot^2]
         self._rb = np.zeros(2 * n + self.n_actuators)     # [theta; theta_dot; u]
+        self._g = np.zeros(n + 1, dtype=complex)
+        # Fixed views into the buffers (slicing costs as much as a small ufunc call).
+        self._q, self._cb_f, self._cb_c = self._qa[:n], self._cb[:n], self._cb[n:]
+        self._g_n, self._rb_x, self._rb_u = self._g[:n], self._rb[:2 * n], self._rb[2 * n:]
 
     # -- right-hand side ---------------------------------------------------------------
     def _velocities(self, theta, theta_dot, vx, vy):
         """Fill z, conj(z), [z o theta_dot, v]; return link velocities Zdot (world, complex)."""
-        n = self.n
         self._jt.imag = theta
         np.exp(self._jt, out=self._z)
         np.conjugate(self._z, out=self._zc)
-        qa = self._qa
-        np.multiply(self._z, theta_dot, out=qa[:n])
-        qa[n] = complex(vx, vy)
-        return np.dot(self._fa, qa)
+        np.multiply(self._z, theta_dot, out=self._q)
+        self._qa[self.n] = complex(vx, vy)
+        return np.dot(self._fa, self._qa)
 
     def _forces(self, zdot):
-        """Drag forces (3.11), world frame: ``z o (c_t Re b + j c_n Im b)``, b = conj(z) Zdot."""
+        """Drag forces (3.11), link frames: ``c_t Re b + j c_n Im b``, b = conj(z) Zdot."""
         np.multiply(self._zc, zdot, out=self._b)
         np.multiply(self._bv, self._ctn, out=self._bv)
         return self._b
 
     def _core(self, theta, theta_dot, vx, vy):
-        """Return ``g``: ``Re[conj(z) g[:n]]`` is drag + Coriolis torque, ``g[n]`` the net drag."""
-        n = self.n
+        """Fill ``g``: ``Re[conj(z) g[:n]]`` is drag + Coriolis torque, ``g[n]`` the net drag."""
         fb = self._forces(self._velocities(theta, theta_dot, vx, vy))
-        cb = self._cb
-        np.multiply(self._z, fb, out=cb[:n])
-        np.multiply(self._qa[:n], theta_dot, out=cb[n:])
-        return np.dot(self._big, cb)
+        np.multiply(self._z, fb, out=self._cb_f)
+        np.multiply(self._q, theta_dot, out=self._cb_c)
+        return np.dot(self._big, self._cb, out=self._g)
 
-    def _solve(self, g, rb):
+    def _solve(self):
         """Solve ``J(theta) theta_ddot = lin @ rb - Re[conj(z) g[:n]]`` (Cholesky, LAPACK posv)."""
         zv = self._zv
         J = self._Hj * np.dot(zv, zv.T)
-        rhs = np.dot(self._lin, rb)
-        rhs -= (self._zc * g[:self.n]).real
+        rhs = np.dot(self._lin, self._rb)
+        rhs -= (self._zc * self._g_n).real
         _, x, info = _POSV(J.T, rhs, overwrite_a=1, overwrite_b=1)
         if info != 0:
             raise FloatingPointError(f'J(theta) is not positive definite (posv info {info})')
@@ -178,34 +178,28 @@ class LinkChainPlant(Plant):
 
     def rhs_torque(self, t, x, u):
         """Time derivative of ``x = [theta, theta_dot, w, v]`` under joint torques ``u``."""
-        n2 = 2 * self.n
-        theta, theta_dot = x[:self.n], x[self.n:n2]
-        g = self._core(theta, theta_dot, x[n2 + 2], x[n2 + 3])
-        rb = self._rb
-        rb[:n2] = x[:n2]
-        rb[n2:] = u
-        out = np.empty(n2 + 4)
-        out[:self.n] = theta_dot
-        out[self.n:n2] = self._solve(g, rb)
-        out[n2:n2 + 2] = x[n2 + 2:]
-        f = g[self.n]
-        out[n2 + 2] = -f.real / self._m
-        out[n2 + 3] = -f.imag / self._m
-        return out
+        n = self.n
+        n2 = 2 * n
+        theta_dot = x[n:n2]
+        f = self._core(x[:n], theta_dot, x[n2 + 2], x[n2 + 3])[n]
+        self._rb_x[:] = x[:n2]
+        self._rb_u[:] = u
+        m = self._m
+        return np.concatenate((theta_dot, self._solve(), x[n2 + 2:],
+                               (-f.real / m, -f.imag / m)))
 
     def accelerations(self, theta, theta_dot, v, u):
         """Return ``(theta_ddot, v_dot)`` of (2.3) under joint torques ``u`` (l,)."""
         theta = np.asarray(theta, dtype=float)
         theta_dot = np.asarray(theta_dot, dtype=float)
-        g = self._core(theta, theta_dot, v[0], v[1])
-        rb = self._rb
-        rb[:self.n] = theta
-        rb[self.n:2 * self.n] = theta_dot
-        rb[2 * self.n:] = u
-        f = g[self.n]
-        return self._solve(g, rb), np.array((-f.real / self._m, -f.imag / self._m))
+        f = self._core(theta, theta_dot, v[0], v[1])[self.n]
+        self._rb_x[:self.n] = theta
+        self._rb_x[self.n:] = theta_dot
+        self._rb_u[:] = u
+        return self._solve(), np.array((-f.real / self._m, -f.imag / self._m))
 
     def _net_drag(self, theta, theta_dot, vx, vy):
+        """Net drag force (complex x + j y): sum of ``z o f_link``."""
         fb = self._forces(self._velocities(theta, theta_dot, vx, vy))
         return np.dot(self._z, fb)
 
