@@ -536,24 +536,42 @@ def test_events_executor_streams_too(rig_factory):
     assert rig.osc.counters['gaits_accepted'] == 1
 
 
-def test_console_entry_point_exits_cleanly_on_sigint_and_sigterm():
+def test_console_entry_point_exits_cleanly_on_sigint_and_sigterm(ros_context):
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [os.path.dirname(os.path.dirname(os.path.abspath(__file__)))]
         + os.environ.get('PYTHONPATH', '').split(os.pathsep)))
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        proc = subprocess.Popen(
-            [sys.executable, '-m', 'rectifier_ros.nodes.cpg_oscillator', '--ros-args', '-r',
-             '__ns:=/entry_point_test'], env=env, stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE, text=True)
-        try:
-            time.sleep(2.0)  # let it start spinning (not a timing assertion)
-            proc.send_signal(sig)
-            out, err = proc.communicate(timeout=10)
-        finally:
-            if proc.poll() is None:
-                proc.kill()
-        assert proc.returncode == 0, err
-        assert 'Traceback' not in err
+    planner = rclpy.create_node('fake_planner', namespace='/entry_point_test',
+                                context=ros_context)
+    got = []
+    planner.create_subscription(JointState, 'joint_commands', got.append, 10)
+    planner.create_publisher(JointTrajectory, 'gait', LATCHED_QOS).publish(
+        gait_to_trajectory(POWER, 32))
+    executor = executor_factory('single')(context=ros_context)
+    executor.add_node(planner)
+    # SIGINT with the default (events) executor, SIGTERM with the single-threaded one,
+    # each while streaming commands.
+    try:
+        for sig, extra in ((signal.SIGINT, []), (signal.SIGTERM, ['--executor=single'])):
+            got.clear()
+            proc = subprocess.Popen(
+                [sys.executable, '-m', 'rectifier_ros.nodes.cpg_oscillator', *extra,
+                 '--ros-args', '-r', '__ns:=/entry_point_test'], env=env,
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            try:
+                deadline = time.monotonic() + 10.0
+                while len(got) < 20 and time.monotonic() < deadline:
+                    executor.spin_once(timeout_sec=0.02)
+                assert len(got) >= 20
+                proc.send_signal(sig)
+                out, err = proc.communicate(timeout=10)
+            finally:
+                if proc.poll() is None:
+                    proc.kill()
+            assert proc.returncode == 0, err
+            assert 'Traceback' not in err and 'FATAL' not in err, err
+    finally:
+        executor.shutdown()
+        planner.destroy_node()
 
 
 def test_configured_joint_names_reorder_and_filter_gaits(rig_factory):

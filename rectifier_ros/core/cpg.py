@@ -237,6 +237,9 @@ class JointLimits:
         if len(sizes) != 1:
             raise InvalidArgumentError('position, velocity and acceleration limits differ '
                                        'in length')
+        finite = bool(np.isfinite(self.position).any() or np.isfinite(self.velocity).any()
+                      or np.isfinite(self.acceleration).any())
+        object.__setattr__(self, '_any_finite', finite)
 
     @classmethod
     def none(cls, n_joints):
@@ -281,8 +284,7 @@ class JointLimits:
     @property
     def any_finite(self):
         """Whether any limit is set."""
-        return bool(np.isfinite(self.position).any() or np.isfinite(self.velocity).any()
-                    or np.isfinite(self.acceleration).any())
+        return self._any_finite
 
 
 def amplitude_scale_for_limits(amplitudes, offsets, omega, limits, margin=LIMIT_MARGIN):
@@ -354,6 +356,7 @@ class SafetyLimiter:
         self.a = None
         self.e = np.zeros(self.n_joints)
         self.ed = np.zeros(self.n_joints)
+        self.engaged = False
 
     def copy(self):
         """Return an independent duplicate, for previews."""
@@ -363,6 +366,7 @@ class SafetyLimiter:
             setattr(out, name, None if val is None else val.copy())
         out.e = self.e.copy()
         out.ed = self.ed.copy()
+        out.engaged = self.engaged
         return out
 
     @property
@@ -416,8 +420,9 @@ class SafetyLimiter:
             self.p, self.v = np.clip(phi, -P, P), np.clip(phid, -V, V)
             self.a = np.clip(phidd, -A, A)
             self.e, self.ed = self.p - phi, self.v - phid
+            self.engaged = bool(self.active.any())
             return self.p, self.v, self.a
-        engaged = self.active.any()
+        engaged = self.engaged
         if not engaged and not limits.any_finite:
             self.p, self.v, self.a = phi, phid, phidd
             return phi, phid, phidd
@@ -465,19 +470,23 @@ class SafetyLimiter:
                 p = np.where(snap, phi, p)
                 v = np.where(snap, phid, v)
             self.e, self.ed = e, ed
+            self.engaged = bool(self.active.any())
         self.p, self.v, self.a = p, v, a
         return p, v, a
 
 
-@dataclass(frozen=True, eq=False)
 class CPGSample:
     """Output of the CPG at ``time`` (arrays (l,), or (k, l) for windows)."""
 
-    time: np.ndarray
-    position: np.ndarray
-    velocity: np.ndarray
-    acceleration: np.ndarray
-    effort: np.ndarray
+    __slots__ = ('time', 'position', 'velocity', 'acceleration', 'effort')
+
+    def __init__(self, time, position, velocity, acceleration, effort):
+        """Hold one sample (or a window) of the output."""
+        self.time = time
+        self.position = position
+        self.velocity = velocity
+        self.acceleration = acceleration
+        self.effort = effort
 
 
 class CPG:
@@ -766,20 +775,48 @@ class CPG:
                  + B[0] * (omm / (lam * lam) - dt * E / lam) + self._fb * dt)
         return z_new, zd_new, zdd_new, theta
 
+    def _step_state(self, dt):
+        """Closed-form state after a scalar ``dt``, fused for the 1 kHz path.
+
+        With ``y = x - x*``: ``y(dt) = E((1 + lam dt) y + dt y')`` and
+        ``y'(dt) = E((1 - lam dt) y' - lam^2 dt y)``, ``E = exp(-lam dt)``.
+        """
+        lam = self._lam
+        ldt = lam * dt
+        E = math.exp(-ldt)
+        z, zd, zt = self._z, self._zd, self._zt
+        y = z - zt
+        w = (E * (1.0 + ldt)) * y
+        w += (E * dt) * zd
+        zd_new = (-E * lam * ldt) * y
+        zd_new += (E * (1.0 - ldt)) * zd
+        zdd = (-2.0 * lam) * zd_new
+        zdd -= (lam * lam) * w
+        y0, zd0 = float(y[0]), float(zd[0])
+        omm = -math.expm1(-ldt)
+        theta = (self._theta + float(zt[0]) * dt + y0 * omm / lam
+                 + (zd0 + lam * y0) * (omm / (lam * lam) - dt * E / lam) + self._fb * dt)
+        return zt + w, zd_new, zdd, theta
+
     def _raw(self, z, zd, zdd, theta):
         """Unlimited output of a state (broadcasts over a leading time axis)."""
         sl = self._sl
-        r, rd, rdd = z[..., sl['r']], zd[..., sl['r']], zdd[..., sl['r']]
-        c, cd, cdd = z[..., sl['c']], zd[..., sl['c']], zdd[..., sl['c']]
-        e, ed, edd = z[..., sl['e']], zd[..., sl['e']], zdd[..., sl['e']]
-        psi = theta + self._delta - e
-        psid = z[..., 0:1] + self._fb - ed
+        sr, sc, se = sl['r'], sl['c'], sl['e']
+        r, rd, rdd = z[..., sr], zd[..., sr], zdd[..., sr]
+        c, cd, cdd = z[..., sc], zd[..., sc], zdd[..., sc]
+        e, ed, edd = z[..., se], zd[..., se], zdd[..., se]
+        psi = (theta + self._delta) - e
+        psid = (z[..., 0:1] + self._fb) - ed
         psidd = zd[..., 0:1] - edd
         cs, sn = np.cos(psi), np.sin(psi)
-        pos = c + r * cs
-        vel = cd + rd * cs - r * psid * sn
-        acc = cdd + rdd * cs - 2.0 * rd * psid * sn - r * psidd * sn - r * psid * psid * cs
-        ct, st = np.cos(theta), np.sin(theta)
+        r_cs, r_sn = r * cs, r * sn
+        pos = c + r_cs
+        vel = cd + rd * cs - psid * r_sn
+        acc = cdd + rdd * cs - (2.0 * rd * psid) * sn - psidd * r_sn - (psid * psid) * r_cs
+        if np.ndim(theta) == 0:
+            ct, st = math.cos(theta), math.sin(theta)
+        else:
+            ct, st = np.cos(theta), np.sin(theta)
         eff = z[..., sl['u0']] + z[..., sl['ur']] * ct - z[..., sl['ui']] * st
         return pos, vel, acc, eff
 
@@ -797,9 +834,9 @@ class CPG:
         dt = float(dt)
         if not math.isfinite(dt) or dt < 0:
             raise InvalidArgumentError(f'dt must be finite and >= 0, got {dt}')
-        z, zd, zdd, theta = self._propagate(dt)
+        z, zd, zdd, theta = self._step_state(dt)
         self._z, self._zd = z, zd
-        self._theta = float(theta) % TWO_PI
+        self._theta = theta % TWO_PI
         self.time += dt
         pos, vel, acc, eff = self._raw(z, zd, zdd, self._theta)
         p, v, a = self._limiter.step(self._limits, self._lam, pos, vel, acc, dt)
