@@ -450,3 +450,32 @@ def test_bad_runtime_input_is_rejected_and_state_kept():
     assert cpg.time == pytest.approx(0.1)
     np.testing.assert_array_equal(cpg.last.position, before.position)
     assert cpg.target_omega == 1.0
+
+
+@pytest.fixture(scope='module')
+def leech_gaits():
+    """Optimal leech gaits from the solver: power, shape rate, power at twice the speed."""
+    from rectifier_ros.scenarios import load_scenario
+    scenario = load_scenario('leech')
+    plans = [scenario.plan(objective='power'), scenario.plan(objective='shape_rate'),
+             scenario.plan(objective='power', speed=-0.3)]
+    assert all(p.status == 'ok' for p in plans)
+    return [GaitTarget.from_gait(p.gait) for p in plans]
+
+
+def test_solver_leech_gaits_change_smoothly_at_1khz(leech_gaits):
+    power, shape, fast = leech_gaits
+    T, dt = 1.0, 1e-3
+    cpg = CPG(power.n_joints, transition_time=T)
+    cpg.set_gait(power)
+    cpg.start()
+    events = {1500: lambda c: c.set_gait(shape), 3000: lambda c: c.set_gait(fast)}
+    res = run(cpg, np.full(4500, dt), events)
+    assert_continuous(res, np.full(4500, dt),
+                      transition_accel_bound(cpg.rate, [power, shape, fast]))
+    for idx, gait in ((1499, power), (2999, shape), (4499, fast)):
+        amp = np.hypot(res['p'][idx] - gait.offset, res['v'][idx] / gait.omega)
+        np.testing.assert_allclose(amp, gait.amplitudes, atol=2e-3 * gait.amplitudes.max())
+    lags = wrap_angle(cpg.phases - np.angle(fast.phi_hat))
+    assert np.abs(wrap_angle(lags - lags[0])).max() <= 2 * TOL * np.pi + 1e-9
+    assert cpg.achievable_speed == pytest.approx(fast.speed)

@@ -71,8 +71,8 @@ class Rig:
     """Test harness: a helper node (planner stand-in, probe, /clock) plus the oscillator."""
 
     def __init__(self, ctx, params=(), sim=True, namespace=None, cli_args=None,
-                 executor='single'):
-        self.ctx, self.sim = ctx, sim
+                 executor='single', tick=TICK):
+        self.ctx, self.sim, self.tick = ctx, sim, tick
         self.executor = executor_factory(executor)(context=ctx)
         self.aux = rclpy.create_node('cpg_test_rig', context=ctx, namespace=namespace)
         self.gait_pub = self.aux.create_publisher(JointTrajectory, 'gait', LATCHED_QOS)
@@ -125,8 +125,8 @@ class Rig:
 
     def advance(self, seconds, expect=True):
         """Step simulated time on the tick grid, waiting for each published command."""
-        for _ in range(int(round(seconds * NS / TICK))):
-            self.now += TICK
+        for _ in range(int(round(seconds * NS / self.tick))):
+            self.now += self.tick
             self.clock_pub.publish(Clock(clock=time_msg(self.now)))
             assert self.spin_until(lambda: self.osc.get_clock().now().nanoseconds >= self.now)
             if expect:
@@ -261,6 +261,33 @@ def test_gait_changes_mid_stream_are_smooth_and_lock_the_new_phase_lags(rig_fact
         lags = np.angle(fit.phasor * np.conj(fit.phasor[0]))
         want = np.angle(gait.phi_hat * np.conj(gait.phi_hat[0]))
         np.testing.assert_allclose(np.angle(np.exp(1j * (lags - want))), 0, atol=5e-3)
+
+
+@pytest.fixture(scope='module')
+def leech_plans():
+    """Solver gaits of the leech: power, shape derivative, power at a higher speed."""
+    from rectifier_ros.scenarios import load_scenario
+    scenario = load_scenario('leech')
+    plans = [scenario.plan(objective='power'), scenario.plan(objective='shape_rate'),
+             scenario.plan(objective='power', speed=-0.3)]
+    assert all(p.status == 'ok' for p in plans)
+    return [p.gait for p in plans]
+
+
+def test_leech_power_shape_speed_changes_are_smooth_at_500hz(rig_factory, leech_plans):
+    T = 0.4
+    rig = rig_factory(params=[P('transition_time', T), P('rate_hz', 500.0)], tick=2_000_000)
+    rig.start_oscillator()
+    for gait in leech_plans:
+        rig.publish_gait(gait_to_trajectory(gait, 64))
+        rig.advance(0.6)
+    assert rig.osc.counters['gaits_accepted'] == 3
+    t, p, v = rig.stream()
+    assert len(t) == 900 and np.all(np.diff(t) == pytest.approx(0.002, abs=1e-12))
+    assert_continuous(t, p, v, accel_bound(T, leech_plans))
+    fast = leech_plans[-1]
+    amp = np.hypot(p[-1] - fast.phi_offset, v[-1] / fast.omega)
+    np.testing.assert_allclose(amp, np.abs(fast.phi_hat), atol=2e-3 * np.abs(fast.phi_hat).max())
 
 
 def test_stop_and_start_services_fade_out_and_in(rig_factory):
