@@ -80,6 +80,9 @@ class LinkChainPlant(Plant):
         1-based numbers of the actuated joints (columns of B); default all.
     actuator_names : sequence of str, optional
         Names of the actuated joints; default ``joint_<number>``.
+
+    The right-hand side works in preallocated scratch buffers: one instance must
+    not be evaluated from two threads at once (what it returns is always fresh).
     """
 
     dynamics = 'nonlinear'
