@@ -345,6 +345,8 @@ def malformed_gaits():
     variant('other joint count', lambda m: None, gait=wave(1.28, 0.1, 0.1, 1.0, n=N + 2))
     variant('not one harmonic',
             lambda m: m.points[4].positions.__setitem__(0, m.points[4].positions[0] + 0.01))
+    variant('absurd amplitude', lambda m: None, gait=wave(1.28, 1e7, 1e7, 1.0))
+    variant('above 4 commands per period', lambda m: None, gait=wave(0.03, 0.1, 0.1, 1.0))
     variant('10^6 entries', lambda m: setattr(m.points[0], 'positions',
                                               array('d', bytes(8 * 10 ** 6))))
     huge = array('d', bytes(8 * 10 ** 6))
@@ -419,6 +421,7 @@ def test_rejected_parameters_keep_their_old_values(rig_factory):
         ([P('output', ['joint_state', 'joint_state'])], 'twice'),
         ([P('rate_hz', 5000.0)], ''),
         ([P('joint_names', ['a'])], 'fixed at start-up'),
+        ([P('rate_hz', 2.0)], 'commands per period'),
     ]
     for params, reason in cases:
         before = {p.name: osc.get_parameter(p.name).value for p in params}
@@ -611,3 +614,75 @@ def test_configured_joint_names_reorder_and_filter_gaits(rig_factory):
     np.testing.assert_allclose(osc.cpg.target.offset, POWER.phi_offset[::-1], atol=1e-8)
     rig.publish_gait(gait_to_trajectory(wave(1.28, 0.1, 0.1, 1.0, n=N - 1), 64))
     assert osc.counters['gaits_rejected'] == 1 and 'missing' in osc.last_rejection
+
+
+def _mutated_gait(data):
+    """Draw a gait message with a random mix of defects (or none)."""
+    from hypothesis import strategies as st
+    msg = gait_to_trajectory(POWER, data.draw(st.integers(3, 40), label='samples'))
+    points = list(msg.points)
+    for _ in range(data.draw(st.integers(0, 3), label='defects')):
+        kind = data.draw(st.sampled_from(
+            ['length', 'value', 'time', 'names', 'points', 'clear', 'stamp', 'scale']),
+            label='kind')
+        k = data.draw(st.integers(0, len(points) - 1)) if points else 0
+        field = data.draw(st.sampled_from(['positions', 'velocities', 'accelerations',
+                                           'effort']))
+        if kind == 'length' and points:
+            size = data.draw(st.integers(0, 2 * N))
+            setattr(points[k], field, array('d', [0.1] * size))
+        elif kind == 'value' and points and len(getattr(points[k], field)):
+            value = data.draw(st.sampled_from([float('nan'), float('inf'), -float('inf'),
+                                               1e300, -1e-300, 0.0]))
+            getattr(points[k], field)[0] = value
+        elif kind == 'time' and points:
+            sec = data.draw(st.integers(-2, 3))
+            nsec = data.draw(st.integers(0, NS - 1))
+            points[k].time_from_start.sec, points[k].time_from_start.nanosec = sec, nsec
+        elif kind == 'names':
+            msg.joint_names = data.draw(st.lists(st.sampled_from(
+                ['seg0', 'seg1', 'seg2', 'seg3', 'seg4', 'seg5', 'x', '']), max_size=8))
+        elif kind == 'points':
+            points = data.draw(st.permutations(points))[:data.draw(st.integers(0, len(points)))]
+        elif kind == 'clear' and points:
+            for p in points:
+                setattr(p, field, array('d'))
+        elif kind == 'stamp':
+            msg.header.stamp.sec = data.draw(st.integers(0, 2 ** 31 - 1))
+        elif kind == 'scale':  # a consistent gait of absurd size
+            factor = data.draw(st.sampled_from([1e5, 1e12, 1e300]))
+            for p in points:
+                for name in ('positions', 'velocities', 'accelerations', 'effort'):
+                    setattr(p, name, array('d', [x * factor for x in getattr(p, name)]))
+    msg.points = points
+    return msg
+
+
+def test_fuzzed_gait_messages_are_accepted_or_counted_never_crash(ros_context):
+    from hypothesis import given, HealthCheck, settings, strategies as st
+    from rclpy.serialization import serialize_message
+    osc = CpgOscillator(context=ros_context)
+    try:
+        osc._on_gait(serialize_message(gait_to_trajectory(POWER, 32)))
+        assert osc.counters['gaits_accepted'] == 1
+
+        @settings(max_examples=150, deadline=None,
+                  suppress_health_check=[HealthCheck.function_scoped_fixture])
+        @given(st.data())
+        def fuzz(data):
+            before = osc.counters
+            osc._on_gait(serialize_message(_mutated_gait(data)))
+            after = osc.counters
+            assert after['gaits_received'] == before['gaits_received'] + 1
+            assert (after['gaits_accepted'] + after['gaits_rejected']
+                    == before['gaits_accepted'] + before['gaits_rejected'] + 1)
+            if after['gaits_rejected'] > before['gaits_rejected']:
+                assert osc.last_rejection
+            out = osc.cpg.step(0.01)
+            for arr in (out.position, out.velocity, out.acceleration, out.effort):
+                assert np.all(np.isfinite(arr))
+            assert np.isfinite(osc.cpg.target_omega) and osc.cpg.target_omega > 0
+
+        fuzz()
+    finally:
+        osc.destroy_node()

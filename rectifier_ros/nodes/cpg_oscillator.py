@@ -68,6 +68,10 @@ TOPICS = {'joint_state': 'joint_commands', 'float64_multi_array': 'commands',
 MAX_WINDOW_POINTS = 500
 #: Measured joint states older than this (s, node clock) no longer feed back.
 FEEDBACK_STALE = 0.5
+#: Largest magnitude accepted in any field of a gait (rad, m, N, N m, per s^k).
+MAX_ABS_VALUE = 1e6
+#: Fewest commands per period of the (scaled) gait frequency.
+MIN_TICKS_PER_PERIOD = 4
 NS = 1_000_000_000
 
 
@@ -230,12 +234,25 @@ class CpgOscillator(Node):
                 f'feedback_gain {values["feedback_gain"]} exceeds {rate:.3g} rad/s, the '
                 f'transition rate of transition_time {values["transition_time"]} s')
 
+    @staticmethod
+    def _check_frequency(omega, frequency_scale, rate_hz):
+        """Reject a gait frequency with fewer than 4 commands per period."""
+        top = 2 * math.pi * rate_hz / MIN_TICKS_PER_PERIOD
+        if omega * frequency_scale > top:
+            raise InvalidArgumentError(
+                f'gait frequency {omega:.4g} rad/s x frequency_scale {frequency_scale:g} '
+                f'exceeds {top:.4g} rad/s: fewer than {MIN_TICKS_PER_PERIOD} commands per '
+                f'period at rate_hz {rate_hz:g}')
+
     def _validate(self, candidate, changed):
         if 'joint_names' in changed and list(changed['joint_names'] or []) != list(
                 self._p['joint_names'] or []):
             raise InvalidArgumentError('joint_names is fixed at start-up (set it as a '
                                        'parameter override or in the params file)')
         self._check({k: candidate[k] for k in self._p})
+        if self._cpg is not None:
+            self._check_frequency(self._cpg.target.omega, candidate['frequency_scale'],
+                                  candidate['rate_hz'])
 
     def _apply(self, params):
         changed = {p.name: p.value for p in params if p.name in self._p}
@@ -338,6 +355,11 @@ class CpgOscillator(Node):
                 f'gait joints differ from the driven joints ({len(wanted)}): missing '
                 f'{missing or "none"}, unknown {extra or "none"}')
         order = [arrays.names.index(nm) for nm in wanted]
+        for field in ('positions', 'velocities', 'accelerations', 'efforts'):
+            data = getattr(arrays, field)
+            if data is not None and np.any(np.abs(data) > MAX_ABS_VALUE):
+                raise InvalidArgumentError(
+                    f'{field} exceed {MAX_ABS_VALUE:g} in magnitude: not a joint trajectory')
 
         def pick(x):
             return None if x is None else x[:, order]
@@ -345,6 +367,7 @@ class CpgOscillator(Node):
         fit = fit_trajectory(arrays.t, pick(arrays.positions), pick(arrays.velocities),
                              pick(arrays.accelerations), pick(arrays.efforts),
                              rtol=self._p['harmonic_tolerance'])
+        self._check_frequency(fit.omega, self._p['frequency_scale'], self._p['rate_hz'])
         speed = self._p['planned_speed'] or float('nan')
         target = GaitTarget.from_fit(fit, names=wanted, speed=speed)
         limits = self._limits(len(wanted))  # raises if a limit list has the wrong length
