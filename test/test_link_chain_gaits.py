@@ -124,8 +124,6 @@ def bow_gaits(bow):
     return gaits
 
 
-@pytest.mark.xfail(strict=True, reason='solver: the beta search of max_amplitude is not run '
-                   'when the beta = 1 problem is unbounded (power at the bow posture)')
 def test_bow_power_through_the_solver_amplitude_bound(bow, bow_gaits):
     res = bow.plan(objective='power')
     assert res.status == 'ok', res.message

@@ -63,7 +63,7 @@ from .objectives import blend, make_objective
 from .validation import check_frequency, check_frequency_range, check_speed
 
 #: Grid density of the frequency search (points per decade).
-POINTS_PER_DECADE = 12
+POINTS_PER_DECADE = 8
 #: Relative tolerance on the optimal frequency.
 OMEGA_RTOL = 1e-10
 
@@ -355,7 +355,10 @@ class _Search:
                     np.nan, grid, cost, None, None)
 
         best = None
-        for k in _local_minima(cost)[:3]:
+        minima = _local_minima(cost)
+        # Refine the best grid minimum, and any other within 20 % of it (multimodal curves).
+        keep = [k for k in minima[:3] if cost[k] <= cost[minima[0]] + 0.2 * abs(cost[minima[0]])]
+        for k in keep:
             cand = self._refine(grid, cost, k)
             if cand is not None and (best is None or cand[3] < best[3]):
                 best = cand
@@ -396,9 +399,38 @@ class _Search:
         best = (float(grid[k]), th0, uh0, c0)
         if a == b:
             return best
-        ga, gb = slope(a), slope(b)
-        w_star = None
-        if np.isfinite(ga) and np.isfinite(gb) and ga < 0 < gb:
+        ga = gb = np.nan
+        # Shrink the bracket with the vertex of the parabola through the three grid
+        # points (in log omega) before the root search on d gamma / d omega.
+        x = np.log([a, grid[k], b])
+        y = np.array([cost[max(k - 1, 0)], c0, cost[min(k + 1, grid.size - 1)]])
+        denom = (x[0] - x[1]) * (x[0] - x[2]) * (x[1] - x[2])
+        vertex = None
+        if np.all(np.isfinite(y)) and denom != 0:
+            ca = (x[2] * (y[1] - y[0]) + x[1] * (y[0] - y[2]) + x[0] * (y[2] - y[1])) / denom
+            cb = (x[2] ** 2 * (y[0] - y[1]) + x[1] ** 2 * (y[2] - y[0])
+                  + x[0] ** 2 * (y[1] - y[2])) / denom
+            if ca > 0:
+                xv = -cb / (2 * ca)
+                if x[0] < xv < x[2]:
+                    vertex = float(np.exp(xv))
+        if vertex is not None:
+            gv = slope(vertex)
+            if np.isfinite(gv):
+                if gv == 0:
+                    a = b = vertex
+                elif gv < 0:
+                    a, ga = vertex, gv
+                    gb = slope(b)
+                else:
+                    b, gb = vertex, gv
+                    ga = slope(a)
+            else:
+                ga, gb = slope(a), slope(b)
+        else:
+            ga, gb = slope(a), slope(b)
+        w_star = a if a == b else None
+        if w_star is None and np.isfinite(ga) and np.isfinite(gb) and ga < 0 < gb:
             try:
                 w_star = optimize.brentq(slope, a, b, xtol=OMEGA_RTOL * a, rtol=1e-15,
                                          maxiter=200)
@@ -510,8 +542,10 @@ def solve_optimal_gait(model, objective, speed, frequency=None, frequency_range=
 
     out, problem, searched = search(1.0)
     beta = 1.0
-    if max_amplitude is not None and out[0] in ('ok', 'boundary'):
-        amp = _amplitude(amplitude_measure, model, out[3])
+    if max_amplitude is not None and out[0] in ('ok', 'boundary', 'unbounded'):
+        # Unbounded at beta = 1 means the amplitude grows without bound: the blend
+        # with the amplitude term (3.2) is what makes such a problem well posed.
+        amp = np.inf if out[3] is None else _amplitude(amplitude_measure, model, out[3])
         if amp > max_amplitude:
             out0, problem0, searched0 = search(0.0)
             if out0[0] not in ('ok', 'boundary'):
