@@ -35,7 +35,9 @@ Malformed gaits are rejected (throttled warning, counter); the current gait
 continues.  Optional sensory feedback from ``joint_states`` (entrainment).
 """
 
+import functools
 import math
+import signal
 import sys
 import time
 
@@ -73,6 +75,23 @@ MAX_ABS_VALUE = 1e6
 #: Fewest commands per period of the (scaled) gait frequency.
 MIN_TICKS_PER_PERIOD = 4
 NS = 1_000_000_000
+
+
+def shutdown_safe(callback):
+    """Swallow the KeyboardInterrupt that SIGINT raises inside a callback.
+
+    rclpy's signal handler has already shut the context down, so the spin
+    loop ends anyway; escaping the callback, the interrupt would make the
+    EventsExecutor log a FATAL "Exception in callback" on every Ctrl-C.
+    A service callback gets its (unfilled) response back.
+    """
+    @functools.wraps(callback)
+    def wrapper(self, *args):
+        try:
+            return callback(self, *args)
+        except KeyboardInterrupt:
+            return args[1] if len(args) == 2 else None
+    return wrapper
 
 
 def parse_outputs(value):
@@ -327,6 +346,7 @@ class CpgOscillator(Node):
             self._counters['windows'] += 1
 
     # -- gait ----------------------------------------------------------------------
+    @shutdown_safe
     def _on_gait(self, raw):
         self._counters['gaits_received'] += 1
         try:
@@ -411,6 +431,7 @@ class CpgOscillator(Node):
         else:
             self._cpg.stop()
 
+    @shutdown_safe
     def _on_start(self, request, response):
         self._user_running = True
         if self._cpg is None:
@@ -424,6 +445,7 @@ class CpgOscillator(Node):
                             f'starting: fading in over {self._p["transition_time"]} s')
         return response
 
+    @shutdown_safe
     def _on_stop(self, request, response):
         self._user_running = False
         self._update_running()
@@ -442,6 +464,7 @@ class CpgOscillator(Node):
             self._hold = reason
             self._update_running()
 
+    @shutdown_safe
     def _on_watchdog(self):
         """Hold the oscillator when the node clock is zero or stops advancing."""
         try:
@@ -450,8 +473,13 @@ class CpgOscillator(Node):
             now = self._steady.now().nanoseconds
             last = self._last_tick_wall if self._last_tick_wall is not None else self._born
             timeout = self._p['clock_timeout']
-            if (now - last) * 1e-9 > timeout:
-                zero = self.get_clock().now().nanoseconds == 0
+            wall = (now - last) * 1e-9
+            clock_ns = self.get_clock().now().nanoseconds
+            # A node clock that kept pace with the wall clock is not stalled (the
+            # executor was merely busy): its next tick is due.
+            moved = (clock_ns - (self._last_ns or 0)) * 1e-9
+            if wall > timeout and (clock_ns == 0 or moved < 0.5 * wall):
+                zero = clock_ns == 0
                 self._set_hold(f'node clock {"is zero" if zero else "stalled"} for more '
                                f'than {timeout} s')
                 if self._last_ns is not None:
@@ -464,6 +492,7 @@ class CpgOscillator(Node):
             self._stall_anchor = (now, self._last_ns)
             self._stall_timer.reset()
 
+    @shutdown_safe
     def _on_stall_tick(self):
         """Play the fade on the wall clock while the node clock stands still."""
         if not self.context.ok():
@@ -486,6 +515,7 @@ class CpgOscillator(Node):
             self._set_hold('')
 
     # -- the tick --------------------------------------------------------------------------
+    @shutdown_safe
     def _on_tick(self):
         if not self.context.ok():
             return
@@ -533,6 +563,7 @@ class CpgOscillator(Node):
             self._feedback_sub = None
             self._measured = None
 
+    @shutdown_safe
     def _on_joint_states(self, msg):
         try:
             if self._names is None:
@@ -577,6 +608,7 @@ class CpgOscillator(Node):
                    f'speed about {cpg.speed_ratio:.3g} of planned')
         return level, msg, values
 
+    @shutdown_safe
     def _publish_diagnostics(self):
         try:
             level, msg, values = self.diagnostics()
@@ -659,7 +691,15 @@ def main(args=None):
     for arg in argv[1:]:
         if arg.startswith('--executor='):
             name = arg.split('=', 1)[1]
-    return run_node(CpgOscillator, args=args, executor_factory=executor_factory(name))
+
+    def make_node():
+        # SIGINT shuts the context down instead of raising KeyboardInterrupt,
+        # which could land inside a callback at any bytecode; the spin loop
+        # then ends through the shutdown (run_node's clean path).
+        signal.signal(signal.SIGINT, lambda signum, frame: rclpy.try_shutdown())
+        return CpgOscillator()
+
+    return run_node(make_node, args=args, executor_factory=executor_factory(name))
 
 
 if __name__ == '__main__':
