@@ -681,10 +681,12 @@ def executor_factory(name='single'):
 def main(args=None):
     """Run the node (``ros2 run rectifier_ros cpg_oscillator [--executor=events|single]``).
 
-    The default is the EventsExecutor: at 1 kHz on a loaded 2-core machine it
-    held 962 Hz (period p99 3.1 ms, 35 % of a core) where the
-    SingleThreadedExecutor managed 626 Hz (p99 8.3 ms, 45 %); at 500 Hz both
-    held the rate, the EventsExecutor at half the CPU.
+    The default is the EventsExecutor.  Three 10 s runs per case, 17 joints,
+    JointState to a subscriber in another process, on a 2-core machine at load
+    ~3.3: at 1 kHz it delivered 960-995 Hz (period p99 1.5-3.1 ms, 30-36 % of
+    a core), the SingleThreadedExecutor 626-964 Hz (p99 1.6-8.3 ms, 45-58 %);
+    at 500 Hz both held 470-499 Hz, the EventsExecutor at 14-21 % CPU against
+    34-43 %.
     """
     argv = remove_ros_args(sys.argv if args is None else args)
     name = 'events'
