@@ -19,8 +19,9 @@ models are expanded with their embedding first (``theta = T theta_r``).
 
 * tip amplitude: largest |z| over the outermost joints of the wings (m);
 * phase lag down the wing: unwrapped phase of z along the right wing's outer
-  edge (the last joint of each row, head to tail), first minus last (rad,
-  positive when the head leads, i.e. a wave travelling head to tail);
+  edge (the last joint of each row, head to tail, skipping joints below 10 %
+  of the largest edge amplitude), first minus last (rad, positive when the
+  head leads, i.e. a wave travelling head to tail);
 * symmetry: 'symmetric' (z_L = z_R), 'antisymmetric' (z_L = -z_R) or 'mixed'.
 """
 
@@ -30,6 +31,7 @@ from . import data
 from ..registry import build_model, resolve_parameters
 from ...core.analysis import basic_gait, min_perturbation_gait, natural_modes
 from ...core.errors import InvalidArgumentError
+from ...core.objectives import blend, make_objective
 from ...core.solver import solve_optimal_gait, steady_speed
 
 OBJECTIVES = ('curvature', 'curvature_rate', 'power', 'actuation', 'actuation_rate')
@@ -75,11 +77,22 @@ def tip_measure(bundle):
     return lambda theta_hat: tip_amplitude(bundle, theta_hat)
 
 
+#: Edge joints below this fraction of the largest edge amplitude carry no phase.
+EDGE_AMPLITUDE_FLOOR = 0.1
+
+
 def edge_phases(bundle, theta_hat):
-    """Unwrapped phases of z along the right wing's outer edge, head to tail."""
+    """Unwrapped phases of z along the right wing's outer edge, head to tail.
+
+    Edge joints whose amplitude is below ``EDGE_AMPLITUDE_FLOOR`` times the
+    largest edge amplitude are skipped (their phase is ill-defined).
+    """
     grid = bundle.extras['grid']
     _, zr = wing_heights(bundle, theta_hat)
-    return np.unwrap(np.angle(zr[grid.right.edge()]))
+    z = zr[grid.right.edge()]
+    a = np.abs(z)
+    keep = a >= EDGE_AMPLITUDE_FLOOR * a.max()
+    return np.unwrap(np.angle(z[keep]))
 
 
 def phase_lag(bundle, theta_hat):
@@ -115,7 +128,7 @@ def gait_metrics(bundle, gait):
 
 # -- natural modes -------------------------------------------------------------
 def modes(bundle, count=10):
-    """Compute the first ``count`` undamped natural modes (rigid rotations skipped).
+    """Compute the first ``count`` undamped natural modes; rigid rotations are skipped.
 
     Returns a list of ``{'frequency', 'symmetry', 'tip_amplitude'}`` (mode
     shapes J-normalized) and the :class:`NaturalModes` object.
@@ -245,6 +258,61 @@ def optimal(bundle, objective, frequency=None, frequency_range=(0.3, 300.0), max
     metrics = None if res.gait is None else {'status': res.status, 'beta': res.beta,
                                              **gait_metrics(bundle, res.gait)}
     return res, metrics
+
+
+def bounded_optimal(bundle, objective, max_tip, frequency=None, frequency_range=(0.3, 300.0),
+                    speed=None, rtol=1e-3, points_per_decade=12):
+    r"""Optimal gait with the tip amplitude bounded through beta of (3.2).
+
+    The largest beta whose optimum of :math:`(1-\beta)\Pi_a + \beta\Pi_o`
+    keeps the tip amplitude within ``max_tip`` is found by bisection on
+    logit(beta) until the amplitude lies in ``[(1 - rtol) max_tip, max_tip]``
+    (the amplitude is nondecreasing in beta).  Returns ``(GaitResult,
+    metrics)``; ``metrics['cost']`` is the cost of the original objective
+    and ``metrics['beta']`` the weight found.
+    """
+    max_tip = float(max_tip)
+    if not np.isfinite(max_tip) or max_tip <= 0:
+        raise InvalidArgumentError(f'max_tip must be positive, got {max_tip}')
+    model = bundle.bilinear
+    speed = bundle.info['speed_nominal'] if speed is None else float(speed)
+    obj = make_objective(objective)
+    kw = ({'frequency': frequency} if frequency is not None
+          else {'frequency_range': frequency_range, 'points_per_decade': points_per_decade})
+
+    def solve(beta):
+        res = solve_optimal_gait(model, blend(obj, beta), speed, **kw)
+        if res.gait is None:
+            return res, np.inf
+        return res, tip_amplitude(bundle, res.gait.theta_hat)
+
+    best, amp = solve(1.0)
+    beta = 1.0
+    if amp > max_tip:
+        best, amp = solve(0.0)
+        beta = 0.0
+        if amp > max_tip:
+            raise InvalidArgumentError(
+                f'no gait reaches {speed:g} m/s with a tip amplitude below {max_tip:g} m '
+                f'(smallest {amp:.4g} m)')
+        t_lo, t_hi = -40.0, 40.0
+        for _ in range(100):
+            t = 0.5 * (t_lo + t_hi)
+            b = 1.0 / (1.0 + np.exp(-t))
+            res, a = solve(b)
+            if a <= max_tip:
+                t_lo, best, beta, amp = t, res, b, a
+                if a >= (1.0 - rtol) * max_tip:
+                    break
+            else:
+                t_hi = t
+            if t_hi - t_lo < 1e-9:
+                break
+    g = best.gait
+    xi = np.concatenate((g.theta_hat, g.u_hat))
+    cost = 0.5 * float(np.real(np.vdot(xi, obj.pi(model, [g.omega])[0] @ xi)))
+    metrics = {'status': best.status, **gait_metrics(bundle, g), 'beta': beta, 'cost': cost}
+    return best, metrics
 
 
 def optimal_table(bundle, objectives=OBJECTIVES, frequency_range=(0.3, 300.0)):

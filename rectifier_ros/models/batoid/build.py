@@ -69,7 +69,7 @@ def _grid(p):
 def _wing_operators(wing, thickness, p, twist):
     """Per-wing heights, slopes, K, T_c and B blocks."""
     Sx, Sy, counts = geometry.slopes(wing)
-    c_par, c_perp, pairs = geometry.curvature_operators(wing, Sx, Sy)
+    c_par, c_perp, pairs = geometry.curvature_operators(wing, Sx, Sy, p['curvature_frame'])
     where = pairs['mid'] if p['stiffness_at'] == 'midpoint' else wing.points[pairs['point']]
     if p['stiffness_mode'] == 'thickness':
         t = thickness(where[:, 0], where[:, 1])
@@ -77,6 +77,7 @@ def _wing_operators(wing, thickness, p, twist):
     else:
         k = np.full(pairs['kind'].size, p['_k_coef'])
     k = np.where(pairs['kind'] == 1, p['column_stiffness'] * k, k)
+    k = np.tile(k, pairs['stacked'])
     K = c_par.T @ (k[:, None] * c_par) + twist * (c_perp.T @ (k[:, None] * c_perp))
     Tc = c_par.T @ c_par + twist * (c_perp.T @ c_perp)
     return {'M': geometry.heights(wing), 'Sx': Sx, 'Sy': Sy, 'K': K, 'Tc': Tc,

@@ -164,10 +164,13 @@ def curvature_pairs(wing):
     return p, o, kind, np.vstack((d_row, d_col)), np.vstack((m_row, m_col))
 
 
-def curvature_operators(wing, Sx, Sy):
+def curvature_operators(wing, Sx, Sy, frame='local'):
     r"""Return the bending and twist operators (C_par, C_perp), each (P, N), and the pairs.
 
     Row q of C_par gives :math:`c_\parallel` of pair q as a linear function of z.
+    ``frame='xy'`` instead returns the printed ratios of (4.6) as stacked
+    blocks, C_par = [c_xx; c_yy] and C_perp = [c_yx; c_xy], every ratio whose
+    denominator vanishes (|dx| or |dy| < 1e-9 m) dropped.
     """
     p, o, kind, delta, mid = curvature_pairs(wing)
     length = np.linalg.norm(delta, axis=1)
@@ -177,10 +180,20 @@ def curvature_operators(wing, Sx, Sy):
     has = o >= 0
     dSx[has] -= Sx[o[has]]
     dSy[has] -= Sy[o[has]]
+    if frame == 'xy':
+        dx, dy = delta[:, 0], delta[:, 1]
+        okx, oky = np.abs(dx) > 1e-9, np.abs(dy) > 1e-9
+        rx = np.where(okx, 1.0 / np.where(okx, dx, 1.0), 0.0)[:, None]
+        ry = np.where(oky, 1.0 / np.where(oky, dy, 1.0), 0.0)[:, None]
+        c_par = np.vstack((dSx * rx, dSy * ry))           # c_xx, c_yy
+        c_perp = np.vstack((dSy * rx, dSx * ry))          # c_yx, c_xy
+        pairs = {'point': p, 'other': o, 'kind': kind, 'delta': delta, 'mid': mid,
+                 'length': length, 'stacked': 2}
+        return c_par, c_perp, pairs
     c_par = (e[:, 0, None] * dSx + e[:, 1, None] * dSy) / length[:, None]
     c_perp = (-e[:, 1, None] * dSx + e[:, 0, None] * dSy) / length[:, None]
     pairs = {'point': p, 'other': o, 'kind': kind, 'delta': delta, 'mid': mid,
-             'length': length}
+             'length': length, 'stacked': 1}
     return c_par, c_perp, pairs
 
 

@@ -55,6 +55,10 @@ PARAMETERS = (
                   'of the two joints or the point mass', choices=('midpoint', 'point')),
     ParameterSpec('column_stiffness', 1.0, 'factor on the stiffness of the curvature across '
                   'rows (1 = as the reference)', min=0.0),
+    ParameterSpec('curvature_frame', 'local', "curvature components of (4.6): 'local' "
+                  '(bending/twist along each point pair; equal to the printed ratios on '
+                  "rectangular grids) or 'xy' (the printed x/y ratios, zero denominators "
+                  'dropped)', choices=('local', 'xy')),
     ParameterSpec('twist_weight', AUTO, 'weight of the twist curvature (c_xy, c_yx) in K and '
                   'T_c (negative = 1 for rays, 0 for the simple wings)', min=AUTO),
     ParameterSpec('d2', 0.01, 'curvature damping D2 = d2 K [s]', min=0.0),
