@@ -52,7 +52,7 @@ _wrong = st.one_of(st.booleans(), st.integers(-3, 3), st.text(max_size=4),
                    st.lists(st.floats(-1, 1), min_size=1, max_size=2))
 
 def _mostly(valid, invalid):
-    """Valid values three times as often as the special / invalid ones."""
+    """Draw valid values three times as often as the special / invalid ones."""
     return st.one_of(valid, valid, valid, invalid)
 
 
