@@ -61,6 +61,13 @@ class Objective(abc.ABC):
     def dpi(self, model, omega):
         """Return :math:`d\\Pi/d\\omega`, same shape as :meth:`pi`."""
 
+    def definite_shift(self, model, speed):
+        """A lambda_s with X - lambda_s Y usually positive definite (a speed-up hint).
+
+        0 for objectives with :math:`\\Pi \\succeq 0`; see :func:`power`.
+        """
+        return 0.0
+
     # Combinations: ``2 * power + torque``.
     def __add__(self, other):
         return WeightedSum([(1.0, self), (1.0, other)])
@@ -84,9 +91,10 @@ class PolynomialObjective(Objective):
         (n + l, n + l); evaluated once per model and cached.
     """
 
-    def __init__(self, name, coefficients):
+    def __init__(self, name, coefficients, definite_shift=None):
         self.name = name
         self._coefficients = coefficients
+        self._shift = definite_shift
         self._cache_model = None
         self._cache = None
 
@@ -117,6 +125,9 @@ class PolynomialObjective(Objective):
         for k, M in self.coefficients(model).items():
             out += (w ** k)[:, None, None] * M
         return out
+
+    def definite_shift(self, model, speed):
+        return 0.0 if self._shift is None else float(self._shift(model, speed))
 
     def dpi(self, model, omega):
         w = np.atleast_1d(np.asarray(omega, dtype=float))
@@ -160,6 +171,10 @@ class WeightedSum(Objective):
 
     def dpi(self, model, omega):
         return sum(w * o.dpi(model, omega) for w, o in self.terms if w > 0)
+
+    def definite_shift(self, model, speed):
+        # X - sum_i w_i s_i Y = sum_i w_i (X_i - s_i Y): a sum of (usually) definite terms.
+        return sum(w * o.definite_shift(model, speed) for w, o in self.terms if w > 0)
 
 
 def _blocks(model, shape=None, input_=None, cross=None):
@@ -227,8 +242,21 @@ def torque_rate(name='torque_rate'):
 
 
 def power():
-    r"""Input power :math:`\dot\theta^\top B u`: :math:`\tfrac12[0, -j\omega B; j\omega B^\top, 0]`."""
-    return PolynomialObjective('power', lambda m: {1: _blocks(m, cross=-0.5j * m.B)})
+    r"""Input power :math:`\dot\theta^\top B u`: :math:`\tfrac12[0, -j\omega B; j\omega B^\top, 0]`.
+
+    On the speed constraint the cycle-average power is (with the first
+    equation of (3.4) and (3.3))
+
+    .. math:: \tfrac12\hat\vartheta^*(\omega^2 D - \nu^2 Q_1)\hat\vartheta
+              - a_1\nu^2\,\hat u^* Y \hat u,
+
+    so :math:`X + a_1\nu^2 Y` is positive definite wherever
+    :math:`\omega^2 D \succ \nu^2 Q_1`: ``definite_shift`` is
+    :math:`-a_1\nu^2`, which lets the solver use one Cholesky factorization
+    although X itself is indefinite.
+    """
+    return PolynomialObjective('power', lambda m: {1: _blocks(m, cross=-0.5j * m.B)},
+                               definite_shift=lambda m, v: -m.a1 * v * v)
 
 
 #: Named objectives (``make_objective``); the batoid names use T_c (4.13).

@@ -67,7 +67,44 @@ def _quad(z, M):
     return np.einsum('ki,kij,kj->k', z.conj(), M, z).real
 
 
-def max_lambda(X, Y, max_iter=60):
+def _definite_estimate(Xn, Yn, shift, vectors):
+    """Cholesky path: lambda = shift + 1/mu_max(L^-1 Y L^-*) where X - shift Y = L L^*.
+
+    Returns (lam, z, mu_max, ok) for the pencils where X - shift Y is
+    positive definite (``ok``); z is unnormalized.  Since L^-1 Y L^-* is
+    congruent to Y, mu_max <= 0 means Y has no positive eigenvalue.
+    """
+    K, m = Xn.shape[0], Xn.shape[-1]
+    Xs = Xn - shift[:, None, None] * Yn
+    ok = np.ones(K, dtype=bool)
+    try:
+        L = np.linalg.cholesky(Xs)
+    except np.linalg.LinAlgError:
+        L = np.zeros_like(Xs)
+        for k in range(K):
+            try:
+                L[k] = np.linalg.cholesky(Xs[k])
+            except np.linalg.LinAlgError:
+                ok[k] = False
+                L[k] = np.eye(m)
+    # Reject factorizations too close to singular to be trusted.
+    diag = np.abs(np.diagonal(L, axis1=1, axis2=2))
+    ok &= diag.min(axis=1) > 1e-7 * np.maximum(diag.max(axis=1), _EPS)
+    Linv = np.linalg.inv(L)
+    LinvH = np.conj(np.swapaxes(Linv, -1, -2))
+    M = _hermitian(Linv @ Yn @ LinvH)
+    if vectors:
+        mu, W = np.linalg.eigh(M)
+        z = np.einsum('kij,kj->ki', LinvH, W[:, :, -1])
+    else:
+        mu = np.linalg.eigvalsh(M)
+        z = None
+    mu_max = mu[:, -1]
+    lam = shift + 1.0 / np.where(mu_max > 0, mu_max, np.inf)
+    return lam, z, mu_max, ok
+
+
+def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True):
     """Solve Lemma 2 for each pair of a stack of Hermitian pencils.
 
     Parameters
@@ -76,6 +113,18 @@ def max_lambda(X, Y, max_iter=60):
         Hermitian matrices (symmetrized here; scipy's ``eigh`` does not check).
     max_iter : int
         Newton iterations at most.
+    shift : float or (K,) array, optional
+        A guess of a point of L, i.e. of a lambda with X - lambda Y positive
+        definite (0 when X itself is; the objectives provide one for input
+        power, see :meth:`Objective.definite_shift`).  Where the guess holds,
+        one Cholesky factorization and one Hermitian eigenproblem solve the
+        pencil; elsewhere Newton's method on f runs.
+    vectors : bool
+        Compute the optimizers z (else only lambda; faster for a grid).
+    polish : bool
+        Verify the Cholesky estimate with one Newton step (one more
+        eigendecomposition); without it the estimate's accuracy is that of
+        the Cholesky factor (condition number times machine precision).
 
     Returns
     -------
@@ -95,30 +144,79 @@ def max_lambda(X, Y, max_iter=60):
     sy = np.maximum(np.linalg.norm(Y, axis=(1, 2)), tiny)
     Xn = X / sx[:, None, None]
     Yn = Y / sy[:, None, None]
+    to_n = sy / sx                      # lambda_n = lambda * sy / sx
 
     lam = np.full(K, np.nan)
     z_out = np.full((K, m), np.nan, dtype=complex)
     status = np.full(K, FAILED)
 
+    shift_n = np.zeros(K) if shift is None else np.broadcast_to(
+        np.asarray(shift, dtype=float), (K,)) * to_n
+    est, z_est, mu_max, pd = _definite_estimate(Xn, Yn, shift_n, vectors or polish)
+    infeasible_pd = pd & (mu_max <= 1e2 * _EPS * m)
+    status[infeasible_pd] = INFEASIBLE
+    fast = pd & ~infeasible_pd
+    if not polish and np.any(fast):
+        idx = np.flatnonzero(fast)
+        status[idx] = OK
+        lam[idx] = est[idx] / to_n[idx]
+        if vectors:
+            zk = z_est[idx]
+            q = _quad(zk, Y[idx])
+            z_out[idx] = zk / np.sqrt(np.where(q > 0, q, np.nan))[:, None]
+    if polish and np.any(fast):
+        # One Newton step verifies the Cholesky estimate (f ~ 0 there) and polishes it.
+        idx = np.flatnonzero(fast)
+        w, v = np.linalg.eigh(Xn[idx] - est[idx, None, None] * Yn[idx])
+        f = w[:, 0]
+        zv = v[:, :, 0]
+        slope = _quad(zv, Yn[idx])
+        gap = w[:, 1] - w[:, 0] if m > 1 else np.ones(idx.size)
+        tol = 1e3 * _EPS * m * (1.0 + np.abs(est[idx]))
+        good = (np.abs(f) <= tol) & (slope > 0) & (gap > 1e-9 * (1.0 + np.abs(est[idx])))
+        for j in np.flatnonzero(good):
+            k = idx[j]
+            zk = zv[j]
+            q = np.real(np.vdot(zk, Y[k] @ zk))
+            if q <= 0:
+                continue
+            status[k] = OK
+            lam[k] = (est[k] + f[j] / slope[j]) / to_n[k]
+            z_out[k] = zk / np.sqrt(q)
+        fast[idx[good]] = status[idx[good]] != OK   # keep the failures for Newton
+        fast[idx[~good]] = True
+    done = status == OK
+    rest = np.flatnonzero(~pd & ~done) if not polish else np.flatnonzero(
+        ~infeasible_pd & ~done)
+    if rest.size == 0:
+        return PencilSolution(lam, z_out, status, 1)
+    sub = _newton(Xn[rest], Yn[rest], np.where(fast[rest], est[rest], np.nan), max_iter)
+    lam_n, z_sub, st_sub, iterations = sub
+    for j, k in enumerate(rest):
+        status[k] = st_sub[j]
+        if st_sub[j] != OK:
+            continue
+        zk = z_sub[j]
+        q = np.real(np.vdot(zk, Y[k] @ zk))
+        if q <= 0:
+            status[k] = FAILED
+            continue
+        z_out[k] = zk / np.sqrt(q)
+        lam[k] = lam_n[j] / to_n[k]
+    return PencilSolution(lam, z_out, status, iterations + 1)
+
+
+def _newton(Xn, Yn, start_hint, max_iter):
+    """Newton's method on f(lambda) = lambda_min(X - lambda Y) (see the module docstring)."""
+    K, m = Xn.shape[0], Xn.shape[-1]
+    status = np.full(K, FAILED)
     wy, vy = np.linalg.eigh(Yn)
     feasible = wy[:, -1] > 1e2 * _EPS * m
     status[~feasible] = INFEASIBLE
     # Rayleigh upper bound: the top eigenvector of Y is feasible after scaling.
     y = vy[:, :, -1]
     upper = _quad(y, Xn) / np.where(feasible, wy[:, -1], 1.0)
-    start = upper.copy()
-
-    # Definite pencil estimate where X is positive definite.
-    wx = np.linalg.eigvalsh(Xn)
-    pd = feasible & (wx[:, 0] > 1e-13 * m)
-    if np.any(pd):
-        idx = np.flatnonzero(pd)
-        L = np.linalg.cholesky(Xn[idx])
-        Linv = np.linalg.inv(L)
-        M = Linv @ Yn[idx] @ np.conj(np.swapaxes(Linv, -1, -2))
-        mu = np.linalg.eigvalsh(_hermitian(M))[:, -1]
-        good = mu > 0
-        start[idx[good]] = np.minimum(start[idx[good]], 1.0 / mu[good])
+    start = np.where(np.isfinite(start_hint), np.minimum(start_hint, upper), upper)
 
     active = np.flatnonzero(feasible)
     lam_n = start.copy()
@@ -163,19 +261,14 @@ def max_lambda(X, Y, max_iter=60):
         status[active[diverged]] = UNBOUNDED
         active = active[~(finish | unbounded | diverged)]
 
+    z_out = np.full((K, m), np.nan, dtype=complex)
     for k, (w, v) in converged_z.items():
         tol_rep = 1e-9 * (1.0 + abs(lam_n[k]))
         cluster = np.flatnonzero(w <= w[0] + tol_rep)
         if cluster.size == 1:
-            zk = v[:, 0]
+            z_out[k] = v[:, 0]
         else:  # repeated lambda_o: best direction in the eigenspace
             E = v[:, cluster]
-            wy_e, vy_e = np.linalg.eigh(_hermitian(E.conj().T @ Yn[k] @ E))
-            zk = E @ vy_e[:, -1]
-        q = np.real(np.vdot(zk, Y[k] @ zk))
-        if q <= 0:
-            status[k] = FAILED
-            continue
-        z_out[k] = zk / np.sqrt(q)
-        lam[k] = lam_n[k] * sx[k] / sy[k]
-    return PencilSolution(lam, z_out, status, iterations)
+            _, vy_e = np.linalg.eigh(_hermitian(E.conj().T @ Yn[k] @ E))
+            z_out[k] = E @ vy_e[:, -1]
+    return lam_n, z_out, status, iterations

@@ -152,6 +152,8 @@ class _Problem:
         self._Q1 = model.Qd
         self._skew = model.skew
         self._scale = 2.0 * model.a1 * speed
+        self._shift = objective.definite_shift(model, speed)
+        self._hint = None
         if basis == 'shape':
             U, _, _ = np.linalg.svd(model.B, full_matrices=True)
             self._N = U[:, ell:]                # complement of range(B)
@@ -189,17 +191,32 @@ class _Problem:
         Y = TqH @ H @ Tq / self._scale
         return X, Y, Tq, Tu
 
-    def evaluate(self, omega):
-        """Solve Lemma 2 at each frequency: cost (K,), status (K,), theta_hat, u_hat."""
+    def evaluate(self, omega, vectors=True):
+        """Solve Lemma 2 at each frequency: cost (K,), status (K,), theta_hat, u_hat.
+
+        With ``vectors=False`` (a frequency grid) only the costs are computed,
+        by the Cholesky path without a polishing Newton step; the phasors are
+        then None.
+        """
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
         X, Y, Tq, Tu = self.pencils(omega)
-        sol = pencil.max_lambda(X, Y)
+        shift = self._shift
+        if self._hint is not None and omega.size == 1:
+            shift = self._hint
+        sol = pencil.max_lambda(X, Y, shift=shift, vectors=vectors, polish=vectors)
+        if omega.size == 1 and sol.status[0] == pencil.OK:
+            # lambda_o moves smoothly with omega and L = [lambda_lo, lambda_o] has width:
+            # the point half-way below lambda_o is usually inside L at a nearby frequency,
+            # making the next solve one Cholesky factorization (checked there).
+            self._hint = float(sol.lam[0] - 0.5 * abs(sol.lam[0]))
         self.evaluations += omega.size
+        cost = np.where(sol.status == pencil.OK, sol.lam,
+                        np.where(sol.status == pencil.UNBOUNDED, -np.inf, np.inf))
+        if not vectors:
+            return cost, sol.status, None, None
         z = np.where(np.isfinite(sol.z), sol.z, 0)
         theta_hat = np.einsum('kij,kj->ki', Tq, z)
         u_hat = np.einsum('kij,kj->ki', Tu, z)
-        cost = np.where(sol.status == pencil.OK, sol.lam,
-                        np.where(sol.status == pencil.UNBOUNDED, -np.inf, np.inf))
         return cost, sol.status, theta_hat, u_hat
 
     def derivative(self, omega, theta_hat, u_hat):
@@ -325,7 +342,7 @@ class _Search:
         grids, costs_all, sts = [], [], []
         for _ in range(4):   # auto mode widens a range whose optimum is at an end
             grid = _log_grid(lo, hi, self.ppd)
-            cost, st, th, uh = p.evaluate(grid)
+            cost, st, _, _ = p.evaluate(grid, vectors=False)
             grids.append(grid)
             costs_all.append(cost)
             sts.append(st)
@@ -380,70 +397,85 @@ class _Search:
                 grid, cost, None, None)
 
     def _refine(self, grid, cost, k):
-        """Refine a grid minimum: root of d gamma/d omega, else bounded Brent."""
+        """Refine a grid minimum to the root of d gamma / d omega.
+
+        Start at the vertex of the parabola through the three grid points (in
+        log omega), then secant steps on the analytic derivative, kept inside
+        the grid bracket; Brent's root finder (or bounded Brent on the cost
+        when the derivative has no sign change) is the fallback.
+        """
         p = self.problem
-        a = grid[max(k - 1, 0)]
-        b = grid[min(k + 1, grid.size - 1)]
+        a = float(grid[max(k - 1, 0)])
+        b = float(grid[min(k + 1, grid.size - 1)])
+        cache = {}
 
         def solve(w):
-            c, st, th, uh = p.evaluate([w])
-            return float(c[0]), th[0], uh[0]
+            if w not in cache:
+                c, st, th, uh = p.evaluate([w])
+                c = float(c[0])
+                g = p.derivative(w, th[0], uh[0]) if np.isfinite(c) else np.nan
+                cache[w] = (c, th[0], uh[0], g)
+            return cache[w]
 
         def slope(w):
-            c, th, uh = solve(w)
-            if not np.isfinite(c):
-                return np.nan
-            return p.derivative(w, th, uh)
+            return solve(w)[3]
 
-        c0, th0, uh0 = solve(grid[k])
-        best = (float(grid[k]), th0, uh0, c0)
+        wk = float(grid[k])
         if a == b:
-            return best
-        ga = gb = np.nan
-        # Shrink the bracket with the vertex of the parabola through the three grid
-        # points (in log omega) before the root search on d gamma / d omega.
-        x = np.log([a, grid[k], b])
-        y = np.array([cost[max(k - 1, 0)], c0, cost[min(k + 1, grid.size - 1)]])
+            c, th, uh, _ = solve(wk)
+            return (wk, th, uh, c)
+        x = np.log([a, wk, b])
+        y = np.array([cost[max(k - 1, 0)], cost[k], cost[min(k + 1, grid.size - 1)]])
+        x0 = x[1]
         denom = (x[0] - x[1]) * (x[0] - x[2]) * (x[1] - x[2])
-        vertex = None
         if np.all(np.isfinite(y)) and denom != 0:
             ca = (x[2] * (y[1] - y[0]) + x[1] * (y[0] - y[2]) + x[0] * (y[2] - y[1])) / denom
             cb = (x[2] ** 2 * (y[0] - y[1]) + x[1] ** 2 * (y[2] - y[0])
                   + x[0] ** 2 * (y[1] - y[2])) / denom
-            if ca > 0:
-                xv = -cb / (2 * ca)
-                if x[0] < xv < x[2]:
-                    vertex = float(np.exp(xv))
-        if vertex is not None:
-            gv = slope(vertex)
-            if np.isfinite(gv):
-                if gv == 0:
-                    a = b = vertex
-                elif gv < 0:
-                    a, ga = vertex, gv
-                    gb = slope(b)
-                else:
-                    b, gb = vertex, gv
-                    ga = slope(a)
-            else:
-                ga, gb = slope(a), slope(b)
-        else:
-            ga, gb = slope(a), slope(b)
-        w_star = a if a == b else None
-        if w_star is None and np.isfinite(ga) and np.isfinite(gb) and ga < 0 < gb:
-            try:
-                w_star = optimize.brentq(slope, a, b, xtol=OMEGA_RTOL * a, rtol=1e-15,
-                                         maxiter=200)
-            except (ValueError, RuntimeError):
-                w_star = None
+            if ca > 0 and x[0] < -cb / (2 * ca) < x[2]:
+                x0 = -cb / (2 * ca)
+        lo, hi = x[0], x[2]
+        w_star = None
+        g0 = slope(float(np.exp(x0)))
+        if np.isfinite(g0):
+            x1 = x0 + (1e-4 if g0 < 0 else -1e-4)
+            if not lo < x1 < hi:
+                x1 = 0.5 * (x0 + (hi if g0 < 0 else lo))
+            g1 = slope(float(np.exp(x1)))
+            for _ in range(40):
+                if not np.isfinite(g1) or g1 == g0:
+                    break
+                x2 = x1 - g1 * (x1 - x0) / (g1 - g0)
+                if not lo < x2 < hi:
+                    break
+                x0, g0, x1 = x1, g1, x2
+                g1 = slope(float(np.exp(x1)))
+                if abs(x1 - x0) <= OMEGA_RTOL:
+                    w_star = float(np.exp(x1))
+                    break
         if w_star is None:
-            res = optimize.minimize_scalar(lambda w: solve(w)[0], bounds=(a, b),
+            ga, gb = slope(a), slope(b)
+            if np.isfinite(ga) and np.isfinite(gb) and ga < 0 < gb:
+                try:
+                    w_star = optimize.brentq(slope, a, b, xtol=OMEGA_RTOL * a, rtol=1e-15,
+                                             maxiter=200)
+                except (ValueError, RuntimeError):
+                    w_star = None
+        if w_star is None:
+            res = optimize.minimize_scalar(lambda w: solve(float(w))[0], bounds=(a, b),
                                            method='bounded',
                                            options={'xatol': OMEGA_RTOL * a, 'maxiter': 200})
             w_star = float(res.x)
-        c, th, uh = solve(w_star)
-        if np.isfinite(c) and c <= best[3] * (1 + 1e-12) + 1e-300:
-            best = (float(w_star), th, uh, c)
+        # The best point evaluated (the grid point itself if nothing beat it).
+        c, th, uh, _ = solve(w_star)
+        best = (w_star, th, uh, c)
+        for w, (cw, thw, uhw, _) in cache.items():
+            if a <= w <= b and np.isfinite(cw) and (
+                    not np.isfinite(best[3]) or cw < best[3] * (1 - 1e-13) - 1e-300):
+                best = (w, thw, uhw, cw)
+        if not np.isfinite(best[3]) or best[3] > cost[k]:
+            c, th, uh, _ = solve(wk)
+            best = (wk, th, uh, c)
         return best
 
     def _fail_message(self, status, grid, st):
