@@ -75,8 +75,11 @@ scaled by the largest :math:`s \le 1` with (margin :math:`m`)
     |\phi_{0,i}| + s r_i \le (1-m)P_i, \quad s r_i\omega \le (1-m)V_i, \quad
     s r_i\omega^2 \le (1-m)A_i,
 
-and the bilinear speed, quadratic in the amplitude at fixed frequency
-(3.3), drops to about :math:`s^2` times the planned one.  A last-resort
+and the average speed of the bilinear model (4.10),
+:math:`v = \vartheta^*S\vartheta / (\vartheta^*Q_1\vartheta + 2a_1)`, drops to
+:math:`v(s)/v(1) = s^2 (D + 2a_1)/(s^2 D + 2a_1) \in [s^2, 1]`
+(:math:`D = \vartheta^*Q_1\vartheta \ge 0`): :math:`s^2` times the planned
+speed when :math:`D \ll 2a_1`, and never less.  A last-resort
 limiter (:class:`SafetyLimiter`) then guarantees the limits sample by sample
 during transitions without any jump.
 """
@@ -939,8 +942,9 @@ class CPG:
     def speed_ratio(self):
         """Approximate achieved / planned speed, ``(s * amplitude_scale)^2``.
 
-        The bilinear speed is quadratic in the amplitude at fixed frequency;
-        the effect of ``frequency_scale`` needs the model and is not included.
+        By (4.10) the ratio is ``s^2`` for small amplitudes and a lower bound
+        otherwise (for amplitude scales <= 1); the effect of
+        ``frequency_scale`` needs the model and is not included.
         """
         return (self._scale * self._amp_scale) ** 2 if self._running else 0.0
 
