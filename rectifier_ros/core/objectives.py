@@ -61,6 +61,16 @@ class Objective(abc.ABC):
     def dpi(self, model, omega):
         """Return :math:`d\\Pi/d\\omega`, same shape as :meth:`pi`."""
 
+    def quadratic(self, model, omega, Tq, Tu):
+        """Return :math:`X = \\tfrac12 T^* \\Pi(j\\omega) T` with :math:`T = [T_q; T_u]`.
+
+        ``Tq`` (K, n, r) and ``Tu`` (K, l, r) map the unknown to the shape and
+        input phasors; (K, r, r) result.  Subclasses may exploit structure.
+        """
+        G = np.concatenate((Tq, Tu), axis=1)
+        GH = np.conj(np.swapaxes(G, 1, 2))
+        return 0.5 * GH @ self.pi(model, omega) @ G
+
     def definite_shift(self, model, speed):
         """A lambda_s with X - lambda_s Y usually positive definite (a speed-up hint).
 
@@ -129,6 +139,28 @@ class PolynomialObjective(Objective):
     def definite_shift(self, model, speed):
         return 0.0 if self._shift is None else float(self._shift(model, speed))
 
+    def quadratic(self, model, omega, Tq, Tu):
+        # Block-sparse evaluation: no (K, n + l, n + l) stack is formed.
+        w = np.atleast_1d(np.asarray(omega, dtype=float))
+        n = model.n
+        TqH = np.conj(np.swapaxes(Tq, 1, 2))
+        TuH = np.conj(np.swapaxes(Tu, 1, 2))
+        out = np.zeros((w.size, Tq.shape[2], Tq.shape[2]), dtype=complex)
+        for k, M in self.coefficients(model).items():
+            part = 0
+            Mqq, Mqu, Muu = M[:n, :n], M[:n, n:], M[n:, n:]
+            if np.any(Mqq):
+                part = part + TqH @ (Mqq @ Tq)
+            if np.any(Mqu):
+                cross = TqH @ (Mqu @ Tu)
+                part = part + cross + np.conj(np.swapaxes(cross, 1, 2))
+            if np.any(Muu):
+                part = part + TuH @ (Muu @ Tu)
+            if k:
+                part = part * (w ** k)[:, None, None]
+            out = out + part
+        return 0.5 * out
+
     def dpi(self, model, omega):
         w = np.atleast_1d(np.asarray(omega, dtype=float))
         size = model.n + model.n_actuators
@@ -171,6 +203,9 @@ class WeightedSum(Objective):
 
     def dpi(self, model, omega):
         return sum(w * o.dpi(model, omega) for w, o in self.terms if w > 0)
+
+    def quadratic(self, model, omega, Tq, Tu):
+        return sum(w * o.quadratic(model, omega, Tq, Tu) for w, o in self.terms if w > 0)
 
     def definite_shift(self, model, speed):
         # X - sum_i w_i s_i Y = sum_i w_i (X_i - s_i Y): a sum of (usually) definite terms.

@@ -67,6 +67,20 @@ def _quad(z, M):
     return np.einsum('ki,kij,kj->k', z.conj(), M, z).real
 
 
+def _cholesky_split(A, L, ok, idx):
+    """Batched Cholesky of A[idx] into L; bisect the batch around failures (ok = False)."""
+    try:
+        L[idx] = np.linalg.cholesky(A[idx])
+    except np.linalg.LinAlgError:
+        if idx.size == 1:
+            ok[idx] = False
+            L[idx] = np.eye(A.shape[-1])
+            return
+        half = idx.size // 2
+        _cholesky_split(A, L, ok, idx[:half])
+        _cholesky_split(A, L, ok, idx[half:])
+
+
 def _definite_estimate(Xn, Yn, shift, vectors):
     """Cholesky path: lambda = shift + 1/mu_max(L^-1 Y L^-*) where X - shift Y = L L^*.
 
@@ -77,16 +91,8 @@ def _definite_estimate(Xn, Yn, shift, vectors):
     K, m = Xn.shape[0], Xn.shape[-1]
     Xs = Xn - shift[:, None, None] * Yn
     ok = np.ones(K, dtype=bool)
-    try:
-        L = np.linalg.cholesky(Xs)
-    except np.linalg.LinAlgError:
-        L = np.zeros_like(Xs)
-        for k in range(K):
-            try:
-                L[k] = np.linalg.cholesky(Xs[k])
-            except np.linalg.LinAlgError:
-                ok[k] = False
-                L[k] = np.eye(m)
+    L = np.zeros_like(Xs)
+    _cholesky_split(Xs, L, ok, np.arange(K))
     # Reject factorizations too close to singular to be trusted.
     diag = np.abs(np.diagonal(L, axis1=1, axis2=2))
     ok &= diag.min(axis=1) > 1e-7 * np.maximum(diag.max(axis=1), _EPS)

@@ -183,9 +183,7 @@ class _Problem:
         """Return X, Y (K, l, l) and the maps of :meth:`maps`."""
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
         Tq, Tu = self.maps(omega)
-        G = np.concatenate((Tq, Tu), axis=1)
-        GH = np.conj(np.swapaxes(G, 1, 2))
-        X = 0.5 * GH @ self.objective.pi(self.model, omega) @ G
+        X = self.objective.quadratic(self.model, omega, Tq, Tu)
         H = 1j * omega[:, None, None] * self._skew - self.speed * self._Q1
         TqH = np.conj(np.swapaxes(Tq, 1, 2))
         Y = TqH @ H @ Tq / self._scale
@@ -263,7 +261,10 @@ def steady_speed(model, theta_hat, omega):
 
 
 def auto_frequency_range(model, speed):
-    """A frequency range spanning the model's time scales by three decades each way.
+    """A frequency range spanning the model's time scales by two decades each way.
+
+    (The search widens it by three decades at a time while the optimum sits
+    at an end.)
 
     The scales are ``|nu Lambda_1 + K| / |D|``, ``sqrt(|nu Lambda_1 + K| / |J|)``
     and ``|D| / |J|`` (spectral norms), whichever exist.
@@ -279,7 +280,7 @@ def auto_frequency_range(model, speed):
     if inert > 0 and damp > 0:
         scales.append(damp / inert)
     scales = [s for s in scales if np.isfinite(s) and s > 0] or [1.0]
-    return 1e-3 * min(scales), 1e3 * max(scales)
+    return 1e-2 * min(scales), 1e2 * max(scales)
 
 
 def _log_grid(lo, hi, points_per_decade):
