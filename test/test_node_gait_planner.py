@@ -26,6 +26,7 @@ proof gives alpha^2 = a_c / s, which the solver reproduces.)
 import json
 import math
 from pathlib import Path
+import time
 
 from conftest import spin_until
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -35,19 +36,21 @@ import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from rectifier_ros.core.errors import RectifierValueError
-from rectifier_ros.models import smr
+from rectifier_ros.models import registry, smr
 from rectifier_ros.nodes.gait_planner import GaitPlanner, NODE_PARAMETERS, STATUSES
-from rectifier_ros.nodes.messages import MAX_POINTS
+from rectifier_ros.nodes.messages import MAX_JOINTS, MAX_POINTS
 from rectifier_ros.nodes.ros_util import LATCHED_QOS, parameter_values
 from rectifier_ros.scenarios import PLANNING_PARAMETERS, read_parameters
 
 CONFIG = Path(__file__).resolve().parent.parent / 'config'
 SMR = CONFIG / 'smr.yaml'
 LEECH = CONFIG / 'leech.yaml'
+PLANNING_NAMES = {s.name for s in PLANNING_PARAMETERS}
 #: Optimal frequency: the solver refines omega to OMEGA_RTOL = 1e-10; 1e-7 leaves margin
 #: for the conditioning of the eigenproblem.  Cost and amplitude are smooth at the optimum
 #: (first-order stationary), so they are at least as accurate.
@@ -158,12 +161,15 @@ NO_START = ['-p', 'plan_on_start:=false']
 
 
 # -- parameters ---------------------------------------------------------------------------
-@pytest.mark.parametrize('path, family', [(SMR, 'smr'), (LEECH, 'link_chain')])
-def test_parameters_and_descriptors_from_shipped_yaml(planner, path, family):
+@pytest.mark.parametrize('path', sorted(CONFIG.glob('*.yaml')), ids=lambda p: p.stem)
+def test_parameters_and_descriptors_from_shipped_yaml(planner, path):
     h = planner(params_file=path, cli=NO_START)
-    for name, value in read_parameters(path).items():
-        assert h.value(name) == value, name
-    module = __import__(f'rectifier_ros.models.{family}', fromlist=['PARAMETERS'])
+    shipped = read_parameters(path)
+    family = shipped['model']
+    for name, value in shipped.items():
+        if name in PLANNING_NAMES or name.startswith(f'{family}.'):
+            assert h.value(name) == value, name
+    module = registry.family_module(family)
     specs = [(s.name, s) for s in PLANNING_PARAMETERS + NODE_PARAMETERS]
     specs += [(f'{family}.{s.name}', s) for s in module.PARAMETERS]
     for name, spec in specs:
@@ -178,7 +184,9 @@ def test_parameters_and_descriptors_from_shipped_yaml(planner, path, family):
             assert all(str(c) in d.additional_constraints for c in spec.choices), name
     assert h.node.describe_parameter('samples_per_cycle').integer_range[0].to_value == \
         MAX_POINTS
-    assert h.node.model.n_actuators == (2 if family == 'smr' else 17)
+    assert 1 <= h.node.model.n_actuators <= MAX_JOINTS
+    if path in (SMR, LEECH):
+        assert h.node.model.n_actuators == (2 if path == SMR else 17)
 
 
 def test_scenario_parameter_gives_defaults_and_explicit_values_win(planner, tmp_path):
@@ -449,3 +457,28 @@ def test_closed_form_uses_the_shipped_smr_values():
     assert shipped['speed'] == 1.0 and shipped['objective'] == 'power'
     assert set(STATUSES) >= {'ok', 'invalid', 'infeasible', 'unbounded', 'boundary',
                              'amplitude'}
+
+
+def test_parameter_storm_replans_coalesced_latest_wins(planner):
+    """100 speed updates through the parameter service as fast as they are answered."""
+    interval = 0.2
+    h = planner(params_file=SMR, cli=['-p', f'cmd_vel_min_interval:={interval}'])
+    assert h.spin_until(lambda: h.node.gait is not None, 10.0)
+    client = AsyncParameterClient(h.probe, h.name)
+    assert h.spin_until(client.services_are_ready, 10.0)
+    attempts = h.node.counts['plan_attempts']
+    speeds = [0.5 + 0.01 * k for k in range(100)]
+    begin = time.monotonic()
+    for speed in speeds:
+        future = client.set_parameters([Parameter('speed', value=speed)])
+        assert h.spin_until(future.done, 10.0)
+        assert future.result().results[0].successful
+    elapsed = time.monotonic() - begin
+    assert h.spin_until(lambda: h.node.gait.speed_target == speeds[-1], 5.0 + interval)
+    h.spin_for(interval + 0.1)
+    plans = h.node.counts['plan_attempts'] - attempts
+    # At most one automatic plan per interval (leading edge), plus the trailing one.
+    assert 1 <= plans <= elapsed / interval + 2
+    assert h.node.last_outcome.ok
+    assert h.node.last_outcome.payload['speed_predicted'] == \
+        pytest.approx(speeds[-1], rel=RTOL_SPEED)
