@@ -1,0 +1,311 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+``rectifier_demo``: planner, oscillator and plant in a closed loop.
+
+The three nodes run on the scenario's parameter file (default: the 18-link
+leech): ``gait_planner`` plans the optimal gait and latches it on ``gait``;
+``cpg_oscillator`` fades it in and streams ``joint_commands``; ``plant_sim``
+integrates the (nonlinear by default) dynamics behind its joint servo and
+publishes ``odom`` and ``/clock`` as fast as it can, every node running on
+that simulated time.  A monitor records the centre of mass; the average
+speed over whole periods after the fade-in is compared with the target and
+with the bilinear prediction.  Figures go to ``--out``.
+
+By default the nodes share one process and one executor; ``--processes``
+starts them as separate processes (as ``ros2 run`` would) talking over DDS.
+"""
+
+import argparse
+import json
+import math
+import os
+from pathlib import Path
+import subprocess
+import sys
+import time
+
+import numpy as np
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from std_srvs.srv import Trigger
+from trajectory_msgs.msg import JointTrajectory
+
+from .ros_util import LATCHED_QOS, STREAM_SUB_QOS
+from ..core.errors import RectifierValueError
+from ..core.threads import limit_blas_threads
+from ..scenarios import find_scenario, load_scenario
+
+
+class Monitor(Node):
+    """Records odometry (simulated time) and the latched gait."""
+
+    def __init__(self, **kwargs):
+        super().__init__('rectifier_demo_monitor', **kwargs)
+        from nav_msgs.msg import Odometry
+        from sensor_msgs.msg import JointState
+        self.samples = []
+        self.gait_msgs = 0
+        self.first_command = None
+        self.create_subscription(Odometry, 'odom', self._on_odom, STREAM_SUB_QOS)
+        self.create_subscription(JointState, 'joint_commands', self._on_command, STREAM_SUB_QOS)
+        self.create_subscription(JointTrajectory, 'gait', self._on_gait, LATCHED_QOS)
+        self.plan_client = self.create_client(Trigger, 'gait_planner/plan_gait')
+
+    def _on_odom(self, msg):
+        t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        p, v = msg.pose.pose.position, msg.twist.twist.linear
+        self.samples.append((t, p.x, p.y, v.x, v.y))
+
+    def _on_command(self, msg):
+        if self.first_command is None:
+            self.first_command = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+    def _on_gait(self, msg):
+        self.gait_msgs += 1
+
+    @property
+    def sim_time(self):
+        """Latest simulated time seen on odom."""
+        return self.samples[-1][0] if self.samples else 0.0
+
+
+def average_speed(samples, t_start, t_end):
+    """Average velocity (x, y) between two times from the recorded positions."""
+    arr = np.asarray(samples)
+    t = arr[:, 0]
+    x = np.interp([t_start, t_end], t, arr[:, 1])
+    y = np.interp([t_start, t_end], t, arr[:, 2])
+    dt = t_end - t_start
+    return (x[1] - x[0]) / dt, (y[1] - y[0]) / dt
+
+
+def node_parameters(args, scenario_path):
+    """Per-node overrides on top of the scenario file."""
+    planner = {'use_sim_time': True}
+    oscillator = {'use_sim_time': True, 'rate_hz': float(args.rate),
+                  'transition_time': float(args.transition_time)}
+    plant = {'scenario': str(scenario_path), 'dynamics': args.dynamics,
+             'input_mode': 'shape', 'publish_clock': True, 'real_time_factor': 0.0,
+             'publish_rate': float(args.rate)}
+    if args.objective:
+        planner['objective'] = args.objective
+    return {'gait_planner': planner, 'cpg_oscillator': oscillator, 'plant_sim': plant}
+
+
+def _to_parameters(values):
+    return [Parameter(k, value=v) for k, v in values.items()]
+
+
+def _plan_summary(monitor, executor, timeout=20.0):
+    if not monitor.plan_client.wait_for_service(timeout_sec=timeout):
+        raise RuntimeError('the gait planner did not come up')
+    future = monitor.plan_client.call_async(Trigger.Request())
+    executor.spin_until_future_complete(future, timeout_sec=timeout)
+    if not future.done():
+        raise RuntimeError('~/plan_gait did not answer')
+    response = future.result()
+    summary = json.loads(response.message)
+    if not response.success:
+        raise RuntimeError(f'planning failed: {summary.get("message", response.message)}')
+    return summary
+
+
+def _in_process(args, scenario_path, params, context):
+    from .cpg_oscillator import CpgOscillator
+    from .gait_planner import GaitPlanner
+    from .plant_sim import PlantSim
+    cli = ['--ros-args', '--params-file', str(scenario_path)]
+    nodes = [GaitPlanner(context=context, cli_args=cli,
+                         parameter_overrides=_to_parameters(params['gait_planner'])),
+             CpgOscillator(context=context, cli_args=cli,
+                           parameter_overrides=_to_parameters(params['cpg_oscillator'])),
+             PlantSim(context=context, cli_args=cli,
+                      parameter_overrides=_to_parameters(params['plant_sim']))]
+    return nodes, []
+
+
+def _processes(args, scenario_path, params, env):
+    procs = []
+    for name, module in (('plant_sim', 'plant_sim'), ('cpg_oscillator', 'cpg_oscillator'),
+                         ('gait_planner', 'gait_planner')):
+        cmd = [sys.executable, '-m', f'rectifier_ros.nodes.{module}', '--ros-args',
+               '--params-file', str(scenario_path)]
+        for key, value in params[name].items():
+            text = str(value).lower() if isinstance(value, bool) else str(value)
+            cmd += ['-p', f'{key}:={text}']
+        procs.append(subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL,
+                                      stderr=subprocess.PIPE))
+    return procs
+
+
+def _stop(procs, timeout=10.0):
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(2)
+    deadline = time.monotonic() + timeout
+    for p in procs:
+        try:
+            p.wait(max(0.1, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
+def run(args):
+    """Run the closed loop; return the JSON-able result."""
+    t_wall = time.perf_counter()
+    scenario = load_scenario(args.scenario, {'objective': args.objective}
+                             if args.objective else None)
+    scenario_path = find_scenario(args.scenario)
+    params = node_parameters(args, scenario_path)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    nodes, procs = [], []
+    executor = SingleThreadedExecutor(context=context)
+    try:
+        if args.processes:
+            procs = _processes(args, scenario_path, params, dict(os.environ))
+        else:
+            nodes, _ = _in_process(args, scenario_path, params, context)
+        monitor = Monitor(context=context, parameter_overrides=[
+            Parameter('use_sim_time', value=False)])
+        for node in nodes + [monitor]:
+            executor.add_node(node)
+        summary = _plan_summary(monitor, executor)
+        period = summary['period']
+        deadline = time.monotonic() + args.timeout
+        while monitor.first_command is None:
+            if time.monotonic() > deadline:
+                raise RuntimeError('no joint_commands from the oscillator')
+            executor.spin_once(timeout_sec=0.05)
+        # Measure after the fade-in (transition_time), the plant's engage blend and
+        # a few periods of transient.
+        settle = (monitor.first_command + args.transition_time + 0.5
+                  + args.transient_periods * period)
+        t_end = settle + args.periods * period
+        while monitor.sim_time < t_end + 0.05:
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'the closed loop reached only t = {monitor.sim_time:.2f} s '
+                                   f'of {t_end:.2f} s simulated in {args.timeout:g} s')
+            if any(p.poll() is not None for p in procs):
+                errs = [p.stderr.read().decode(errors='replace')[-2000:] for p in procs
+                        if p.poll() is not None]
+                raise RuntimeError('a node process exited early:\n' + '\n'.join(errs))
+            executor.spin_once(timeout_sec=0.05)
+        vx, vy = average_speed(monitor.samples, settle, t_end)
+    finally:
+        executor.shutdown()
+        for node in nodes:
+            node.destroy_node()
+        _stop(procs)
+        rclpy.try_shutdown(context=context)
+    wall = time.perf_counter() - t_wall
+
+    gait = scenario.plan().gait
+    from ..core import simulate
+    from ..core.plant import BilinearPlant
+    bilinear = simulate.simulate(BilinearPlant(scenario.model), gait, periods=2 * args.periods,
+                                 mode='shape')
+    out = {
+        'scenario': scenario.name, 'objective': summary['objective'],
+        'frequency': summary['frequency'], 'period': period,
+        'speed_target': summary['speed_target'], 'speed_predicted': summary['speed_predicted'],
+        'speed_achieved': vx, 'lateral_speed_achieved': vy,
+        'speed_bilinear_simulation': float(bilinear.average_velocity()[0]),
+        'dynamics': args.dynamics, 'periods_measured': args.periods,
+        'simulated_time': t_end, 'wall_time': wall, 'processes': bool(args.processes),
+        'plan': summary, 'figures': [],
+    }
+    if args.out:
+        out['figures'] = figures(scenario, gait, monitor.samples, settle, t_end, bilinear,
+                                 args.out, summary)
+    return out
+
+
+def figures(scenario, gait, samples, settle, t_end, bilinear, outdir, summary):
+    """Plan figures plus the closed-loop speed over time."""
+    from .. import plots
+    from ..core.solver import GaitResult
+    Path(outdir).mkdir(parents=True, exist_ok=True)
+    result = GaitResult('ok', '', gait)
+    paths = plots.plan_figures(scenario, result, outdir)
+    arr = np.asarray(samples)
+    runs = [(f'closed loop ({summary.get("objective")}, ROS nodes)', arr[:, 0], arr[:, 3:5]),
+            ('bilinear (2.6), prescribed shape', bilinear.t, bilinear.v)]
+    paths.append(plots.speed_over_time(runs, Path(outdir) / f'{scenario.name}_closed_loop.png',
+                                       target=gait.speed_target,
+                                       title=f'{scenario.name}: measured from t = {settle:.2f} s'))
+    return paths
+
+
+def build_parser():
+    """Arguments of ``rectifier_demo``."""
+    p = argparse.ArgumentParser(prog='rectifier_demo', description=__doc__.split('\n\n')[1])
+    p.add_argument('--scenario', default='leech', help='shipped scenario or parameter file')
+    p.add_argument('--objective', help='objective (default: the scenario\'s)')
+    p.add_argument('--dynamics', choices=('nonlinear', 'bilinear'), default='nonlinear')
+    p.add_argument('--periods', type=int, default=10, help='periods averaged')
+    p.add_argument('--transient-periods', type=int, default=4,
+                   help='periods skipped after the fade-in')
+    p.add_argument('--transition-time', type=float, default=1.0,
+                   help='oscillator fade-in time (s)')
+    p.add_argument('--rate', type=float, default=200.0, help='command rate (Hz)')
+    p.add_argument('--processes', action='store_true', help='one process per node')
+    p.add_argument('--timeout', type=float, default=120.0, help='wall-time limit (s)')
+    p.add_argument('--out', default='out', help='figure directory ("" = none)')
+    p.add_argument('--json', action='store_true', help='print one JSON object')
+    return p
+
+
+def main(argv=None):
+    """Entry point of ``rectifier_demo``."""
+    limit_blas_threads(1)
+    os.environ.setdefault('FASTDDS_BUILTIN_TRANSPORTS', 'SHM')
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    args = build_parser().parse_args(argv)
+    if args.periods < 1 or args.rate <= 0 or args.transition_time <= 0:
+        print('rectifier_demo: error: --periods, --rate and --transition-time must be positive',
+              file=sys.stderr)
+        return 2
+    try:
+        out = run(args)
+    except (RectifierValueError, RuntimeError) as exc:
+        print(f'rectifier_demo: error: {exc}', file=sys.stderr)
+        if args.json:
+            print(json.dumps({'status': 'error', 'message': str(exc)}))
+        return 1
+    if args.json:
+        print(json.dumps(out, indent=2))
+    else:
+        err = out['speed_achieved'] / out['speed_target'] - 1
+        print(f"{out['scenario']}: {out['objective']} gait at {out['frequency']:.2f} rad/s "
+              f"(period {out['period']:.3f} s), phase lag "
+              f"{math.degrees(out['plan']['phase_lag']):.0f} deg head to tail")
+        print(f"  target speed          {out['speed_target']:+.4f} m/s")
+        print(f"  bilinear prediction   {out['speed_predicted']:+.4f} m/s (4.10); "
+              f"simulated {out['speed_bilinear_simulation']:+.4f} m/s")
+        print(f"  achieved ({out['dynamics']}, ROS closed loop, {out['periods_measured']} periods)"
+              f"  {out['speed_achieved']:+.4f} m/s ({100 * err:+.1f} % vs target)")
+        print(f"  {out['simulated_time']:.2f} s simulated in {out['wall_time']:.1f} s wall")
+        for path in out['figures']:
+            print(f'  figure: {path}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
