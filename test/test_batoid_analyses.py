@@ -268,13 +268,14 @@ def test_largest_grid_full_body_solve():
     """
     full = build_model('batoid', {'species': 'cownose'})
     assert full.bilinear.n == 215 and full.bilinear.n_actuators == 212
-    res, met = an.optimal(full, 'power', frequency=7.85)
-    sym, smet = an.optimal(build_model('batoid', {'species': 'cownose',
-                                                  'reduction': 'symmetric'}),
-                           'power', frequency=7.85)
-    assert res.status == 'ok' and met['symmetry'] == 'symmetric'
-    assert met['cost'] == pytest.approx(smet['cost'], rel=1e-7)
-    assert met['tip_amplitude'] == pytest.approx(smet['tip_amplitude'], rel=1e-5)
+    direct = solve_optimal_gait(full.bilinear, 'power', 0.3, frequency=7.85)
+    split = an.solve_by_symmetry(full, 'power', frequency=7.85)     # what an.optimal uses
+    assert direct.status == split.status == 'ok'
+    assert split.gait.cost == pytest.approx(direct.gait.cost, rel=1e-7)
+    assert an.symmetry(full, direct.gait.theta_hat)[0] == 'symmetric'
+    assert an.tip_amplitude(full, split.gait.theta_hat) == pytest.approx(
+        an.tip_amplitude(full, direct.gait.theta_hat), rel=1e-5)
+    assert split.gait.joint_names == full.bilinear.actuator_names
 
 
 def test_torque_driven_bilinear_plant_reaches_the_planned_speed():
@@ -295,3 +296,18 @@ def test_torque_driven_bilinear_plant_reaches_the_planned_speed():
     run = sim.simulate(plant, g, periods=8, mode='torque', x0=x0, method='BDF',
                        transient_periods=2)
     assert run.average_velocity()[0] == pytest.approx(0.06, rel=5e-3)
+
+
+def test_report_runs_every_analysis(tmp_path, capsys):
+    from rectifier_ros.models.batoid import report
+    rc = report.main(['atlantic_radial', '--objectives', 'power', '--set',
+                      'reduction=symmetric', '--json'])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0 and len(out['modes']) == 10
+    assert out['observed']['perturbed']['speed'] == pytest.approx(0.4, rel=1e-8)
+    assert out['optimal']['power']['at_frequency']['frequency'] == 15.7
+    rc = report.main(['wing_high_aspect', '--objectives', 'power', '--out', str(tmp_path),
+                      '--set', 'simple_columns=5', '--set', 'reduction=antisymmetric'])
+    assert rc == 0 and len(list(tmp_path.glob('*.png'))) == 7
+    rc = report.main(['leech'])
+    assert rc == 2                       # not a batoid scenario: refused with a reason

@@ -238,12 +238,21 @@ def observed_analysis(bundle, omega=None, speed=None):
 
 
 # -- optimal gaits (section 4.2.3) ------------------------------------------------------
+def _solve(bundle, objective, speed, **kw):
+    """Solve directly, or through the two reductions for a full mirror-symmetric model."""
+    if bundle.info['reduction'] == 'full' and bundle.info.get('parameters'):
+        return solve_by_symmetry(bundle, objective, speed, **kw)
+    return solve_optimal_gait(bundle.bilinear, objective, speed, **kw)
+
+
 def optimal(bundle, objective, frequency=None, frequency_range=(0.3, 300.0), max_tip=None,
             speed=None):
     """Solve one optimal gait problem and attach the batoid metrics.
 
     ``frequency`` fixes omega (e.g. the observed one), otherwise the range is
     searched; ``max_tip`` bounds the tip amplitude through beta (3.2).
+    A full model is solved through its two reductions
+    (:func:`solve_by_symmetry`, same optimum, about four times faster).
     Returns ``(GaitResult, metrics or None)``.
     """
     speed = bundle.info['speed_nominal'] if speed is None else float(speed)
@@ -251,10 +260,9 @@ def optimal(bundle, objective, frequency=None, frequency_range=(0.3, 300.0), max
     if max_tip is not None:
         kw = {'max_amplitude': float(max_tip), 'amplitude_measure': tip_measure(bundle)}
     if frequency is not None:
-        res = solve_optimal_gait(bundle.bilinear, objective, speed, frequency=frequency, **kw)
+        res = _solve(bundle, objective, speed, frequency=frequency, **kw)
     else:
-        res = solve_optimal_gait(bundle.bilinear, objective, speed,
-                                 frequency_range=frequency_range, **kw)
+        res = _solve(bundle, objective, speed, frequency_range=frequency_range, **kw)
     metrics = None if res.gait is None else {'status': res.status, 'beta': res.beta,
                                              **gait_metrics(bundle, res.gait)}
     return res, metrics
@@ -281,7 +289,7 @@ def bounded_optimal(bundle, objective, max_tip, frequency=None, frequency_range=
           else {'frequency_range': frequency_range, 'points_per_decade': points_per_decade})
 
     def solve(beta):
-        res = solve_optimal_gait(model, blend(obj, beta), speed, **kw)
+        res = _solve(bundle, blend(obj, beta), speed, **kw)
         if res.gait is None:
             return res, np.inf
         return res, tip_amplitude(bundle, res.gait.theta_hat)
@@ -313,6 +321,64 @@ def bounded_optimal(bundle, objective, max_tip, frequency=None, frequency_range=
     cost = 0.5 * float(np.real(np.vdot(xi, obj.pi(model, [g.omega])[0] @ xi)))
     metrics = {'status': best.status, **gait_metrics(bundle, g), 'beta': beta, 'cost': cost}
     return best, metrics
+
+
+def reduced_bundles(bundle):
+    """Return the symmetric and antisymmetric reductions of a full-model bundle (cached)."""
+    if bundle.info['reduction'] != 'full':
+        raise InvalidArgumentError('reduced_bundles needs a full model (reduction = full)')
+    cache = bundle.extras.setdefault('_reduced', {})
+    if not cache:
+        params = dict(bundle.info['parameters'])
+        for red in ('symmetric', 'antisymmetric'):
+            cache[red] = build_model('batoid', {**params, 'reduction': red})
+    return cache
+
+
+def solve_by_symmetry(bundle, objective, speed=None, **kwargs):
+    """Solve the full model's optimal gait through its two reductions (section 3.1.2).
+
+    The mirror symmetry block-diagonalizes X(omega) and Y(omega), so the full
+    optimum is the better of the symmetric and antisymmetric optima (tested
+    against the direct solve); each half problem costs about 1/8 of the full
+    eigenvalue work.  ``kwargs`` go to :func:`solve_optimal_gait`; an
+    ``amplitude_measure`` callable receives the *full* shape phasor.  Returns
+    a :class:`GaitResult` whose gait lives on the full model.
+    """
+    from ...core.gait import Gait
+    full = bundle.bilinear
+    speed = bundle.info['speed_nominal'] if speed is None else float(speed)
+    results = {}
+    for red, b in reduced_bundles(bundle).items():
+        kw = dict(kwargs)
+        measure = kw.get('amplitude_measure')
+        if callable(measure):
+            T = b.extras['embedding']
+            kw['amplitude_measure'] = (lambda th, T=T, f=measure: f(T @ th))
+        results[red] = (b, solve_optimal_gait(b.bilinear, objective, speed, **kw))
+    with_gait = [(r.gait.cost, red) for red, (_, r) in results.items() if r.gait is not None]
+    if any(r.status == 'unbounded' for _, r in results.values()):
+        pick = next(red for red, (_, r) in results.items() if r.status == 'unbounded')
+    elif with_gait:
+        pick = min(with_gait)[1]
+    else:
+        pick = 'symmetric'
+    b, res = results[pick]
+    other = results['antisymmetric' if pick == 'symmetric' else 'symmetric'][1]
+    if res.gait is not None:
+        g = res.gait
+        T, Tu = b.extras['embedding'], b.extras['input_embedding']
+        res.gait = Gait(omega=g.omega, u_hat=Tu @ g.u_hat, theta_hat=T @ g.theta_hat,
+                        eta=full.eta, B=full.B, cost=g.cost, speed=g.speed,
+                        speed_target=g.speed_target, beta=g.beta, objective=g.objective,
+                        joint_names=full.actuator_names)
+    if other.omega_grid.shape == res.omega_grid.shape and \
+            np.allclose(other.omega_grid, res.omega_grid):
+        res.cost_grid = np.minimum(res.cost_grid, other.cost_grid)
+    res.solve_time += other.solve_time
+    res.n_evaluations += other.n_evaluations
+    res.message += f' ({pick} half of the mirror-symmetric model)'
+    return res
 
 
 def optimal_table(bundle, objectives=OBJECTIVES, frequency_range=(0.3, 300.0)):

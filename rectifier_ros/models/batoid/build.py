@@ -268,6 +268,8 @@ def _describe(parts, mats, T, Tu, kept, model):
         'basic_weight': 'curvature',
         'basic_subspace': [i for i in range(model.n) if np.any(model.B[i] != 0)],
         'angle_indices': [i for i in range(model.n) if not np.any(model.B[i] != 0)],
+        'suggested_method': 'BDF' if p['d2'] > 0 else 'rk4',
+        'parameters': {k: v for k, v in p.items() if not k.startswith('_')},
     }
     extras = {'grid': grid, 'T_c': model.weights['curvature'], 'embedding': T,
               'input_embedding': Tu, 'mechanics': mech, 'full_matrices': mats,
