@@ -1,0 +1,70 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The closed loop of the three nodes: planner -> oscillator -> plant, measured on odom."""
+
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run_demo(*args, timeout=240):
+    env = dict(os.environ)
+    env.setdefault('FASTDDS_BUILTIN_TRANSPORTS', 'SHM')
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    env['PYTHONPATH'] = str(ROOT) + os.pathsep + env.get('PYTHONPATH', '')
+    proc = subprocess.run([sys.executable, '-m', 'rectifier_ros.nodes.demo', '--json', *args],
+                          capture_output=True, text=True, timeout=timeout, env=env, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert 'Traceback' not in proc.stderr
+    return json.loads(proc.stdout)
+
+
+@pytest.mark.parametrize('processes', [False, True])
+def test_bilinear_closed_loop_reaches_planned_speed(processes, tmp_path):
+    """Separate processes (as ros2 run starts them) or one executor: within 5 %.
+
+    5 % covers the averaging error of (3.3)-(4.10) (the offline bilinear
+    simulation is 0.9 % fast) plus the servo's tracking and command latency.
+    """
+    args = ['--dynamics', 'bilinear', '--periods', '8', '--out', str(tmp_path)]
+    if processes:
+        args.append('--processes')
+    out = run_demo(*args)
+    assert out['processes'] is processes
+    assert out['scenario'] == 'leech' and out['objective'] == 'power'
+    assert out['frequency'] == pytest.approx(22.0, abs=0.05)
+    assert out['speed_achieved'] == pytest.approx(out['speed_target'], rel=0.05)
+    assert abs(out['lateral_speed_achieved']) < 0.05 * abs(out['speed_target'])
+    for path in out['figures']:
+        assert Path(path).is_file() and Path(path).stat().st_size > 10_000
+
+
+def test_nonlinear_closed_loop_in_expected_band(tmp_path):
+    """The full nonlinear chain swims slower than the bilinear prediction (section 3.2.2).
+
+    The band is the offline prescribed-shape nonlinear simulation (-0.121 m/s,
+    77 % of the target) +- 5 %: the nonlinearity, not the ROS loop, sets it.
+    """
+    out = run_demo('--periods', '8', '--out', '')
+    assert out['dynamics'] == 'nonlinear'
+    ratio = out['speed_achieved'] / out['speed_target']
+    assert 0.72 < ratio < 0.82, out
+    assert out['speed_bilinear_simulation'] == pytest.approx(out['speed_target'], rel=0.02)
