@@ -17,8 +17,8 @@ The gait_planner as a separate process (``python -m rectifier_ros.nodes.gait_pla
 
 The test process talks to it over DDS (shared memory, localhost, the test run's domain;
 see conftest.py), then stops it with SIGTERM or SIGINT: exit status 0 and no traceback,
-also while a slow plan is being computed (a 150-link chain: its frequency search takes
-many seconds, so the signal deterministically arrives mid-solve).
+also while a slow plan is being computed (a 250-link chain: its frequency search takes
+several seconds, so the signal deterministically arrives mid-solve).
 """
 
 import itertools
@@ -29,6 +29,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 
 from conftest import spin_until
 import pytest
@@ -75,10 +76,16 @@ class PlannerProcess:
                 self.seen.set()
 
     def wait_for_line(self, text, timeout):
+        """Wait until a line containing ``text`` appears; False on timeout or exit."""
         self._wanted = text
-        if any(text in line for line in self.err + self.out):
-            return True
-        return self.seen.wait(timeout)
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if any(text in line for line in self.err + self.out):
+                return True
+            if self.proc.poll() is not None:
+                return False
+            self.seen.wait(0.1)
+        return False
 
     def stop(self, sig):
         self.proc.send_signal(sig)
@@ -147,7 +154,7 @@ def test_plan_over_dds_then_sigterm_exits_cleanly(ros_context, planner_process):
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
 def test_signal_during_a_plan_exits_cleanly(planner_process, sig):
     p = planner_process('--params-file', str(ROOT / 'config' / 'leech.yaml'),
-                        '-p', 'link_chain.n_links:=150')
+                        '-p', 'link_chain.n_links:=250')
     assert p.wait_for_line('planning (start)', START_TIMEOUT), p.text()
     rc = p.stop(sig)
     text = p.text()
