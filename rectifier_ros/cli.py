@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""``rectifier-gait``: plan, simulate and analyse gaits from the command line (no ROS).
+"""
+``rectifier-gait``: plan, simulate and analyse gaits from the command line (no ROS).
 
 Subcommands share the scenario files of ``config/``::
 
@@ -171,7 +172,8 @@ def cmd_simulate(args, scenario):
     if args.plot:
         from . import plots
         payload['figures'] = plots.simulation_figures(scenario, result, run, args.plot)
-    text = (f'{scenario.name}: {result.status} -- {result.message}\n{_gait_text(payload, _unit(scenario))}\n'
+    gait_text = _gait_text(payload, _unit(scenario))
+    text = (f'{scenario.name}: {result.status} -- {result.message}\n{gait_text}\n'
             f'simulated ({args.dynamics}, {args.input} input, {args.periods} periods): '
             f'average speed {average[0]:.6g} m/s (target {result.gait.speed_target:.6g})')
     _emit(args, payload, text)
@@ -192,7 +194,7 @@ def cmd_modes(args, scenario):
 
 
 def cmd_basic(args, scenario):
-    """Basic gait (2.8) at a frequency (default: the scenario's or 1 rad/s)."""
+    """Print the basic gait (2.8) at a frequency (default: the scenario's or 1 rad/s)."""
     from .core.analysis import basic_gait
     omega = args.frequency or scenario.planning['frequency'] or 1.0
     info = scenario.bundle.info
@@ -238,7 +240,7 @@ def _common(p, planning=True):
 
 
 def build_parser():
-    """The argument parser of ``rectifier-gait``."""
+    """Return the argument parser of ``rectifier-gait``."""
     parser = _Parser(prog='rectifier-gait', description=__doc__.split('\n\n')[0])
     sub = parser.add_subparsers(dest='command', required=True, parser_class=_Parser)
     p = sub.add_parser('plan', help='plan the optimal gait')

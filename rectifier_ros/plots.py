@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Figures of plans and simulations (matplotlib, Agg; no ROS).
+"""
+Figures of plans and simulations (matplotlib, Agg; no ROS).
 
 Each function writes one PNG and returns its path:
 
@@ -159,7 +160,7 @@ def speed_over_time(runs, path, target=None, title=''):
 
 
 def plan_figures(scenario, result, outdir):
-    """Standard figures of a plan; returns the list of written paths."""
+    """Write the standard figures of a plan; return the list of paths."""
     os.makedirs(outdir, exist_ok=True)
     paths = []
     model = scenario.model

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Scenario files: ROS 2 ``--params-file`` YAML shared by the nodes and the CLI.
+"""
+Scenario files: ROS 2 ``--params-file`` YAML shared by the nodes and the CLI.
 
 A scenario file holds one ``/**: ros__parameters:`` block (any node-name
 key is accepted) with the planning parameters of :data:`PLANNING_PARAMETERS`
@@ -144,14 +145,14 @@ class Scenario:
 
     @property
     def bundle(self):
-        """The :class:`~rectifier_ros.models.registry.ModelBundle` (built on first use)."""
+        """Return the :class:`~rectifier_ros.models.registry.ModelBundle` (built on first use)."""
         if self._bundle is None:
             self._bundle = registry.build_model(self.family, self.model_parameters)
         return self._bundle
 
     @property
     def model(self):
-        """The bilinear rectifier of the scenario."""
+        """Return the bilinear rectifier of the scenario."""
         return self.bundle.bilinear
 
     def solve_kwargs(self):
@@ -206,7 +207,8 @@ def split_parameters(params, family=None):
 
 
 def load_scenario(name_or_path, overrides=None):
-    """Load a scenario, applying ``overrides`` ({name: value}).
+    """
+    Load a scenario, applying ``overrides`` ({name: value}).
 
     Override names are planning names, dotted family names
     (``link_chain.n_links``) or bare family names (``n_links``).  Raises

@@ -20,7 +20,7 @@ from rectifier_ros.core.model import BilinearRectifier
 
 
 def random_model(n=4, ell=None, seed=0, p=1, skew=0.7, stiffness=True, sym=0.3):
-    """A random, physically plausible bilinear rectifier (PD inertia, damping, drag Gram)."""
+    """Return a random, physically plausible rectifier (PD inertia, damping, drag Gram)."""
     rng = np.random.default_rng(seed)
     ell = n if ell is None else ell
     a = rng.normal(size=(n, n))
@@ -51,7 +51,8 @@ def random_model(n=4, ell=None, seed=0, p=1, skew=0.7, stiffness=True, sym=0.3):
 
 
 def direct_cost(model, objective_pi, omega, u_hat, speed):
-    """Cost and predicted speed of an input phasor, from first principles.
+    """
+    Cost and predicted speed of an input phasor, from first principles.
 
     theta_hat = Z(omega)^-1 B u_hat, cost = 1/2 [theta; u]^* Pi [theta; u] (Lemma 6),
     speed = Re(theta^* S theta) / (theta^* Q_1 theta + 2 a_1) (4.10).

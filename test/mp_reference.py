@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""An independent, high-precision (mpmath) evaluation of Lemma 1 + Lemma 2.
+"""
+An independent, high-precision (mpmath) evaluation of Lemma 1 + Lemma 2.
 
 Forms X(omega), Y(omega) exactly as (3.5) prints them, in ``dps`` digits,
 and finds lambda_o by Newton's method on f(lambda) = lambda_min(X - lambda Y)

@@ -40,7 +40,8 @@ SMR_CASES = [
 @pytest.mark.parametrize('objective', ['power', 'shape_rate'])
 @pytest.mark.parametrize('case', SMR_CASES)
 def test_smr_matches_closed_form(objective, case):
-    """Lemma 4 re-derived (cycle-average convention of (3.1)); rel. error <= 1e-6.
+    """
+    Lemma 4 re-derived (cycle-average convention of (3.1)); rel. error <= 1e-6.
 
     Table 3.2 prints the costs as rho_hat^* X rho_hat, i.e. twice the cycle
     average, and the power amplitude as sqrt(a_c) sqrt(1 + 1/d_c) where the
@@ -80,7 +81,8 @@ def test_smr_printed_power_amplitude_is_a_misprint():
 @pytest.mark.parametrize('seed', range(6))
 @pytest.mark.parametrize('objective', ['power', 'torque', 'shape_rate', 'torque_rate'])
 def test_bases_against_high_precision_reference(seed, objective):
-    """Both parametrizations against Lemma 1 evaluated in 40 digits (mpmath).
+    """
+    Both parametrizations against Lemma 1 evaluated in 40 digits (mpmath).
 
     The shape basis must match to 1e-9 relative (double precision with the
     conditioning of these models); the printed Lemma-1 basis forms
@@ -140,7 +142,8 @@ def test_global_search_beats_dense_brute_force(seed, objective):
 
 
 def _local_optimum(model, pi, speed, x0, harmonics=1):
-    """SLSQP over (log omega, Fourier coefficients of u) with the speed constraint.
+    """
+    SLSQP over (log omega, Fourier coefficients of u) with the speed constraint.
 
     With h harmonics the cost and the averaged speed constraint add over k
     (Lemma 6 and the proof of Lemma 1).
@@ -281,20 +284,20 @@ def test_amplitude_bound_too_tight_is_infeasible():
 
 
 @pytest.mark.parametrize('bad, match', [
-    (dict(speed=0.0), 'speed must be nonzero'),
-    (dict(speed=float('nan')), 'finite'),
-    (dict(frequency_range=(5.0, 1.0)), 'empty or reversed'),
-    (dict(frequency_range=(1.0, 1.0)), 'empty or reversed'),
-    (dict(frequency_range=(-1.0, 1.0)), 'positive'),
-    (dict(frequency=-2.0), 'positive'),
-    (dict(objective='nope'), 'unknown objective'),
-    (dict(objective={'power': -1.0}), '>= 0'),
-    (dict(max_amplitude=-1.0), 'positive'),
-    (dict(amplitude_measure='loudness'), 'amplitude_measure'),
+    ({'speed': 0.0}, 'speed must be nonzero'),
+    ({'speed': float('nan')}, 'finite'),
+    ({'frequency_range': (5.0, 1.0)}, 'empty or reversed'),
+    ({'frequency_range': (1.0, 1.0)}, 'empty or reversed'),
+    ({'frequency_range': (-1.0, 1.0)}, 'positive'),
+    ({'frequency': -2.0}, 'positive'),
+    ({'objective': 'nope'}, 'unknown objective'),
+    ({'objective': {'power': -1.0}}, '>= 0'),
+    ({'max_amplitude': -1.0}, 'positive'),
+    ({'amplitude_measure': 'loudness'}, 'amplitude_measure'),
 ])
 def test_invalid_arguments_are_named(bad, match):
     model = smr_model()
-    kwargs = dict(objective='power', speed=1.0)
+    kwargs = {'objective': 'power', 'speed': 1.0}
     kwargs.update(bad)
     with pytest.raises(InvalidArgumentError, match=match):
         solve_optimal_gait(model, **kwargs)
@@ -368,7 +371,7 @@ def test_model_validation_names_the_field():
         ('J', -np.eye(2), 'positive semidefinite'),
     ]
     for field, value, match in cases:
-        kw = dict(fields)
+        kw = fields.copy()
         kw[field] = value
         with pytest.raises(InvalidModelError, match=match):
             BilinearRectifier(**kw)

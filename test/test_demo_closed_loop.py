@@ -39,7 +39,8 @@ def run_demo(*args, timeout=240):
 
 @pytest.mark.parametrize('processes', [False, True])
 def test_bilinear_closed_loop_reaches_planned_speed(processes, tmp_path):
-    """Separate processes (as ros2 run starts them) or one executor: within 5 %.
+    """
+    Separate processes (as ros2 run starts them) or one executor: within 5 %.
 
     5 % covers the averaging error of (3.3)-(4.10) (the offline bilinear
     simulation is 0.9 % fast) plus the servo's tracking and command latency.
@@ -58,7 +59,8 @@ def test_bilinear_closed_loop_reaches_planned_speed(processes, tmp_path):
 
 
 def test_nonlinear_closed_loop_in_expected_band(tmp_path):
-    """The full nonlinear chain swims slower than the bilinear prediction (section 3.2.2).
+    """
+    The full nonlinear chain swims slower than the bilinear prediction (section 3.2.2).
 
     The band is the offline prescribed-shape nonlinear simulation (-0.121 m/s,
     77 % of the target) +- 5 %: the nonlinearity, not the ROS loop, sets it.

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Analyses beside the optimal gait: basic gait (2.8), Lemma 5, natural modes.
+"""
+Analyses beside the optimal gait: basic gait (2.8), Lemma 5, natural modes.
 
 The steady speed of an imposed motion (4.10) is
 :func:`rectifier_ros.core.solver.steady_speed`, re-exported here.
@@ -35,13 +36,14 @@ __all__ = ['basic_gait', 'BasicGait', 'min_perturbation_gait', 'natural_modes',
 
 @dataclass(frozen=True, eq=False)
 class BasicGait:
-    """The basic gait (2.8) at one frequency.
+    r"""
+    The basic gait (2.8) at one frequency.
 
-    ``thrust_ratio`` is the maximum of :math:`j\\omega\\hat\\vartheta^*
-    S\\hat\\vartheta / \\hat\\vartheta^* M\\hat\\vartheta` (= omega lambda_o)
+    ``thrust_ratio`` is the maximum of :math:`j\omega\hat\vartheta^*
+    S\hat\vartheta / \hat\vartheta^* M\hat\vartheta` (= omega lambda_o)
     in the requested direction; ``gait`` carries the shape normalized to
     ``theta_hat^* M theta_hat = 1`` (or scaled to a speed) with the least-squares
-    input :math:`\\hat u = B^+ Z\\hat\\vartheta`.
+    input :math:`\hat u = B^+ Z\hat\vartheta`.
     """
 
     omega: float
@@ -66,17 +68,19 @@ def _subspace_basis(model, subspace):
 
 
 def basic_gait(model, omega, weight=None, subspace=None, direction=1.0, speed=None):
-    """Basic gait (2.8): maximum thrust per weighted amplitude at ``omega``.
+    r"""
+    Return the basic gait (2.8): maximum thrust per weighted amplitude at ``omega``.
 
     Parameters
     ----------
     model : BilinearRectifier
+        The model.
     omega : float
         Frequency (rad/s).
     weight : None, str or array_like
-        Amplitude weighting :math:`M = W^\\top W` as in
+        Amplitude weighting :math:`M = W^\top W` as in
         :func:`rectifier_ros.core.objectives.shape_weight` (None: identity,
-        i.e. :math:`\\|\\hat\\vartheta\\|^2` as in (2.8); a name such as
+        i.e. :math:`\|\hat\vartheta\|^2` as in (2.8); a name such as
         ``'curvature'`` picks ``model.weights``).
     subspace : None, index list or (n, r) array
         Restrict the shape to these coordinates / this span (the batoid's
@@ -85,6 +89,7 @@ def basic_gait(model, omega, weight=None, subspace=None, direction=1.0, speed=No
         Sign of the desired thrust along the first axis.
     speed : float, optional
         Scale the gait so that (4.10) predicts this speed.
+
     """
     w = check_frequency(omega)
     E = _subspace_basis(model, subspace)
@@ -119,13 +124,14 @@ def basic_gait(model, omega, weight=None, subspace=None, direction=1.0, speed=No
 
 
 def min_perturbation_gait(model, theta_obs, omega, speed):
-    """Lemma 5: the gait closest to an observed shape that reaches ``speed``.
+    r"""
+    Lemma 5: the gait closest to an observed shape that reaches ``speed``.
 
-    Solves :math:`\\min_u \\|P u - \\vartheta_o\\|^2` s.t. :math:`u^*Y u = 1`
+    Solves :math:`\min_u \|P u - \vartheta_o\|^2` s.t. :math:`u^*Y u = 1`
     (4.12).  The stationary points are
-    :math:`u(\\lambda) = (P^*P + \\lambda Y)^{-1}P^*\\vartheta_o`; the global
-    minimum has :math:`P^*P + \\lambda Y \\succeq 0` (S-procedure, as in
-    Lemma 2), on which interval :math:`u(\\lambda)^*Yu(\\lambda)` decreases
+    :math:`u(\lambda) = (P^*P + \lambda Y)^{-1}P^*\vartheta_o`; the global
+    minimum has :math:`P^*P + \lambda Y \succeq 0` (S-procedure, as in
+    Lemma 2), on which interval :math:`u(\lambda)^*Yu(\lambda)` decreases
     monotonically, so the multiplier is its unique root of
     :math:`u^*Yu = 1` there.
     """
@@ -188,7 +194,8 @@ class NaturalModes:
 
 
 def natural_modes(model, count=10, skip_rigid=True, rtol=1e-9):
-    """First ``count`` undamped natural modes of ``J theta'' + K theta = 0``.
+    """
+    First ``count`` undamped natural modes of ``J theta'' + K theta = 0``.
 
     Rigid modes (zero frequency within ``rtol`` of the largest) are skipped
     unless ``skip_rigid`` is false.

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-r"""A central pattern generator that plays sinusoidal gaits with smooth transitions.
+r"""
+A central pattern generator that plays sinusoidal gaits with smooth transitions.
 
 The target is a gait (Theorem 1) per actuator,
 :math:`\phi_i(t) = \phi_{0,i} + \Re[\hat\phi_i e^{j\omega t}]`, and the
@@ -99,7 +100,8 @@ TWO_PI = 2.0 * np.pi
 
 
 def settling_rate(transition_time, tolerance=SETTLE_TOLERANCE):
-    r"""Return :math:`\lambda` with :math:`(1 + \lambda T)e^{-\lambda T} = tol` at T.
+    r"""
+    Return :math:`\lambda` with :math:`(1 + \lambda T)e^{-\lambda T} = tol` at T.
 
     Solves :math:`\log(1 + x) - x = \log(tol)` for :math:`x = \lambda T` by
     Newton's method (the left side is concave and decreasing for x > 0).
@@ -150,7 +152,8 @@ def wrap_angle(x):
 
 @dataclass(frozen=True, eq=False)
 class GaitTarget:
-    """The gait the CPG converges to (actuator space).
+    """
+    The gait the CPG converges to (actuator space).
 
     Attributes
     ----------
@@ -166,6 +169,7 @@ class GaitTarget:
         Joint names (may be empty).
     speed : float
         Predicted average speed of the gait (m/s), nan when unknown.
+
     """
 
     omega: float
@@ -252,13 +256,15 @@ class JointLimits:
 
     @classmethod
     def from_sequences(cls, n_joints, position=(), velocity=(), acceleration=()):
-        """Build from parameter lists: empty = none, one value = all joints, else per joint.
+        """
+        Build from parameter lists: empty = none, one value = all joints, else per joint.
 
         Raises
         ------
         InvalidArgumentError
             Naming the list (``position_limits`` ...) that has the wrong
             length or a non-positive / NaN value.
+
         """
         out = []
         for name, values in (('position_limits', position), ('velocity_limits', velocity),
@@ -291,7 +297,8 @@ class JointLimits:
 
 
 def amplitude_scale_for_limits(amplitudes, offsets, omega, limits, margin=LIMIT_MARGIN):
-    """Largest uniform amplitude scale ``s <= 1`` that keeps a gait within limits.
+    """
+    Largest uniform amplitude scale ``s <= 1`` that keeps a gait within limits.
 
     Implements ``|phi_0| + s r <= (1-m) P``, ``s r omega <= (1-m) V`` and
     ``s r omega^2 <= (1-m) A`` per joint (module docstring).  Offsets beyond
@@ -304,6 +311,7 @@ def amplitude_scale_for_limits(amplitudes, offsets, omega, limits, margin=LIMIT_
         The offsets after clamping.
     binding : str
         Which limit sets ``s`` (empty when ``s == 1``).
+
     """
     r = np.asarray(amplitudes, dtype=float)
     keep = 1.0 - float(margin)
@@ -327,7 +335,8 @@ def amplitude_scale_for_limits(amplitudes, offsets, omega, limits, margin=LIMIT_
 
 
 class SafetyLimiter:
-    """Last-resort, continuity-keeping enforcement of joint limits.
+    """
+    Last-resort, continuity-keeping enforcement of joint limits.
 
     Passes the raw CPG output through unchanged while it is within the
     limits.  Otherwise it integrates its own output with an acceleration in
@@ -389,7 +398,8 @@ class SafetyLimiter:
         return self._Pf, self._Af, self._fa
 
     def _braking_bounds(self, limits, dt):
-        """Largest next velocity toward +P and toward -P that can still stop.
+        """
+        Largest next velocity toward +P and toward -P that can still stop.
 
         With ``p' = p + (v + v') dt / 2`` and braking at A in later steps of
         the same length, the discrete stopping distance from ``v' >= 0`` is
@@ -493,7 +503,8 @@ class CPGSample:
 
 
 class CPG:
-    """Coupled phase/amplitude oscillators converging smoothly to a target gait.
+    """
+    Coupled phase/amplitude oscillators converging smoothly to a target gait.
 
     See the module docstring for the dynamics.  Typical use::
 
@@ -517,6 +528,7 @@ class CPG:
         Sensory phase-correction gain (rad/s), 0 (off) to ``lambda``.
     settle_tolerance : float
         Relative settling tolerance at ``transition_time``.
+
     """
 
     def __init__(self, n_joints, transition_time=2.0, limits=None, limit_margin=LIMIT_MARGIN,
@@ -575,7 +587,8 @@ class CPG:
         self._T, self._lam = T, lam
 
     def set_feedback_gain(self, gain):
-        """Set the sensory phase-correction gain (rad/s); 0 disables feedback.
+        """
+        Set the sensory phase-correction gain (rad/s); 0 disables feedback.
 
         The gain must not exceed ``rate``: the phase loop through the
         second-order follower keeps a phase margin above 60 degrees then.
@@ -641,7 +654,8 @@ class CPG:
         return self._running
 
     def set_gait(self, target, initial_position=None):
-        """Converge to a new gait; the first one initializes the state at rest.
+        """
+        Converge to a new gait; the first one initializes the state at rest.
 
         On the first call the output starts at ``initial_position`` (default
         the gait's nominal posture) with zero amplitude.  Later calls keep
@@ -717,7 +731,8 @@ class CPG:
 
     # -- feedback ----------------------------------------------------------------
     def set_feedback(self, measured_position, mask=None):
-        r"""Update the phase correction from measured joint positions.
+        r"""
+        Update the phase correction from measured joint positions.
 
         With :math:`y_i` the measurement and weights :math:`r_i`,
 
@@ -779,7 +794,8 @@ class CPG:
         return z_new, zd_new, zdd_new, theta
 
     def _step_state(self, dt):
-        """Closed-form state after a scalar ``dt``, fused for the 1 kHz path.
+        """
+        Closed-form state after a scalar ``dt``, fused for the 1 kHz path.
 
         With ``y = x - x*``: ``y(dt) = E((1 + lam dt) y + dt y')`` and
         ``y'(dt) = E((1 - lam dt) y' - lam^2 dt y)``, ``E = exp(-lam dt)``.
@@ -828,7 +844,8 @@ class CPG:
             raise InvalidArgumentError('the CPG has no gait yet: call set_gait first')
 
     def step(self, dt):
-        """Advance by ``dt`` >= 0 seconds and return the :class:`CPGSample` there.
+        """
+        Advance by ``dt`` >= 0 seconds and return the :class:`CPGSample` there.
 
         Deterministic: the closed-form solution does not depend on how the
         interval is split (up to round-off), only the limiter is sampled.
@@ -870,7 +887,8 @@ class CPG:
         return CPGSample(t0 + dts, p, v, a, eff)
 
     def preview(self, offsets):
-        """Return the outputs at ``time + offsets`` without changing the state.
+        """
+        Return the outputs at ``time + offsets`` without changing the state.
 
         ``offsets`` (k,) are non-decreasing, >= 0.  The limiter runs on a
         copy, so consecutive windows agree where they overlap (no target
@@ -940,7 +958,8 @@ class CPG:
 
     @property
     def speed_ratio(self):
-        """Approximate achieved / planned speed, ``(s * amplitude_scale)^2``.
+        """
+        Approximate achieved / planned speed, ``(s * amplitude_scale)^2``.
 
         By (4.10) the ratio is ``s^2`` for small amplitudes and a lower bound
         otherwise (for amplitude scales <= 1); the effect of
@@ -975,7 +994,8 @@ class CPG:
         return 'stopped' if self.settled else 'stopping'
 
     def steady_output(self):
-        """Return the output the CPG converges to at the current rhythm phase.
+        """
+        Return the output the CPG converges to at the current rhythm phase.
 
         Returns ``(position, velocity)`` of the target gait with the current
         ``theta`` (what :meth:`step` returns once every transient is gone).

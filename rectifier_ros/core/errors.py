@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Exceptions of the numerical core.
+"""
+Exceptions of the numerical core.
 
 Invalid input raises a ``ValueError`` subclass that names the offending
 field.  Outcomes of a well-posed optimal gait problem that has no ordinary
@@ -37,7 +38,8 @@ class InvalidArgumentError(RectifierValueError):
 
 
 class GaitProblemError(RuntimeError):
-    """A well-posed gait problem has no ordinary optimum.
+    """
+    A well-posed gait problem has no ordinary optimum.
 
     Attributes
     ----------
@@ -46,6 +48,7 @@ class GaitProblemError(RuntimeError):
     result : GaitResult or None
         The full solver result (diagnostics, and for ``'boundary'`` the best
         gait found on the search range).
+
     """
 
     status = 'failed'

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-r"""A sinusoidal gait (Theorem 1): phasors to sampled trajectories.
+r"""
+A sinusoidal gait (Theorem 1): phasors to sampled trajectories.
 
 Phasor convention (section 1.4): :math:`x(t) = \Re[\hat x e^{j\omega t}]`, so
 the amplitude of entry ``i`` is :math:`|\hat x_i|` and its phase
@@ -40,7 +41,8 @@ def _readonly(arr, dtype):
 
 @dataclass(frozen=True, eq=False)
 class Gait:
-    """A single-harmonic periodic gait about a nominal posture.
+    r"""
+    A single-harmonic periodic gait about a nominal posture.
 
     Attributes
     ----------
@@ -49,7 +51,7 @@ class Gait:
     u_hat : (l,) complex ndarray
         Input phasor (torque or force per actuator).
     theta_hat : (n,) complex ndarray
-        Shape phasor :math:`\\hat\\vartheta = P(\\omega)\\hat u`.
+        Shape phasor :math:`\hat\vartheta = P(\omega)\hat u`.
     eta : (n,) ndarray
         Nominal posture.
     B : (n, l) ndarray
@@ -66,6 +68,7 @@ class Gait:
         Name of the objective minimized.
     joint_names : tuple of str
         Actuator names, in the order of ``u_hat``.
+
     """
 
     omega: float
@@ -143,7 +146,8 @@ class Gait:
 
     # -- sampling ----------------------------------------------------------------
     def sample(self, t):
-        """Evaluate the gait at times ``t`` (scalar or 1-D array, s).
+        """
+        Evaluate the gait at times ``t`` (scalar or 1-D array, s).
 
         Returns a dict of arrays, time along the first axis when ``t`` is an
         array: ``theta``, ``theta_dot``, ``theta_ddot`` (n), ``phi``,
@@ -177,7 +181,8 @@ class Gait:
         return out
 
     def scaled(self, amplitude_scale=1.0, frequency_scale=1.0):
-        """Return the gait with scaled amplitude and frequency.
+        """
+        Return the gait with scaled amplitude and frequency.
 
         The predicted speed and cost are not recomputed (they need the
         model): speed scales as ``amplitude_scale**2`` only at fixed

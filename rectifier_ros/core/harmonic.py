@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-r"""Exact single-harmonic fit of one uniformly sampled period.
+r"""
+Exact single-harmonic fit of one uniformly sampled period.
 
 A gait (Theorem 1) is one harmonic per channel,
 :math:`x(t) = x_0 + \Re[\hat x e^{j\omega t}]`.  Sampled at
@@ -66,7 +67,8 @@ DEFAULT_ATOL = 1e-9
 
 @dataclass(frozen=True, eq=False)
 class HarmonicFit:
-    """Result of :func:`fit_harmonic`.
+    """
+    Result of :func:`fit_harmonic`.
 
     Attributes
     ----------
@@ -83,6 +85,7 @@ class HarmonicFit:
         ``residual <= tolerance``.
     endpoint : bool
         True when the last sample was taken at ``t_0 + T`` (a repeat).
+
     """
 
     omega: float
@@ -110,7 +113,8 @@ class HarmonicFit:
 
 @dataclass(frozen=True, eq=False)
 class TrajectoryFit:
-    """Result of :func:`fit_trajectory`: a gait recovered from its samples.
+    """
+    Result of :func:`fit_trajectory`: a gait recovered from its samples.
 
     ``phi(t) = offset + Re[phi_hat e^{j omega t}]`` and
     ``u(t) = u_offset + Re[u_hat e^{j omega t}]`` (``u_hat`` and
@@ -204,7 +208,8 @@ def _tolerance(x, rtol, atol):
 
 
 def fit_harmonic(t, samples, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, name='samples'):
-    """Fit ``x_0 + Re[x_hat e^{j omega t}]`` to one uniformly sampled period.
+    """
+    Fit ``x_0 + Re[x_hat e^{j omega t}]`` to one uniformly sampled period.
 
     Parameters
     ----------
@@ -227,6 +232,7 @@ def fit_harmonic(t, samples, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, name='samples
     ------
     InvalidArgumentError
         Non-finite, mismatched, too few, non-increasing or non-uniform input.
+
     """
     t, dt = _as_times(t)
     x = _as_samples(samples, t.size, name)
@@ -262,7 +268,8 @@ def _check_derivative(name, t, data, omega, phi_hat, order, rtol, atol):
 
 def fit_trajectory(t, positions, velocities=None, accelerations=None, efforts=None,
                    rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL):
-    """Recover a single-harmonic gait from one sampled period.
+    """
+    Recover a single-harmonic gait from one sampled period.
 
     Positions (and efforts, when given) are fitted by :func:`fit_harmonic`
     with one sampling convention common to both; velocities and
@@ -278,6 +285,7 @@ def fit_trajectory(t, positions, velocities=None, accelerations=None, efforts=No
     InvalidArgumentError
         Naming the field: bad shapes or times (see :func:`fit_harmonic`), a
         field that is not a single harmonic, or derivatives that disagree.
+
     """
     t, dt = _as_times(t)
     pos = _as_samples(positions, t.size, 'positions')

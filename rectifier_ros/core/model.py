@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-r"""The bilinear rectifier (2.6) of Blair & Iwasaki.
+r"""
+The bilinear rectifier (2.6) of Blair & Iwasaki.
 
 .. math::
 
@@ -45,7 +46,8 @@ from .validation import as_positive_scalar, as_real_array, check_psd, check_symm
 
 @dataclass(frozen=True, eq=False)
 class BilinearRectifier:
-    """Matrices of the bilinear rectifier (2.6), validated on construction.
+    r"""
+    Matrices of the bilinear rectifier (2.6), validated on construction.
 
     Parameters
     ----------
@@ -55,7 +57,7 @@ class BilinearRectifier:
     B : (n, l) array_like
         Actuator matrix, full column rank.
     Lambda : (p, n, n) array_like
-        :math:`\\Lambda_i` with :math:`L(\\vartheta) e_i = \\Lambda_i\\vartheta`.
+        :math:`\Lambda_i` with :math:`L(\vartheta) e_i = \Lambda_i\vartheta`.
     Q0 : (p, p) array_like
         :math:`Q(0)`, symmetric with :math:`a_1 = Q0[0, 0] > 0`.
     m : float
@@ -63,18 +65,19 @@ class BilinearRectifier:
     A0 : (n, p) array_like, optional
         :math:`A(0)`; it only enters simulation (zero cycle average).
     Q1 : (p, p, n) array_like, optional
-        Linear coefficients of :math:`Q(\\vartheta)`.
+        Linear coefficients of :math:`Q(\vartheta)`.
     Q2 : (p, p, n, n) array_like, optional
-        Quadratic coefficients of :math:`Q(\\vartheta)` (each symmetrized).
+        Quadratic coefficients of :math:`Q(\vartheta)` (each symmetrized).
     eta : (n,) array_like, optional
         Nominal posture; default zero.
     shape_names, actuator_names : sequence of str, optional
         Names of the shape variables and of the actuators (joint names).
     weights : dict of str to (n, n) array_like, optional
-        Named shape weightings :math:`W^\\top W` available to objectives
+        Named shape weightings :math:`W^\top W` available to objectives
         (e.g. ``'curvature'``: the batoid's :math:`T_c` (4.13)).
     name : str
         Human-readable model name.
+
     """
 
     J: np.ndarray
@@ -158,12 +161,12 @@ class BilinearRectifier:
     # -- sizes ---------------------------------------------------------------
     @property
     def n(self):
-        """Number of shape variables (dimension of theta)."""
+        """Return the number of shape variables (dimension of theta)."""
         return self.J.shape[0]
 
     @property
     def n_actuators(self):
-        """Number of actuators ``l`` (columns of B)."""
+        """Return the number of actuators ``l`` (columns of B)."""
         return self.B.shape[1]
 
     @property
@@ -194,7 +197,8 @@ class BilinearRectifier:
         return self.B.T @ self.eta
 
     def impedance(self, omega, speed):
-        r"""Return :math:`Z(\omega) = \nu\Lambda_1 + K + j\omega D - \omega^2 J`.
+        r"""
+        Return :math:`Z(\omega) = \nu\Lambda_1 + K + j\omega D - \omega^2 J`.
 
         ``omega`` may be a scalar or a 1-D array (result stacked first).
         """

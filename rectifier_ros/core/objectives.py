@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-r"""Quadratic gait objectives :math:`\Pi(j\omega)` (Table 3.1) and their combinations.
+r"""
+Quadratic gait objectives :math:`\Pi(j\omega)` (Table 3.1) and their combinations.
 
 The cost of a gait is the cycle average (3.1)
 
@@ -49,20 +50,21 @@ from .validation import as_real_array, check_psd, check_symmetric
 
 
 class Objective(abc.ABC):
-    """A quadratic objective :math:`\\Pi(j\\omega)`; subclasses implement :meth:`pi`."""
+    r"""A quadratic objective :math:`\Pi(j\omega)`; subclasses implement :meth:`pi`."""
 
     name = 'objective'
 
     @abc.abstractmethod
     def pi(self, model, omega):
-        """Return :math:`\\Pi(j\\omega)`, shape (len(omega), n + l, n + l)."""
+        r"""Return :math:`\Pi(j\omega)`, shape (len(omega), n + l, n + l)."""
 
     @abc.abstractmethod
     def dpi(self, model, omega):
-        """Return :math:`d\\Pi/d\\omega`, same shape as :meth:`pi`."""
+        r"""Return :math:`d\Pi/d\omega`, same shape as :meth:`pi`."""
 
     def quadratic(self, model, omega, Tq, Tu):
-        """Return :math:`X = \\tfrac12 T^* \\Pi(j\\omega) T` with :math:`T = [T_q; T_u]`.
+        r"""
+        Return :math:`X = \tfrac12 T^* \Pi(j\omega) T` with :math:`T = [T_q; T_u]`.
 
         ``Tq`` (K, n, r) and ``Tu`` (K, l, r) map the unknown to the shape and
         input phasors; (K, r, r) result.  Subclasses may exploit structure.
@@ -72,9 +74,10 @@ class Objective(abc.ABC):
         return 0.5 * GH @ self.pi(model, omega) @ G
 
     def definite_shift(self, model, speed):
-        """A lambda_s with X - lambda_s Y usually positive definite (a speed-up hint).
+        r"""
+        Return a lambda_s with X - lambda_s Y usually positive definite (speed-up hint).
 
-        0 for objectives with :math:`\\Pi \\succeq 0`; see :func:`power`.
+        0 for objectives with :math:`\Pi \succeq 0`; see :func:`power`.
         """
         return 0.0
 
@@ -90,7 +93,8 @@ class Objective(abc.ABC):
 
 
 class PolynomialObjective(Objective):
-    """:math:`\\Pi(j\\omega) = \\sum_k \\omega^k M_k` with Hermitian ``M_k``.
+    r"""
+    :math:`\Pi(j\omega) = \sum_k \omega^k M_k` with Hermitian ``M_k``.
 
     Parameters
     ----------
@@ -99,6 +103,7 @@ class PolynomialObjective(Objective):
     coefficients : callable
         ``coefficients(model) -> {k: M_k}`` with ``M_k`` of shape
         (n + l, n + l); evaluated once per model and cached.
+
     """
 
     def __init__(self, name, coefficients, definite_shift=None):
@@ -172,7 +177,7 @@ class PolynomialObjective(Objective):
 
 
 class WeightedSum(Objective):
-    """A nonnegative combination :math:`\\sum_i w_i \\Pi_i` (at least one w_i > 0)."""
+    r"""A nonnegative combination :math:`\sum_i w_i \Pi_i` (at least one w_i > 0)."""
 
     def __init__(self, terms, name=None):
         flat = []
@@ -226,11 +231,12 @@ def _blocks(model, shape=None, input_=None, cross=None):
 
 
 def shape_weight(model, weight=None):
-    """Resolve a shape weighting :math:`W^\\top W` (n x n).
+    r"""
+    Resolve a shape weighting :math:`W^\top W` (n x n).
 
-    ``None`` means the actuator displacements, :math:`W = B^\\top` (joint
+    ``None`` means the actuator displacements, :math:`W = B^\top` (joint
     angles for a link chain); a string names ``model.weights[...]``; an
-    (n, n) array is used as :math:`W^\\top W`; an (r, n) array as ``W``.
+    (n, n) array is used as :math:`W^\top W`; an (r, n) array as ``W``.
     """
     if weight is None:
         return model.B @ model.B.T
@@ -252,32 +258,33 @@ def shape_weight(model, weight=None):
 
 
 def perturbation():
-    """Perturbation from eta, :math:`\\|\\vartheta\\|^2` (Table 3.1, row 1)."""
+    r"""Perturbation from eta, :math:`\|\vartheta\|^2` (Table 3.1, row 1)."""
     return PolynomialObjective('perturbation', lambda m: {0: _blocks(m, shape=np.eye(m.n))})
 
 
 def shape(weight=None, name='shape'):
-    """Shape magnitude :math:`\\|W\\vartheta\\|^2`; W defaults to :math:`B^\\top`."""
+    r"""Shape magnitude :math:`\|W\vartheta\|^2`; W defaults to :math:`B^\top`."""
     return PolynomialObjective(name, lambda m: {0: _blocks(m, shape=shape_weight(m, weight))})
 
 
 def shape_rate(weight=None, name='shape_rate'):
-    """Shape derivative :math:`\\|W\\dot\\vartheta\\|^2`: :math:`\\omega^2 W^\\top W`."""
+    r"""Shape derivative :math:`\|W\dot\vartheta\|^2`: :math:`\omega^2 W^\top W`."""
     return PolynomialObjective(name, lambda m: {2: _blocks(m, shape=shape_weight(m, weight))})
 
 
 def torque(name='torque'):
-    """Input torque :math:`\\|u\\|^2`."""
+    r"""Input torque :math:`\|u\|^2`."""
     return PolynomialObjective(name, lambda m: {0: _blocks(m, input_=np.eye(m.n_actuators))})
 
 
 def torque_rate(name='torque_rate'):
-    """Input torque rate :math:`\\|\\dot u\\|^2`: :math:`\\omega^2 I`."""
+    r"""Input torque rate :math:`\|\dot u\|^2`: :math:`\omega^2 I`."""
     return PolynomialObjective(name, lambda m: {2: _blocks(m, input_=np.eye(m.n_actuators))})
 
 
 def power():
-    r"""Input power :math:`\dot\theta^\top B u`: :math:`\tfrac12[0, -j\omega B; j\omega B^\top, 0]`.
+    r"""
+    Input power :math:`\dot\theta^\top B u`: :math:`\tfrac12[0, -j\omega B; j\omega B^\top, 0]`.
 
     On the speed constraint the cycle-average power is (with the first
     equation of (3.4) and (3.3))
@@ -310,7 +317,8 @@ OBJECTIVES = {
 
 
 def make_objective(spec):
-    """Return an :class:`Objective` from a name, a ``{name: weight}`` dict, or an Objective.
+    """
+    Return an :class:`Objective` from a name, a ``{name: weight}`` dict, or an Objective.
 
     ``'power+0.5*torque'`` is accepted as well.
     """
@@ -337,7 +345,7 @@ def make_objective(spec):
 
 
 def blend(objective, beta):
-    """Return :math:`(1-\\beta)\\Pi_a + \\beta\\Pi_o` (3.2) with :math:`\\Pi_a` = perturbation."""
+    r"""Return :math:`(1-\beta)\Pi_a + \beta\Pi_o` (3.2) with :math:`\Pi_a` = perturbation."""
     beta = float(beta)
     if not 0.0 <= beta <= 1.0:
         raise InvalidArgumentError(f'beta must lie in [0, 1], got {beta}')

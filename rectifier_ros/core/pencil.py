@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-r"""Lemma 2: :math:`\min\{z^*Xz : z^*Yz = 1\}` for Hermitian X, Y, batched.
+r"""
+Lemma 2: :math:`\min\{z^*Xz : z^*Yz = 1\}` for Hermitian X, Y, batched.
 
 The minimum equals the largest element :math:`\lambda_o` of
 :math:`\mathbb{L} = \{\lambda : X - \lambda Y \succeq 0\}`.  It is *not*
@@ -82,13 +83,14 @@ def _cholesky_split(A, L, ok, idx):
 
 
 def _definite_estimate(Xn, Yn, shift, vectors):
-    """Cholesky path: lambda = shift + 1/mu_max(L^-1 Y L^-*) where X - shift Y = L L^*.
+    """
+    Cholesky path: lambda = shift + 1/mu_max(L^-1 Y L^-*) where X - shift Y = L L^*.
 
     Returns (lam, z, mu_max, ok) for the pencils where X - shift Y is
     positive definite (``ok``); z is unnormalized.  Since L^-1 Y L^-* is
     congruent to Y, mu_max <= 0 means Y has no positive eigenvalue.
     """
-    K, m = Xn.shape[0], Xn.shape[-1]
+    K = Xn.shape[0]
     Xs = Xn - shift[:, None, None] * Yn
     ok = np.ones(K, dtype=bool)
     L = np.zeros_like(Xs)
@@ -111,7 +113,8 @@ def _definite_estimate(Xn, Yn, shift, vectors):
 
 
 def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True):
-    """Solve Lemma 2 for each pair of a stack of Hermitian pencils.
+    """
+    Solve Lemma 2 for each pair of a stack of Hermitian pencils.
 
     Parameters
     ----------
@@ -138,6 +141,7 @@ def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True):
         ``status`` is OK, INFEASIBLE (Y has no positive eigenvalue: the
         constraint cannot be met), UNBOUNDED (no lambda makes X - lambda Y
         semidefinite) or FAILED (no convergence); ``lam`` is nan unless OK.
+
     """
     X = np.asarray(X, dtype=complex)
     Y = np.asarray(Y, dtype=complex)

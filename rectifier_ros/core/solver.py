@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-r"""The globally optimal gait of a bilinear rectifier (Theorem 1).
+r"""
+The globally optimal gait of a bilinear rectifier (Theorem 1).
 
 .. math::
 
@@ -72,7 +73,8 @@ AMPLITUDE_MEASURES = ('shape_norm', 'shape_max', 'actuator_max', 'actuator_norm'
 
 @dataclass
 class GaitResult:
-    """Outcome of an optimal gait problem (scipy ``OptimizeResult`` style).
+    """
+    Outcome of an optimal gait problem (scipy ``OptimizeResult`` style).
 
     Attributes
     ----------
@@ -96,6 +98,7 @@ class GaitResult:
         Wall time of the solver alone (s).
     beta : float
         Weight of the objective in the amplitude blend (3.2).
+
     """
 
     status: str
@@ -113,7 +116,7 @@ class GaitResult:
 
     @property
     def success(self):
-        """True when ``status == 'ok'``."""
+        """Return True when ``status == 'ok'``."""
         return self.status == 'ok'
 
     def raise_for_status(self):
@@ -190,7 +193,8 @@ class _Problem:
         return X, Y, Tq, Tu
 
     def evaluate(self, omega, vectors=True):
-        """Solve Lemma 2 at each frequency: cost (K,), status (K,), theta_hat, u_hat.
+        """
+        Solve Lemma 2 at each frequency: cost (K,), status (K,), theta_hat, u_hat.
 
         With ``vectors=False`` (a frequency grid) only the costs are computed,
         by the Cholesky path without a polishing Newton step; the phasors are
@@ -218,7 +222,7 @@ class _Problem:
         return cost, sol.status, theta_hat, u_hat
 
     def derivative(self, omega, theta_hat, u_hat):
-        """d gamma / d omega at an optimum (envelope theorem on Lemma 2)."""
+        """Return d gamma / d omega at an optimum (envelope theorem on Lemma 2)."""
         m = self.model
         w = float(omega)
         Z = m.impedance(w, self.speed)
@@ -246,7 +250,8 @@ class _Problem:
 
 
 def steady_speed(model, theta_hat, omega):
-    r"""Average speed of an imposed sinusoidal motion (4.10).
+    r"""
+    Average speed of an imposed sinusoidal motion (4.10).
 
     .. math:: \nu = \frac{\hat\vartheta^* S(\omega)\hat\vartheta}
                          {\hat\vartheta^* Q_1\hat\vartheta + 2a_1}
@@ -261,7 +266,8 @@ def steady_speed(model, theta_hat, omega):
 
 
 def auto_frequency_range(model, speed):
-    """A frequency range spanning the model's time scales by two decades each way.
+    """
+    Return a frequency range spanning the model's time scales by two decades.
 
     (The search widens it by three decades at a time while the optimum sits
     at an end.)
@@ -289,7 +295,7 @@ def _log_grid(lo, hi, points_per_decade):
 
 
 def _local_minima(cost):
-    """Indices of interior-or-edge local minima of a finite sampled curve."""
+    """Return the indices of local minima (interior or edge) of a sampled curve."""
     finite = np.isfinite(cost)
     idx = []
     for k in np.flatnonzero(finite):
@@ -326,7 +332,7 @@ class _Search:
         self.ppd = points_per_decade
 
     def run(self):
-        """Return (status, message, omega, theta_hat, u_hat, cost, grid, costs, boundary, trend)."""
+        """Return (status, message, omega, theta, u, cost, grid, costs, boundary, trend)."""
         p = self.problem
         if self.omega_fixed is not None:
             w = self.omega_fixed
@@ -398,7 +404,8 @@ class _Search:
                 grid, cost, None, None)
 
     def _refine(self, grid, cost, k):
-        """Refine a grid minimum to the root of d gamma / d omega.
+        """
+        Refine a grid minimum to the root of d gamma / d omega.
 
         Start at the vertex of the parabola through the three grid points (in
         log omega), then secant steps on the analytic derivative, kept inside
@@ -498,7 +505,8 @@ class _Search:
 def solve_optimal_gait(model, objective, speed, frequency=None, frequency_range=None,
                        max_amplitude=None, amplitude_measure='shape_norm', basis='shape',
                        points_per_decade=POINTS_PER_DECADE):
-    """Globally optimal sinusoidal gait of a bilinear rectifier (Theorem 1).
+    """
+    Globally optimal sinusoidal gait of a bilinear rectifier (Theorem 1).
 
     Parameters
     ----------
@@ -531,6 +539,7 @@ def solve_optimal_gait(model, objective, speed, frequency=None, frequency_range=
     GaitResult
         ``status`` 'ok', 'infeasible', 'unbounded' or 'boundary'; invalid
         input raises :class:`~rectifier_ros.core.errors.RectifierValueError`.
+
     """
     t0 = time.perf_counter()
     speed = check_speed(speed)
@@ -614,7 +623,8 @@ def solve_optimal_gait(model, objective, speed, frequency=None, frequency_range=
 
 
 def _bisect_beta(search, measure, model, bound, out0, problem0, searched0):
-    """Largest beta in [0, 1] whose optimum meets the amplitude bound (3.2).
+    """
+    Largest beta in [0, 1] whose optimum meets the amplitude bound (3.2).
 
     The amplitude is nondecreasing in beta; the search runs on
     ``t = logit(beta)`` so that weights very close to 0 or 1 are resolved.

@@ -18,7 +18,8 @@ _LIMITER = []
 
 
 def limit_blas_threads(count=1):
-    """Limit the BLAS and OpenMP thread pools of this process to ``count`` threads.
+    """
+    Limit the BLAS and OpenMP thread pools of this process to ``count`` threads.
 
     Uses threadpoolctl when installed (it acts on already loaded libraries);
     returns True when a limit was applied.  Setting ``OPENBLAS_NUM_THREADS=1``

@@ -23,7 +23,8 @@ STRUCTURE_RTOL = 1e-9
 
 
 def as_real_array(value, name, shape=None, error=InvalidModelError):
-    """Return ``value`` as a finite float array, checking its shape.
+    """
+    Return ``value`` as a finite float array, checking its shape.
 
     ``shape`` may contain ``None`` for a free dimension.
     """

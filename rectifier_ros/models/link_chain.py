@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-r"""The link chain rectifier (section 3.2.2, appendix 6.2) as a model family.
+r"""
+The link chain rectifier (section 3.2.2, appendix 6.2) as a model family.
 
 The pieces live in small modules:
 
@@ -130,7 +131,8 @@ def posture_from_parameters(params, n):
 
 
 def build(params):
-    """Build the link chain :class:`ModelBundle` from resolved family parameters.
+    """
+    Build the link chain :class:`ModelBundle` from resolved family parameters.
 
     ``bilinear`` is the rectifier (2.6) about the nominal posture,
     ``nonlinear`` the :class:`LinkChainPlant` (2.3) with the same stiffness and

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-r"""Bilinear rectifier (2.6) of the link chain at an arbitrary nominal posture eta.
+r"""
+Bilinear rectifier (2.6) of the link chain at an arbitrary nominal posture eta.
 
 Derivation used by :func:`bilinear_matrices` (checked against complex-step
 Taylor coefficients of the nonlinear model in the tests).  Translational drag
@@ -94,7 +95,8 @@ def _check_eta(chain, eta):
 
 
 def bilinear_matrices(chain, eta):
-    """Matrices of (2.6) at posture ``eta`` from the derivation above.
+    """
+    Matrices of (2.6) at posture ``eta`` from the derivation above.
 
     Returns a dict with ``J, D, K`` (n, n), ``A0`` (n, 2), ``Lambda``
     (2, n, n), ``Q0`` (2, 2), ``Q1`` (2, 2, n), ``Q2`` (2, 2, n, n).
@@ -130,7 +132,8 @@ def bilinear_matrices(chain, eta):
 
 
 def appendix_matrices(chain, eta):
-    r"""Evaluate the printed general formulas of appendix 6.2 literally (a cross-check).
+    r"""
+    Evaluate the printed general formulas of appendix 6.2 literally (a cross-check).
 
     Block matrices of size 3n: :math:`\dot R_1 = [\Omega\dot G; 0]`,
     :math:`\dot R_2 = [\dot\Omega G; 0]`, :math:`U = [\Omega; 0]`,
@@ -185,7 +188,8 @@ def appendix_matrices(chain, eta):
 
 
 def straight_matrices(chain):
-    r"""Evaluate the simplified straight-posture (eta = 0) formulas of appendix 6.2.
+    r"""
+    Evaluate the simplified straight-posture (eta = 0) formulas of appendix 6.2.
 
     :math:`J = J_o + F^\top MF`, :math:`D = LC_nL/3 + F^\top C_nF + BD_oB^\top`,
     :math:`\Lambda = F^\top C_o + \mathrm{diag}(F^\top C_te)`,
@@ -218,7 +222,8 @@ def straight_matrices(chain):
 
 def bilinearize(chain, eta=None, actuated_joints=None, actuator_names=None,
                 shape_names=None, name=None):
-    r"""Return the :class:`BilinearRectifier` (2.6) of ``chain`` about posture ``eta``.
+    r"""
+    Return the :class:`BilinearRectifier` (2.6) of ``chain`` about posture ``eta``.
 
     ``actuated_joints`` (1-based joint numbers, default all) selects the
     columns of :math:`B`.  ``weights['joints']`` is :math:`BB^\top` over

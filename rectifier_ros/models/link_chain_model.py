@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-r"""Physical parameters and the matrices of appendix 6.2 for the link chain rectifier.
+r"""
+Physical parameters and the matrices of appendix 6.2 for the link chain rectifier.
 
 A planar chain of ``n`` rigid links (section 3.2.2, Fig. 3.3).  Link ``i``
 has mass :math:`m_i`, inertia :math:`J_i` about its centre, length
@@ -45,7 +46,8 @@ from ..core.validation import as_positive_scalar, as_real_array
 
 
 def joint_matrices(n):
-    r"""Return ``A, B`` (n x (n-1)) of appendix 6.2.
+    r"""
+    Return ``A, B`` (n x (n-1)) of appendix 6.2.
 
     :math:`A` has columns :math:`e_i + e_{i+1}` and :math:`B` columns
     :math:`e_i - e_{i+1}` (so :math:`B^\top\theta` are the joint angles).
@@ -78,7 +80,8 @@ def _per_link(value, count, name, allow_zero, positive=True):
 
 @dataclass(frozen=True, eq=False)
 class LinkChain:
-    r"""Per-link parameters of the link chain rectifier (appendix 6.2), SI units.
+    r"""
+    Per-link parameters of the link chain rectifier (appendix 6.2), SI units.
 
     Parameters
     ----------
@@ -97,6 +100,7 @@ class LinkChain:
         is zero (a straight body), as in the reference's bow posture.
     name : str
         Human-readable name.
+
     """
 
     masses: np.ndarray
@@ -149,7 +153,8 @@ class LinkChain:
     @classmethod
     def uniform(cls, n_links, mass, length, cn_per_half_length, ct_per_half_length,
                 stiffness=0.0, damping=0.0, inertia=None, name='link chain'):
-        r"""Chain of ``n_links`` identical links of total ``mass`` and ``length``.
+        r"""
+        Chain of ``n_links`` identical links of total ``mass`` and ``length``.
 
         :math:`m_i = m/n`, :math:`\ell_i = \ell/(2n)`,
         :math:`c_{n_i} = c'_n\ell_i`, :math:`c_{t_i} = c'_t\ell_i` (appendix
@@ -181,7 +186,7 @@ class LinkChain:
     # -- sizes ---------------------------------------------------------------------
     @property
     def n(self):
-        """Number of links."""
+        """Return the number of links."""
         return self.masses.size
 
     @property
@@ -195,7 +200,8 @@ class LinkChain:
         return self.B.T @ np.asarray(theta)
 
     def link_centres(self, theta, w=(0.0, 0.0)):
-        """Link centres (..., n, 2) in the world frame for angles ``theta`` (..., n), CoM ``w``.
+        """
+        Link centres (..., n, 2) in the world frame for angles ``theta`` (..., n), CoM ``w``.
 
         Leading dimensions broadcast (e.g. a trajectory of shape (T, n) with ``w`` (T, 2)).
         """
@@ -206,7 +212,8 @@ class LinkChain:
         return np.stack((x, y), axis=-1)
 
     def link_positions(self, theta, w=(0.0, 0.0)):
-        """Joint and end points (..., n + 1, 2) in the world frame.
+        """
+        Joint and end points (..., n + 1, 2) in the world frame.
 
         Row 0 is the free end of link 1 (the head), row ``i`` the joint
         between links ``i`` and ``i + 1``, row ``n`` the free end of link n.
@@ -219,7 +226,8 @@ class LinkChain:
 
     # -- matrices of appendix 6.2 (complex-safe) -------------------------------------------
     def inertia_matrix(self, theta):
-        r""":math:`J(\theta) = J_o + S_\theta H S_\theta + C_\theta H C_\theta`.
+        r"""
+        :math:`J(\theta) = J_o + S_\theta H S_\theta + C_\theta H C_\theta`.
 
         Entry-wise :math:`J_o + H_{ij}\cos(\theta_i - \theta_j)`.
         """
@@ -227,7 +235,8 @@ class LinkChain:
         return np.diag(self.inertias) + self.H * np.cos(theta[:, None] - theta[None, :])
 
     def coriolis(self, theta, theta_dot):
-        r""":math:`C(\theta,\dot\theta)\dot\theta = (S H C - C H S)\dot\theta^2`.
+        r"""
+        :math:`C(\theta,\dot\theta)\dot\theta = (S H C - C H S)\dot\theta^2`.
 
         Entry-wise :math:`\sum_j H_{ij}\sin(\theta_i - \theta_j)\dot\theta_j^2`.
         """

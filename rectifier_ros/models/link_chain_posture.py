@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-r"""Nominal postures (2.5) of the link chain.
+r"""
+Nominal postures (2.5) of the link chain.
 
 A posture :math:`\eta` is nominal at :math:`v_o = \nu e_1` if
 
@@ -54,7 +55,8 @@ def bow_posture(n, end_angle=0.068):
 
 @dataclass(frozen=True)
 class PostureCheck:
-    r"""Outcome of the nominal-posture conditions (2.5) at speed ``nu``.
+    r"""
+    Outcome of the nominal-posture conditions (2.5) at speed ``nu``.
 
     Attributes
     ----------
@@ -68,6 +70,7 @@ class PostureCheck:
         Net drag :math:`\delta` (N).
     solved : bool
         Whether ``stiffness`` was solved from the first condition.
+
     """
 
     stiffness: np.ndarray
@@ -153,7 +156,8 @@ def check_posture(chain, eta, speed):
 
 
 def nominal_stiffness(chain, eta, speed, strict=False, rtol=POSTURE_RTOL):
-    r"""Joint stiffnesses that make ``eta`` an equilibrium at ``v_o = speed e_1`` (2.5).
+    r"""
+    Joint stiffnesses that make ``eta`` an equilibrium at ``v_o = speed e_1`` (2.5).
 
     Least squares on :math:`B\,\mathrm{diag}(B^\top\eta)\,k = -\nu A_0e_1`; a
     joint that is straight at ``eta`` (zero angle) gets the minimum-norm value 0.

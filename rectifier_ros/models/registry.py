@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Model families and their parameter schemas.
+"""
+Model families and their parameter schemas.
 
 Each model family (``smr``, ``link_chain``, ``batoid``) is a module that
 exposes
@@ -42,7 +43,8 @@ FAMILIES = {
 
 @dataclass(frozen=True)
 class ParameterSpec:
-    """One model parameter: name, default (its type is the parameter type), doc, range.
+    """
+    One model parameter: name, default (its type is the parameter type), doc, range.
 
     ``default`` is a float, int, bool, str, or a list of floats / strings
     (an empty list of floats must be written ``[]`` with ``kind='double_array'``).
@@ -51,8 +53,8 @@ class ParameterSpec:
     name: str
     default: object
     description: str
-    min: float = None
-    max: float = None
+    min: float = None  # noqa: A003 - the natural field names of a range
+    max: float = None  # noqa: A003
     choices: tuple = None
     kind: str = None
 
@@ -123,7 +125,8 @@ class ParameterSpec:
 
 @dataclass(frozen=True, eq=False)
 class ModelBundle:
-    """What a model family builds.
+    """
+    What a model family builds.
 
     Attributes
     ----------
@@ -136,6 +139,7 @@ class ModelBundle:
         grid sizes, choices made where the reference is silent).
     extras : dict
         Family-specific objects (e.g. the batoid grid) for analyses and plots.
+
     """
 
     bilinear: object
@@ -155,7 +159,8 @@ def family_module(family):
 
 
 def resolve_parameters(family, params=None):
-    """Fill defaults and check every value against the family's schema.
+    """
+    Fill defaults and check every value against the family's schema.
 
     Unknown names raise :class:`InvalidModelError` naming them.
     """

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-r"""The simple mechanical rectifier (disk-mass system, section 3.2.1).
+r"""
+The simple mechanical rectifier (disk-mass system, section 3.2.1).
 
 Equation (3.9), with the misprinted second line corrected to the form used
 by (3.10) (``rho^T S rho`` is identically zero; the rectifying term is
@@ -50,11 +51,11 @@ not follow from the proof: with :math:`\alpha^2 = a_c\varpi_o/(\omega -
 
 import numpy as np
 
+from .registry import ModelBundle, ParameterSpec
 from ..core.errors import InvalidArgumentError
 from ..core.model import BilinearRectifier
 from ..core.plant import BilinearPlant
 from ..core.validation import as_positive_scalar
-from .registry import ModelBundle, ParameterSpec
 
 ROTATION = np.array([[0.0, 1.0], [-1.0, 0.0]])
 
@@ -84,7 +85,8 @@ def smr_model(mass=0.1, friction=1.0, actuator_loss=0.5, bearing_friction=0.2,
 
 
 def closed_form(objective, speed, friction, actuator_loss, bearing_friction):
-    """Lemma 4 re-derived: optimal ``omega``, ``alpha`` and cycle-average cost.
+    """
+    Lemma 4 re-derived: optimal ``omega``, ``alpha`` and cycle-average cost.
 
     ``objective`` is ``'power'`` or ``'shape_rate'`` (``||rho_dot||^2``);
     ``speed`` is the disk speed (either sign).  Returns a dict with

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The ``cpg_oscillator`` node: plays the latched ``gait`` through a CPG.
+"""
+The ``cpg_oscillator`` node: plays the latched ``gait`` through a CPG.
 
 Subscribes ``gait`` (trajectory_msgs/JointTrajectory, reliable + transient
 local), recovers the gait exactly (:func:`~rectifier_ros.core.harmonic.fit_trajectory`)
@@ -78,7 +79,8 @@ NS = 1_000_000_000
 
 
 def shutdown_safe(callback):
-    """Swallow the KeyboardInterrupt that SIGINT raises inside a callback.
+    """
+    Swallow the KeyboardInterrupt that SIGINT raises inside a callback.
 
     rclpy's signal handler has already shut the context down, so the spin
     loop ends anyway; escaping the callback, the interrupt would make the
@@ -647,7 +649,8 @@ class CpgOscillator(Node):
 
 
 class PollingEventsExecutor:
-    """``rclpy.experimental.EventsExecutor`` whose ``spin()`` returns on shutdown.
+    """
+    ``rclpy.experimental.EventsExecutor`` whose ``spin()`` returns on shutdown.
 
     In rclpy 7.1.6 ``EventsExecutor.spin()`` keeps blocking after SIGINT /
     SIGTERM shut the context down (measured: the process never exits), while
@@ -679,7 +682,8 @@ def executor_factory(name='single'):
 
 
 def main(args=None):
-    """Run the node (``ros2 run rectifier_ros cpg_oscillator [--executor=events|single]``).
+    """
+    Run the node (``ros2 run rectifier_ros cpg_oscillator [--executor=events|single]``).
 
     The default is the EventsExecutor.  Three 10 s runs per case, 17 joints,
     JointState to a subscriber in another process, on a 2-core machine at load

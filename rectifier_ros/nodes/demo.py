@@ -257,7 +257,7 @@ def build_parser():
     """Arguments of ``rectifier_demo``."""
     p = argparse.ArgumentParser(prog='rectifier_demo', description=__doc__.split('\n\n')[1])
     p.add_argument('--scenario', default='leech', help='shipped scenario or parameter file')
-    p.add_argument('--objective', help='objective (default: the scenario\'s)')
+    p.add_argument('--objective', help="objective (default: the scenario's)")
     p.add_argument('--dynamics', choices=('nonlinear', 'bilinear'), default='nonlinear')
     p.add_argument('--periods', type=int, default=10, help='periods averaged')
     p.add_argument('--transient-periods', type=int, default=4,

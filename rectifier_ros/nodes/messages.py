@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Conversions between core arrays and ROS messages (no numerics here).
+"""
+Conversions between core arrays and ROS messages (no numerics here).
 
 The gait message (contract between planner and oscillator):
 ``trajectory_msgs/JointTrajectory`` with ``joint_names`` = actuator names and
@@ -65,7 +66,8 @@ def _doubles(values):
 
 
 def gait_to_trajectory(gait, samples_per_cycle, stamp=None):
-    """Return one period of ``gait`` as the ``gait`` JointTrajectory message.
+    """
+    Return one period of ``gait`` as the ``gait`` JointTrajectory message.
 
     Parameters
     ----------
@@ -75,6 +77,7 @@ def gait_to_trajectory(gait, samples_per_cycle, stamp=None):
         N >= 3 points at ``t_k = k T / N``, k = 0..N-1 (T itself excluded).
     stamp : builtin_interfaces.msg.Time, optional
         ``header.stamp``; default zero ("start now").
+
     """
     samples = gait.one_period(samples_per_cycle)
     msg = JointTrajectory()
@@ -135,7 +138,8 @@ def _field(points, attr, n_joints, required):
 
 
 def trajectory_arrays(msg, max_points=MAX_POINTS, max_joints=MAX_JOINTS):
-    """Convert a JointTrajectory to :class:`TrajectoryArrays`, checking its structure.
+    """
+    Convert a JointTrajectory to :class:`TrajectoryArrays`, checking its structure.
 
     Raises
     ------
@@ -146,6 +150,7 @@ def trajectory_arrays(msg, max_points=MAX_POINTS, max_joints=MAX_JOINTS):
         empty in every point), a negative ``time_from_start``.  Values
         (NaN, uniform time grid, single harmonic) are checked by
         :func:`rectifier_ros.core.harmonic.fit_trajectory`.
+
     """
     names = check_names(msg.joint_names, max_joints=max_joints)
     points = msg.points
@@ -215,7 +220,8 @@ class MultiArrayWriter:
 
 
 def window_to_trajectory(names, stamp_ns, offsets, positions, velocities):
-    """Return a JointTrajectory window (positions + velocities).
+    """
+    Return a JointTrajectory window (positions + velocities).
 
     ``header.stamp`` is the window's start time ``stamp_ns`` (ns) and point k
     has ``time_from_start = offsets[k]`` (s); ``positions`` / ``velocities``
@@ -236,7 +242,8 @@ def window_to_trajectory(names, stamp_ns, offsets, positions, velocities):
 
 
 def joint_state_positions(msg, index):
-    """Measured positions of ``msg`` in a joint order.
+    """
+    Measured positions of ``msg`` in a joint order.
 
     ``index`` maps joint name to its position in the output.  Returns
     ``(positions, mask)`` with NaN and False for joints not in ``msg``.
@@ -245,6 +252,7 @@ def joint_state_positions(msg, index):
     ------
     InvalidArgumentError
         If ``position`` and ``name`` differ in length or names repeat.
+
     """
     names = list(msg.name)
     if len(msg.position) != len(names):

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""plant_sim: a rectifier plant integrated in real time (or faster) under joint commands.
+"""
+plant_sim: a rectifier plant integrated in real time (or faster) under joint commands.
 
 Subscribes ``joint_commands`` (sensor_msgs/JointState), integrates the
 scenario's plant with the fixed-step RK4 :class:`PlantStepper`, publishes
@@ -78,7 +79,8 @@ MAX_LAG = 0.25
 
 
 def load_bundle(scenario):
-    """Return the ModelBundle of a scenario name or path, or of a bare model family.
+    """
+    Return the ModelBundle of a scenario name or path, or of a bare model family.
 
     The one place the node builds its model (through
     :func:`rectifier_ros.scenarios.load_scenario`).
@@ -101,7 +103,8 @@ class _Config:
 
 
 class PlantSim(Node):
-    """The plant simulator node (see the module docstring).
+    """
+    The plant simulator node (see the module docstring).
 
     ``bundle_loader(scenario) -> ModelBundle`` replaces :func:`load_bundle`
     (tests); other keyword arguments go to ``rclpy.node.Node``.

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Small helpers shared by the rclpy nodes of rectifier_ros.
+"""
+Small helpers shared by the rclpy nodes of rectifier_ros.
 
 * QoS profiles: :data:`LATCHED_QOS` (gait), :data:`STREAM_QOS` (publishers
   of joint_states / odom / joint_commands), :data:`STREAM_SUB_QOS`
@@ -73,7 +74,8 @@ _ARRAY_TYPES = {
 
 def declare(node, name, default, description, range=None, *, choices=None,  # noqa: A002
             read_only=False, array_type=None, constraints=''):
-    """Declare parameter ``name`` with a descriptor and return its value.
+    """
+    Declare parameter ``name`` with a descriptor and return its value.
 
     Parameters
     ----------
@@ -102,6 +104,7 @@ def declare(node, name, default, description, range=None, *, choices=None,  # no
     Returns
     -------
     The effective value (parameter override first, then ``default``).
+
     """
     descriptor = ParameterDescriptor(description=description, read_only=read_only)
     notes = [constraints] if constraints else []
@@ -141,7 +144,8 @@ def parameter_values(node):
 
 
 def add_validator(node, validate):
-    """Register ``validate(candidate, changed)`` as an on-set-parameters callback.
+    """
+    Register ``validate(candidate, changed)`` as an on-set-parameters callback.
 
     ``candidate`` maps every declared parameter to its value after the
     change, ``changed`` only the parameters being set.  ``validate`` raises
@@ -177,7 +181,8 @@ def stamp(seconds):
 
 
 def diagnostic_array(node, name, level, message, values, stamp_msg=None):
-    """Build a ``DiagnosticArray`` holding one ``DiagnosticStatus``.
+    """
+    Build a ``DiagnosticArray`` holding one ``DiagnosticStatus``.
 
     ``level`` is ``DiagnosticStatus.OK``, ``WARN``, ``ERROR`` or ``STALE``;
     ``values`` a dict whose items become ``KeyValue`` strings; the
@@ -195,7 +200,8 @@ def diagnostic_array(node, name, level, message, values, stamp_msg=None):
 
 
 def run_node(node_factory, args=None, executor_factory=SingleThreadedExecutor):
-    """Run one node until shutdown; return the process exit status.
+    """
+    Run one node until shutdown; return the process exit status.
 
     The standard ``main()`` of ros2/demos@jazzy ``talker.py``: ``rclpy.init``,
     spin, and ``KeyboardInterrupt`` / ``ExternalShutdownException`` as a
