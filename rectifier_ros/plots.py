@@ -137,7 +137,7 @@ def body_snapshots(plant, gait, path, count=5, title=''):
     return _save(fig, path)
 
 
-def speed_over_time(runs, path, target=None, title=''):
+def speed_over_time(runs, path, target=None, title='', window=None):
     """Centre-of-mass velocity of simulations over time (Fig. 3.9)."""
     if not isinstance(runs, (list, tuple)):
         runs = [runs]
@@ -149,6 +149,8 @@ def speed_over_time(runs, path, target=None, title=''):
             ax.plot(t, v[:, 1], lw=0.8, ls=':', color=line.get_color(), label=f'{label}: $v_y$')
     if target is not None:
         ax.axhline(target, color='k', ls='--', lw=0.8, label=f'target {target:g} m/s')
+    if window is not None:
+        ax.axvspan(*window, color='0.85', zorder=0, label='averaging window')
     ax.set_xlabel('t [s]')
     ax.set_ylabel('velocity [m/s]')
     ax.grid(True, alpha=0.3)

@@ -248,8 +248,8 @@ def figures(scenario, gait, samples, settle, t_end, bilinear, outdir, summary):
     runs = [(f'closed loop ({summary.get("objective")}, ROS nodes)', arr[:, 0], arr[:, 3:5]),
             ('bilinear (2.6), prescribed shape', bilinear.t, bilinear.v)]
     paths.append(plots.speed_over_time(runs, Path(outdir) / f'{scenario.name}_closed_loop.png',
-                                       target=gait.speed_target,
-                                       title=f'{scenario.name}: measured from t = {settle:.2f} s'))
+                                       target=gait.speed_target, window=(settle, t_end),
+                                       title=f'{scenario.name}: closed loop vs bilinear'))
     return paths
 
 
