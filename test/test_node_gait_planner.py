@@ -37,15 +37,14 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
-from std_srvs.srv import Trigger
-from trajectory_msgs.msg import JointTrajectory
-
 from rectifier_ros.core.errors import RectifierValueError
 from rectifier_ros.models import registry, smr
 from rectifier_ros.nodes.gait_planner import GaitPlanner, NODE_PARAMETERS, STATUSES
 from rectifier_ros.nodes.messages import MAX_JOINTS, MAX_POINTS
 from rectifier_ros.nodes.ros_util import LATCHED_QOS, parameter_values
 from rectifier_ros.scenarios import PLANNING_PARAMETERS, read_parameters
+from std_srvs.srv import Trigger
+from trajectory_msgs.msg import JointTrajectory
 
 CONFIG = Path(__file__).resolve().parent.parent / 'config'
 SMR = CONFIG / 'smr.yaml'
@@ -131,7 +130,7 @@ class Harness:
         response = future.result()
         return response.success, json.loads(response.message)
 
-    def set(self, values):
+    def set_params(self, values):
         params = [Parameter(k, value=v) for k, v in values.items()]
         return self.node.set_parameters_atomically(params)
 
@@ -242,7 +241,7 @@ REJECTED = [
 def test_rejected_set_keeps_old_values_and_node_keeps_serving(planner, path, values, reason):
     h = planner(params_file=path, cli=NO_START)
     before = parameter_values(h.node)
-    result = h.set(values)
+    result = h.set_params(values)
     assert not result.successful
     assert reason in result.reason
     assert parameter_values(h.node) == before
@@ -296,18 +295,18 @@ def test_failures_report_status_and_keep_last_good_gait_latched(planner):
     assert h.node.last_outcome.ok and h.node.last_outcome.payload['trigger'] == 'start'
     good = smr_power_optimum(1.0)['frequency']
     # A search range above the optimum: the best gait lies on the lower end.
-    assert h.set({'frequency_min': 3.0, 'frequency_max': 10.0}).successful
+    assert h.set_params({'frequency_min': 3.0, 'frequency_max': 10.0}).successful
     ok, p = h.call_plan()
     assert not ok
     assert p['status'] == 'boundary' and p['boundary'] == 'lower'
     assert 'boundary' in p['reason'] and p['published'] is False and p['latched_gait']
     # Infeasible: the mass must circle faster than the disk turns; at omega = w (= 1) no
     # orbit drives the disk (alpha^2 = a_c w / (omega - w) has no solution).
-    assert h.set({'frequency': 1.0}).successful
+    assert h.set_params({'frequency': 1.0}).successful
     ok, p = h.call_plan()
     assert not ok and p['status'] == 'infeasible' and 'no positive eigenvalue' in p['reason']
     # Infeasible: at omega = 2 the orbit needs alpha = sqrt(0.2) = 0.447 > the bound 1e-3.
-    assert h.set({'frequency': 2.0, 'max_amplitude': 1e-3}).successful
+    assert h.set_params({'frequency': 2.0, 'max_amplitude': 1e-3}).successful
     ok, p = h.call_plan()
     assert not ok and p['status'] == 'infeasible' and 'amplitude bound' in p['reason']
     # A late subscriber (transient local on both sides) still gets the first gait.
@@ -332,19 +331,19 @@ def test_amplitude_bound_refuses_and_explains(planner):
     assert h.call_plan()[0]
     assert h.spin_until(lambda: gaits, 5.0)
     alpha = smr_power_optimum(1.0)['amplitude']            # 0.5886
-    assert h.set({'max_shape_amplitude': 0.5}).successful
+    assert h.set_params({'max_shape_amplitude': 0.5}).successful
     ok, p = h.call_plan()
     assert not ok and p['status'] == 'amplitude'
     assert 'small oscillations' in p['reason'] and 'allow_large_amplitude' in p['reason']
     assert p['amplitude_check']['value'] == pytest.approx(alpha, rel=RTOL_OMEGA)
     # shape_norm = ||theta_hat|| = sqrt(2) alpha for the circle
-    assert h.set({'max_shape_amplitude': 0.7,
-                  'max_shape_amplitude_measure': 'shape_norm'}).successful
+    assert h.set_params({'max_shape_amplitude': 0.7,
+                         'max_shape_amplitude_measure': 'shape_norm'}).successful
     ok, p = h.call_plan()
     assert not ok and p['amplitude_check']['value'] == pytest.approx(math.sqrt(2) * alpha)
     h.spin_for(0.3)
     assert len(gaits) == 1                                   # nothing new was published
-    assert h.set({'allow_large_amplitude': True}).successful
+    assert h.set_params({'allow_large_amplitude': True}).successful
     ok, p = h.call_plan()
     assert ok
     assert h.spin_until(lambda: len(gaits) == 2, 5.0)
@@ -353,7 +352,7 @@ def test_amplitude_bound_refuses_and_explains(planner):
 def test_joint_names_rename_the_gait(planner):
     h = planner(params_file=SMR, cli=NO_START)
     gaits = h.subscribe()
-    assert h.set({'joint_names': ['x_slider', 'y_slider']}).successful   # re-plans
+    assert h.set_params({'joint_names': ['x_slider', 'y_slider']}).successful   # re-plans
     assert h.spin_until(lambda: gaits, 5.0)
     assert list(gaits[-1].joint_names) == ['x_slider', 'y_slider']
     assert h.node.last_outcome.payload['trigger'] == 'parameters'
@@ -431,8 +430,8 @@ def test_diagnostics_report_outcomes_and_counters(planner):
                 'cmd_vel_ignored_nonfinite', 'frequency', 'speed_predicted'):
         assert key in values, key
     assert values['plans_served'] == '1' and float(values['solve_time']) > 0
-    assert not h.set({'speed': 0.0}).successful
-    assert h.set({'frequency_min': 3.0, 'frequency_max': 10.0}).successful
+    assert not h.set_params({'speed': 0.0}).successful
+    assert h.set_params({'frequency_min': 3.0, 'frequency_max': 10.0}).successful
     diags.clear()
     assert not h.call_plan()[0]                 # publishes diagnostics after the plan
 

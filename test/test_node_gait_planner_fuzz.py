@@ -31,12 +31,11 @@ from hypothesis import strategies as st
 import pytest
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
-from std_srvs.srv import Trigger
-from test_node_gait_planner import NO_START, planner, SMR, twist  # noqa: F401 - fixture
-
 from rectifier_ros.core.objectives import OBJECTIVES
 from rectifier_ros.nodes.gait_planner import STATUSES
 from rectifier_ros.nodes.ros_util import parameter_values
+from std_srvs.srv import Trigger
+from test_node_gait_planner import Harness, NO_START, SMR, twist
 
 #: A met speed constraint: the gait is scaled to hit the target exactly (round-off only;
 #: 1e-6 leaves room for the badly conditioned extreme models the fuzzer builds).
@@ -46,10 +45,10 @@ EXAMPLES = 60
 #: replay a different history (and takes minutes): report the first failing example.
 NO_SHRINK = (Phase.explicit, Phase.generate)
 
-_floats = st.floats(allow_nan=True, allow_infinity=True, width=64)
 _specials = st.sampled_from([0.0, -0.0, math.nan, math.inf, -math.inf, 1e-300, 1e300, -1.0])
 _wrong = st.one_of(st.booleans(), st.integers(-3, 3), st.text(max_size=4),
                    st.lists(st.floats(-1, 1), min_size=1, max_size=2))
+
 
 def _mostly(valid, invalid):
     """Draw valid values three times as often as the special / invalid ones."""
@@ -87,6 +86,19 @@ RANGES = st.one_of(st.just((0.0, 0.0)), st.just((0.0, 0.0)),
                    st.tuples(st.floats(0.01, 20), st.floats(0.01, 20)),
                    st.tuples(_specials, st.floats(0.01, 20)))
 GROUPS = [(name,) for name in sorted(VALUES)] + [RANGE] * 4
+
+
+@pytest.fixture
+def planner(ros_context):
+    made = []
+
+    def make(**kwargs):
+        made.append(Harness(ros_context, **kwargs))
+        return made[-1]
+
+    yield make
+    for h in made:
+        h.close()
 
 
 def _parameter(name, value, empty_type):
@@ -200,4 +212,3 @@ def test_fuzzed_cmd_vel_keeps_the_node_serving(planner):
     burst()
     assert h.node.counts['cmd_vel_ignored_nonfinite'] > 0
     assert h.node.counts['cmd_vel_rejected'] > 0              # |x| > 100 m/s
-

@@ -26,10 +26,11 @@ import signal
 
 from conftest import spin_until
 import psutil
+import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from std_srvs.srv import Trigger
-from test_node_gait_planner_process import planner_process, ROOT, START_TIMEOUT  # noqa: F401
+from test_node_gait_planner_process import PlannerProcess, ROOT, START_TIMEOUT
 
 CLIENTS = 4
 CALLS = 1000
@@ -39,7 +40,20 @@ IN_FLIGHT = 2
 RSS_GROWTH_LIMIT = 5 * 1024 * 1024
 
 
-def test_thousand_plan_calls_from_four_clients(ros_context, planner_process):  # noqa: F811
+@pytest.fixture
+def planner_process():
+    made = []
+
+    def make(*ros_args):
+        made.append(PlannerProcess(*ros_args))
+        return made[-1]
+
+    yield make
+    for p in made:
+        p.close()
+
+
+def test_thousand_plan_calls_from_four_clients(ros_context, planner_process):
     p = planner_process('--params-file', str(ROOT / 'config' / 'smr.yaml'),
                         '-p', 'plan_on_start:=false', '--log-level', 'warn')
     process = psutil.Process(p.proc.pid)

@@ -35,10 +35,9 @@ from conftest import spin_until
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
+from rectifier_ros.nodes.ros_util import LATCHED_QOS
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
-
-from rectifier_ros.nodes.ros_util import LATCHED_QOS
 
 ROOT = Path(__file__).resolve().parent.parent
 MODULE = 'rectifier_ros.nodes.gait_planner'

@@ -54,8 +54,13 @@ end of the searched range), ``amplitude`` (refused by the small-oscillation
 bound), ``failed`` (numerical failure), ``error`` (internal, logged).  Only
 ``ok`` publishes; otherwise the last good gait stays latched.
 
-Solving runs in the executor thread: a callback is blocked for one solve
-(leech: about 0.1 s; a batoid wing with its default grid: tens of seconds).
+Solving blocks the executor for one solve (measured on this project's 2-core
+machine: SMR ~6 ms, leech ~20 ms, a batoid wing at a fixed frequency ~0.1 s,
+with a frequency search ~3 s).  The solve itself runs in a daemon thread that
+the callback waits for, so that SIGINT / SIGTERM end the wait at once; the
+executor still runs nothing else meanwhile.  Rate limiting, the 1 Hz
+diagnostics timer excepted, uses wall time (steady clock), also under
+``use_sim_time``.
 """
 
 from dataclasses import dataclass, replace as dc_replace
@@ -272,6 +277,12 @@ class GaitPlanner(Node):
 
     def _declare_parameters(self):
         specs = {s.name: s for s in PLANNING_PARAMETERS}
+        specs['scenario'] = dc_replace(specs['scenario'], description=(
+            'shipped scenario name (config/<name>.yaml) or path of a scenario YAML: its '
+            'values are the defaults of the other parameters (explicit values win); '
+            '"" = schema defaults'))
+        specs['model'] = dc_replace(specs['model'], description=(
+            'model family; its parameters are declared as <model>.<name>'))
         scenario = self._declare_spec('scenario', specs['scenario'], {}, read_only=True)
         defaults = {}
         if scenario.strip():
