@@ -414,6 +414,7 @@ class GaitPlanner(Node):
 
     def _failure(self, status, reason, trigger, summary=None):
         payload = dict(summary or {})
+        payload.setdefault('message', reason)
         payload.update(status=status, reason=reason, trigger=trigger, published=False,
                        latched_gait=self._gait is not None)
         return PlanOutcome(False, status, payload)
