@@ -313,3 +313,22 @@ def test_printed_xy_ratios_equal_the_local_frame_on_rectangular_grids():
     k_local = np.abs(build_model('batoid', rad).bilinear.K).max()
     k_xy = np.abs(build_model('batoid', {**rad, 'curvature_frame': 'xy'}).bilinear.K).max()
     assert k_xy > 1e4 * k_local     # rows at 1.57 rad: dx = 8 um between joints
+
+
+def test_radial_stiffness_is_calibrated_by_the_bending_test():
+    """Section 4.1.3 fits both grids to one bending test of an Atlantic ray.
+
+    With our curvature the recalibrated radial value gives the rectangular grid's tip
+    stiffness (to the 4 digits stored); with the printed x/y ratios the reference's radial
+    value 9.2e-7 t comes within 25 % of it too, while in our frame it would be 35x softer.
+    """
+    from rectifier_ros.models.batoid import analyses as an
+    rect = an.bending_test(build_model('batoid', {'species': 'atlantic'}))[0]
+    local = an.bending_test(build_model('batoid', {'species': 'atlantic', 'grid': 'radial'}))[0]
+    assert local == pytest.approx(rect, rel=1e-3)
+    xy = an.bending_test(build_model('batoid', {'species': 'atlantic', 'grid': 'radial',
+                                                'curvature_frame': 'xy'}))[0]
+    assert 0.75 * rect < xy < rect
+    literal = an.bending_test(build_model('batoid', {'species': 'atlantic', 'grid': 'radial',
+                                                     'stiffness_coefficient': 9.2e-7}))[0]
+    assert literal < rect / 30

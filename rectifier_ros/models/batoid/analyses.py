@@ -126,6 +126,23 @@ def gait_metrics(bundle, gait):
             'speed': float(gait.speed), 'cost': float(gait.cost)}
 
 
+# -- bending test (section 4.1.3) --------------------------------------------------------------
+def bending_test(bundle, force=1.0):
+    """Apply a static tip load to the clamped wing (Fig. 4.9); return (tip stiffness, z).
+
+    The force pulls the outermost joints of the right wing up (shared equally);
+    the body is held, so only the wing block of K acts.
+    """
+    grid = bundle.extras['grid']
+    K = bundle.extras['full_matrices']['K']
+    N = grid.n_points
+    tips = grid.left.size + grid.right.tip()
+    f = np.zeros(N)
+    f[tips] = float(force) / tips.size
+    z = np.linalg.solve(K[:N, :N], f)
+    return float(force / z[tips].mean()), z
+
+
 # -- natural modes -------------------------------------------------------------
 def modes(bundle, count=10):
     """Compute the first ``count`` undamped natural modes; rigid rotations are skipped.

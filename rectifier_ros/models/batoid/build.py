@@ -116,7 +116,10 @@ def resolve(p):
     p = dict(p)
     simple = p['grid'] == 'simple'
     family = 'radial' if p['grid'].startswith('radial') else 'rect'
-    p['_k_coef'] = p['stiffness_coefficient'] or data.STIFFNESS[family][p['stiffness_mode']]
+    table = data.STIFFNESS[family]
+    if family == 'radial' and p['curvature_frame'] == 'local':
+        table = data.STIFFNESS_RADIAL_LOCAL
+    p['_k_coef'] = p['stiffness_coefficient'] or table[p['stiffness_mode']]
     p['_twist'] = p['twist_weight'] if p['twist_weight'] >= 0 else (0.0 if simple else 1.0)
     return p
 

@@ -71,6 +71,12 @@ STIFFNESS = {
     'rect': {'uniform': 2.2e-7, 'thickness': 2.6e-5},
     'radial': {'uniform': 9.0e-9, 'thickness': 9.2e-7},
 }
+#: Radial-grid values for our rotation-invariant curvature (curvature_frame 'local'):
+#: the reference's radial values were fitted with its printed x/y ratios, which are
+#: 30x stiffer on the radial rows.  These make the simulated bending test of the Atlantic
+#: radial grid (unit tip load, clamped root) match the rectangular grid with the
+#: reference's rectangular value, as both matched the same ray (analyses.bending_test).
+STIFFNESS_RADIAL_LOCAL = {'uniform': 2.489e-7, 'thickness': 3.19e-5}
 
 #: Fluid (section 4.1.3): density, viscosity, normal-velocity operating range.
 RHO = 1000.0

@@ -50,7 +50,8 @@ PARAMETERS = (
     ParameterSpec('stiffness_mode', 'thickness', 'wing stiffness k(x, y): thickness '
                   '(k = coef * t) or uniform (k = coef)', choices=('thickness', 'uniform')),
     ParameterSpec('stiffness_coefficient', 0.0, 'stiffness coefficient (0 = bending-test '
-                  'value of section 4.1.3 for the grid and mode)', min=0.0),
+                  'value of section 4.1.3 for the grid and mode; radial grids with the local '
+                  'curvature frame use the recalibrated value, see docs/batoid.md)', min=0.0),
     ParameterSpec('stiffness_at', 'midpoint', 'where k(x, y) of (4.7) is evaluated: midpoint '
                   'of the two joints or the point mass', choices=('midpoint', 'point')),
     ParameterSpec('column_stiffness', 1.0, 'factor on the stiffness of the curvature across '
