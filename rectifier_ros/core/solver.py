@@ -129,9 +129,10 @@ class GaitResult:
 
     def summary(self):
         """JSON-able dict: status, message, solver figures and the gait fields."""
+        rng = self.frequency_range
         out = {'status': self.status, 'message': self.message,
                'solve_time': self.solve_time, 'n_evaluations': self.n_evaluations,
-               'frequency_range': [float(x) for x in self.frequency_range],
+               'frequency_range': None if rng is None else [float(x) for x in rng],
                'boundary': self.boundary, 'trend': self.trend}
         if self.gait is not None:
             out.update(self.gait.summary())
@@ -327,7 +328,7 @@ class _Search:
     def __init__(self, problem, omega_fixed, frequency_range, auto_range, points_per_decade):
         self.problem = problem
         self.omega_fixed = omega_fixed
-        self.range = frequency_range
+        self.range = frequency_range if omega_fixed is None else (omega_fixed, omega_fixed)
         self.auto = auto_range
         self.ppd = points_per_decade
 
@@ -642,18 +643,34 @@ def _bisect_beta(search, measure, model, bound, out0, problem0, searched0):
         return gap
 
     t_lo, t_hi = -40.0, 40.0
-    if gap_at(t_hi) <= 0 or gap_at(t_lo) > 0:
+    g_hi = gap_at(t_hi)
+    g_lo = gap_at(t_lo)
+    if g_hi <= 0 or g_lo > 0:
         return holder['best']
+    # Illinois regula falsi on the bracket [t_lo, t_hi] (gap(t_lo) <= 0 < gap(t_hi)),
+    # with bisection whenever the secant point is not well inside.
+    side = 0
     for _ in range(200):
-        t_mid = 0.5 * (t_lo + t_hi)
-        gap = gap_at(t_mid)
-        if gap <= 0:
-            t_lo = t_mid
-            if gap > -1e-9 * bound:
+        width = t_hi - t_lo
+        t = 0.5 * (t_lo + t_hi)
+        if np.isfinite(g_hi) and g_hi != g_lo:
+            t_sec = t_hi - g_hi * width / (g_hi - g_lo)
+            if t_lo + 0.01 * width < t_sec < t_hi - 0.01 * width:
+                t = t_sec
+        g = gap_at(t)
+        if g <= 0:
+            t_lo, g_lo = t, g
+            if side == -1 and np.isfinite(g_hi):
+                g_hi *= 0.5
+            side = -1
+            if g > -1e-8 * bound:
                 break
         else:
-            t_hi = t_mid
-        if t_hi - t_lo < 1e-13:
+            t_hi, g_hi = t, g
+            if side == 1:
+                g_lo *= 0.5
+            side = 1
+        if t_hi - t_lo < 1e-12:
             break
     return holder['best']
 
