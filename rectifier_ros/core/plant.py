@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-r"""Plants: the right-hand sides that simulation integrates.
+r"""
+Plants: the right-hand sides that simulation integrates.
 
 A plant is a rectifier written as (2.3) or (2.6) in the common form
 
@@ -29,17 +30,85 @@ as the reference does for its velocity tables).
 :class:`BilinearPlant` implements (2.6) for any :class:`BilinearRectifier`;
 the link chain's fully nonlinear plant (2.3) lives in
 :mod:`rectifier_ros.models.link_chain`.
+
+A plant may also offer a :class:`TorqueKernel` (:meth:`Plant.torque_kernel`):
+compiled, fused RK4 steps of torque mode that
+:class:`~rectifier_ros.core.simulate.PlantStepper` uses instead of calling
+:meth:`Plant.rhs_torque` from Python four times per step.  Both plants here
+have one when numba is importable (:mod:`rectifier_ros.core.jit`).
 """
 
 import abc
+import time
 
 import numpy as np
 
 from .model import BilinearRectifier
 
 
+def as_f64(a):
+    """
+    Return ``a`` as a writeable, C-contiguous float64 array (a copy only if needed).
+
+    Compiled kernels are specialized on array layout and writeability: anything
+    else would trigger a fresh multi-second compilation.
+    """
+    arr = np.asarray(a, dtype=np.float64)
+    if arr.flags.c_contiguous and arr.flags.writeable:
+        return arr
+    return np.array(arr, dtype=np.float64, order='C')
+
+
+class TorqueKernel:
+    """
+    Compiled right-hand side and fused RK4 steps of one plant in torque mode.
+
+    Binds the plant's constants to two compiled functions with the contract of
+    :func:`rectifier_ros.models.link_chain_kernel.rk4_run`:
+    ``rk4_run(*constants, x, h, U, G, count, u_out) -> steps taken`` and
+    ``rhs(*constants, x, u, out, *scratch)``.  Construction compiles both (or
+    loads them from numba's on-disk cache) by a warm-up call;
+    :attr:`compile_seconds` is how long that took.  Instances are not
+    thread-safe (the right-hand side's scratch is shared).
+    """
+
+    def __init__(self, rk4_run, rhs, constants, scratch, size, n_inputs):
+        self._run = rk4_run
+        self._rhs = rhs
+        self._constants = tuple(constants)
+        self._scratch = tuple(scratch)
+        self.size = int(size)
+        self.n_inputs = int(n_inputs)
+        #: A (0, size) gain: no state feedback.
+        self.no_feedback = np.zeros((0, self.size))
+        start = time.perf_counter()
+        x = np.zeros(self.size)
+        self.rhs(x, np.zeros(self.n_inputs))
+        self.run(x, 1e-3, np.zeros((1, self.n_inputs)), self.no_feedback, 0,
+                 np.zeros(self.n_inputs))
+        self.compile_seconds = time.perf_counter() - start
+
+    def rhs(self, x, u):
+        """Return ``dx/dt`` (a new array) at state ``x`` under input ``u``."""
+        out = np.empty(self.size)
+        self._rhs(*self._constants, as_f64(x), as_f64(u), out, *self._scratch)
+        return out
+
+    def run(self, x, h, U, G, count, u_out):
+        """
+        Advance ``x`` (float64, C-contiguous, writeable) in place; see the class docstring.
+
+        ``U`` is (1, l) (held) or (2 count + 1, l) (inputs at t, t + h/2, t + h,
+        ...), ``G`` (l, m) with ``u = U[row] - G @ x[:m]`` or :attr:`no_feedback`;
+        ``u_out`` (l,) receives the last stage's input.  Returns the number of
+        steps taken (fewer than ``count`` if the next state was not finite).
+        """
+        return int(self._run(*self._constants, x, float(h), U, G, int(count), u_out))
+
+
 class Plant(abc.ABC):
-    """Interface of a rectifier that can be simulated.
+    """
+    Interface of a rectifier that can be simulated.
 
     Subclasses set ``n`` (shape variables), ``p`` (spatial dimension),
     ``n_actuators``, ``eta`` (nominal posture, (n,)), ``B`` ((n, l), so that
@@ -63,8 +132,17 @@ class Plant(abc.ABC):
     def velocity_rate(self, theta, theta_dot, v):
         """Return ``v_dot`` (p,) for a prescribed shape motion (second equation)."""
 
+    def torque_kernel(self):
+        """
+        Return a :class:`TorqueKernel` (compiled fused RK4 steps) or None.
+
+        None (the default) means: integrate :meth:`rhs_torque` in Python.
+        """
+        return None
+
     def com_offset(self, theta):
-        """Offset from the tracked position ``w`` to the centre of mass (p,).
+        """
+        Offset from the tracked position ``w`` to the centre of mass (p,).
 
         ``w`` is the centre of mass for every plant shipped here, so zero.
         """
@@ -100,7 +178,8 @@ class Plant(abc.ABC):
 
 
 class BilinearPlant(Plant):
-    r"""The bilinear rectifier (2.6) as a plant.
+    r"""
+    The bilinear rectifier (2.6) as a plant.
 
     .. math::
 
@@ -127,6 +206,28 @@ class BilinearPlant(Plant):
         # Stack Lambda_i so that L(th) = (Lam_stack @ th).reshape(p, n).T.
         self._lam_stack = model.Lambda.reshape(model.p * model.n, model.n)
         self._q2 = model.Q2.reshape(model.p * model.p, model.n * model.n)
+        self._kernel = None
+        self._kernel_tried = False
+
+    def torque_kernel(self):
+        """
+        Return the compiled :class:`TorqueKernel` of (2.6), or None without numba.
+
+        Compiled (or loaded from the cache) on the first call.
+        """
+        if not self._kernel_tried:
+            self._kernel_tried = True
+            try:
+                from . import bilinear_kernel as bk
+            except ImportError:
+                return None
+            m, n, p = self.model, self.n, self.p
+            constants = tuple(as_f64(a) for a in (
+                self._J_inv, m.B, m.D, m.K, m.Lambda, m.A0, m.Q0, m.Q1, m.Q2, self.eta))
+            scratch = (np.zeros((p, n)), np.zeros(n), np.zeros((p, p)), np.zeros(n))
+            self._kernel = TorqueKernel(bk.rk4_run, bk.rhs, constants + (float(m.m),),
+                                        scratch, 2 * n + 2 * p, self.n_actuators)
+        return self._kernel
 
     def _coupling(self, th):
         L = (self._lam_stack @ th).reshape(self.p, self.n).T

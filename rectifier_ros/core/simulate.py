@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-r"""Time integration of plants (:mod:`rectifier_ros.core.plant`).
+r"""
+Time integration of plants (:mod:`rectifier_ros.core.plant`).
 
 Two input modes, as in (2.3)/(2.6):
 
@@ -36,6 +37,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .errors import InvalidArgumentError
+from .plant import as_f64
 
 MODES = ('torque', 'shape')
 #: Methods of :func:`simulate`: fixed-step ``'rk4'`` or a solve_ivp method.
@@ -43,7 +45,8 @@ METHODS = ('rk4', 'RK45', 'RK23', 'DOP853', 'Radau', 'BDF', 'LSODA')
 
 
 class SimulationDivergedError(FloatingPointError):
-    """The integrated state became non-finite (NaN or Inf).
+    """
+    The integrated state became non-finite (NaN or Inf).
 
     The integrator keeps the last finite state; a smaller step (see
     :func:`rk4_step_limit`) or a smaller input usually cures it.
@@ -128,7 +131,8 @@ def _rk4_shape(f, t, y, h, sa, sb, sc):
 
 
 class PlantStepper:
-    """Fixed-step classic RK4 integrator of a :class:`~rectifier_ros.core.plant.Plant`.
+    """
+    Fixed-step classic RK4 integrator of a :class:`~rectifier_ros.core.plant.Plant`.
 
     Parameters
     ----------
@@ -144,9 +148,17 @@ class PlantStepper:
         ``'shape'`` takes a prescribed ``theta(t)`` and integrates ``w, v``.
     x0 : (2n + 2p,) array_like, optional
         Initial state; default the nominal posture at rest.
+    compiled : bool
+        Torque mode: use the plant's compiled fused RK4 steps
+        (:meth:`~rectifier_ros.core.plant.Plant.torque_kernel`) when it has
+        them -- held inputs, inputs ``u(t)`` and a :class:`JointServo` then
+        run without a Python call per stage; other ``control`` callables, and
+        plants without a kernel, use :meth:`Plant.rhs_torque` in Python.  The
+        kernel is compiled (or loaded from cache) here, not at the first step.
+
     """
 
-    def __init__(self, plant, dt, mode='torque', x0=None):
+    def __init__(self, plant, dt, mode='torque', x0=None, compiled=True):
         self.plant = plant
         self.dt = _check_step(dt)
         self.mode = _check_mode(mode)
@@ -154,7 +166,15 @@ class PlantStepper:
         self._size = 2 * self._n + 2 * self._p
         self._f_torque = plant.rhs_torque
         self._f_shape = plant.rhs_shape
+        get_kernel = getattr(plant, 'torque_kernel', None)
+        self._kernel = (get_kernel() if compiled and self.mode == 'torque'
+                        and callable(get_kernel) else None)
         self.reset(x0)
+
+    @property
+    def compiled(self):
+        """Whether torque-mode steps run in the plant's compiled kernel."""
+        return self._kernel is not None
 
     # -- state ------------------------------------------------------------------
     def reset(self, x0=None, t0=0.0):
@@ -171,12 +191,12 @@ class PlantStepper:
 
     @property
     def t(self):
-        """Current time in s (``t0 + steps * dt``, no accumulated rounding)."""
+        """Return the current time in s (``t0 + steps * dt``, no accumulated rounding)."""
         return self._t0 + self._k * self.dt
 
     @property
     def steps(self):
-        """Number of steps taken since the last reset."""
+        """Return the number of steps taken since the last reset."""
         return self._k
 
     @property
@@ -211,7 +231,8 @@ class PlantStepper:
 
     # -- stepping -----------------------------------------------------------------
     def step(self, u=None, theta=None, theta_dot=None, n=1, control=None):
-        """Advance ``n`` steps and return the new state (a copy).
+        """
+        Advance ``n`` steps and return the new state (a copy).
 
         Torque mode: ``u`` is ``None`` (zero input), an (l,) array held over
         the ``n`` steps, or a callable ``u(t)`` evaluated at the RK4 stages;
@@ -227,18 +248,47 @@ class PlantStepper:
         non-finite; the state then stays at the last finite step.
         """
         n = _check_count(n, 'n', 0)
-        # Overflow on the way to a non-finite state is reported by _accept instead.
-        with np.errstate(over='ignore', invalid='ignore'):
-            if self.mode == 'torque':
-                if theta is not None or theta_dot is not None:
-                    raise InvalidArgumentError(
-                        '`theta`/`theta_dot` are inputs of shape mode only')
-                self._step_torque(u, control, n)
-            else:
-                if u is not None or control is not None:
-                    raise InvalidArgumentError('`u`/`control` are inputs of torque mode only')
+        if self.mode == 'torque':
+            if theta is not None or theta_dot is not None:
+                raise InvalidArgumentError('`theta`/`theta_dot` are inputs of shape mode only')
+            if self._kernel is None or not self._step_compiled(u, control, n):
+                # Overflow on the way to a non-finite state is reported by _accept instead.
+                with np.errstate(over='ignore', invalid='ignore'):
+                    self._step_torque(u, control, n)
+        else:
+            if u is not None or control is not None:
+                raise InvalidArgumentError('`u`/`control` are inputs of torque mode only')
+            with np.errstate(over='ignore', invalid='ignore'):
                 self._step_shape(theta, theta_dot, n)
         return self._x.copy()
+
+    def _step_compiled(self, u, control, n):
+        """Torque-mode steps in the plant's kernel; False if the input needs Python stages."""
+        if control is not None:
+            if u is not None:
+                raise InvalidArgumentError('give either `u` or `control`, not both')
+            affine = getattr(control, 'affine', None)
+            if not callable(affine):
+                return False
+            U, G = affine(self._stage_times(max(n, 1)), self._size)
+            U = as_f64(U)
+            if U.shape != (2 * max(n, 1) + 1, self._l) or not np.isfinite(U).all():
+                raise InvalidArgumentError(
+                    f'`control.affine` must give finite inputs of shape ({2 * max(n, 1) + 1}, '
+                    f'{self._l}), got {U.shape}')
+            self._kernel_run(U, G, n)
+        elif callable(u):
+            _check_vector(u(self.t), 'u(t)', self._l)
+            times = self._stage_times(n)
+            U = np.empty((times.size, self._l))
+            for i, t in enumerate(times):
+                U[i] = u(t)
+            self._kernel_run(U, None, n)
+        else:
+            uu = np.zeros(self._l) if u is None else _check_vector(u, 'u', self._l)
+            self._kernel_run(as_f64(uu.reshape(1, self._l)), None, n)
+            self._u = uu.copy()
+        return True
 
     def _step_torque(self, u, control, n):
         f, h, x = self._f_torque, self.dt, self._x
@@ -267,6 +317,24 @@ class PlantStepper:
             t = self.t
             x = self._accept(_rk4_torque(f, t, x, h, uu, uu, uu), t + h)
         self._u = uu.copy()
+
+    def _stage_times(self, n):
+        """Return the RK4 stage times of the next ``n`` steps: t, t + h/2, ..., t + n h."""
+        return self._t0 + (self._k + 0.5 * np.arange(2 * n + 1)) * self.dt
+
+    def _kernel_run(self, U, G, n):
+        """Take ``n`` compiled steps with stage inputs ``U`` and feedback gain ``G``."""
+        if n == 0:
+            return
+        x = self._x.copy()
+        u_last = self._u.copy()
+        G = self._kernel.no_feedback if G is None else as_f64(G)
+        done = self._kernel.run(x, self.dt, as_f64(U), G, n, u_last)
+        self._x = x
+        self._k += done
+        if done < n:
+            raise _diverged(self.t + self.dt, f'step {self._k + 1}, dt = {self.dt:.3g} s')
+        self._u = u_last
 
     def _step_shape(self, theta, theta_dot, n):
         nn = self._n
@@ -312,6 +380,14 @@ class PlantStepper:
         self._accept(_rk4_torque(self._f_torque, t, self._x, self.dt, ua, ub, uc), t + self.dt)
         self._u = uc
 
+    def _torque_rows(self, U):
+        """Take ``(len(U) - 1) // 2`` steps with inputs ``U`` at t, t + h/2, t + h, ..."""
+        if self._kernel is not None:
+            self._kernel_run(U, None, (len(U) - 1) // 2)
+            return
+        for a in range(0, len(U) - 1, 2):
+            self._torque_staged(U[a], U[a + 1], U[a + 2])
+
     def _accept(self, xn, t_new):
         if not np.isfinite(xn).all():
             raise _diverged(t_new, f'step {self._k + 1}, dt = {self.dt:.3g} s')
@@ -335,7 +411,8 @@ def _rk4_radius(direction):
 
 
 def rk4_step_limit(plant, mode='torque', x=None, u=None, control=None):
-    r"""Estimate the largest stable RK4 step of ``plant`` near the state ``x``.
+    r"""
+    Estimate the largest stable RK4 step of ``plant`` near the state ``x``.
 
     The right-hand side is linearized by central differences at ``x``
     (default: nominal posture at rest) and input ``u`` (default zero) or,
@@ -385,7 +462,8 @@ def rk4_step_limit(plant, mode='torque', x=None, u=None, control=None):
 # -- gait-driven simulation -----------------------------------------------------
 @dataclass(frozen=True, eq=False)
 class SimulationResult:
-    """Sampled trajectory of a gait-driven simulation.
+    """
+    Sampled trajectory of a gait-driven simulation.
 
     Attributes
     ----------
@@ -409,6 +487,7 @@ class SimulationResult:
         The gait's predicted speed (4.10) (nan if unknown).
     nfev : int
         Right-hand-side evaluations.
+
     """
 
     t: np.ndarray
@@ -430,11 +509,12 @@ class SimulationResult:
 
     @property
     def periods(self):
-        """Number of whole periods simulated."""
+        """Return the number of whole periods simulated."""
         return (len(self.t) - 1) // self.samples_per_period
 
     def period_averages(self):
-        """Average velocity over each period, (periods, p): ``(w(kT+T) - w(kT)) / T``.
+        """
+        Average velocity over each period, (periods, p): ``(w(kT+T) - w(kT)) / T``.
 
         ``w`` is integrated exactly with ``v``, so the difference is the
         exact period average of ``v`` (up to the integration error).
@@ -452,7 +532,8 @@ class SimulationResult:
         return skip
 
     def average_velocity(self, skip_periods=None):
-        """Average velocity (p,) over the whole periods after ``skip_periods``.
+        """
+        Average velocity (p,) over the whole periods after ``skip_periods``.
 
         Default: ``transient_periods`` (half the simulated periods unless
         chosen), averaged over all the remaining whole periods.
@@ -502,7 +583,8 @@ def _check_gait(plant, gait):
 
 def simulate(plant, gait, periods=10, mode='torque', dt=None, method='rk4',
              transient_periods=None, samples_per_period=64, rtol=1e-8, atol=1e-10, x0=None):
-    """Drive ``plant`` with ``gait`` for whole periods and sample the motion.
+    """
+    Drive ``plant`` with ``gait`` for whole periods and sample the motion.
 
     Torque mode applies ``u(t) = Re[u_hat e^{j omega t}]`` from ``x0``
     (default: the nominal posture at rest), so a transient decays before
@@ -512,10 +594,13 @@ def simulate(plant, gait, periods=10, mode='torque', dt=None, method='rk4',
     Parameters
     ----------
     plant : Plant
+        The plant to drive.
     gait : Gait
+        The gait whose input (torque mode) or shape (shape mode) is applied.
     periods : int
         Whole periods to simulate (>= 1).
     mode : {'torque', 'shape'}
+        Input mode (see the module docstring).
     dt : float, optional
         RK4 step bound in s; rounded down so that a whole number of steps
         spans each sample interval.  Default: the smaller of ``period/400``
@@ -529,6 +614,11 @@ def simulate(plant, gait, periods=10, mode='torque', dt=None, method='rk4',
         default; ``periods // 2`` when omitted.
     samples_per_period : int
         Recorded samples per period (>= 4).
+    rtol, atol : float
+        Tolerances of :func:`scipy.integrate.solve_ivp` (ignored by ``'rk4'``).
+    x0 : (2n + 2p,) array_like, optional
+        Initial state (default: the nominal posture at rest).
+
     """
     mode = _check_mode(mode)
     periods = _check_count(periods, 'periods', 1)
@@ -585,10 +675,9 @@ def _simulate_rk4(plant, gait, mode, x0, t_rec, spp, dt, common):
             uu = s['u']
             if k == 0:
                 rec_u[0] = uu[0]
+            uu = as_f64(uu)
             for i in range(spp):
-                for j in range(sub):
-                    a = 2 * (i * sub + j)
-                    stepper._torque_staged(uu[a], uu[a + 1], uu[a + 2])
+                stepper._torque_rows(uu[2 * i * sub:2 * (i + 1) * sub + 1])
                 rec[k * spp + i + 1] = stepper._x
                 rec_u[k * spp + i + 1] = uu[2 * (i + 1) * sub]
         else:
@@ -637,7 +726,8 @@ def _result(plant, t_rec, rec, rec_u, common, dt, nfev):
 
 # -- references and the joint servo of the plant node ---------------------------------
 class HeldReference:
-    r"""A commanded actuator trajectory between commands: extrapolate, then hold.
+    r"""
+    A commanded actuator trajectory between commands: extrapolate, then hold.
 
     After a command :math:`(\phi_c, \dot\phi_c, \ddot\phi_c)` valid at
     :math:`t_c` and for :math:`s = \min(\max(t - t_c, 0), h)`,
@@ -680,9 +770,18 @@ class HeldReference:
         """Return the reference held at its position at ``t``, with no feedforward."""
         return HeldReference(self.position(t), None, t, 0.0, None)
 
+    def sample(self, times):
+        """Return ``(positions, velocities)``, (T, l) each, at the times ``times`` (T,)."""
+        d = np.asarray(times, dtype=float)[:, None] - self.t_c
+        s = np.clip(d, 0.0, self.hold)
+        pos = self.phi + s * (self.phi_dot + (0.5 * s) * self.phi_ddot)
+        vel = np.where(d >= self.hold, 0.0, self.phi_dot + np.maximum(d, 0.0) * self.phi_ddot)
+        return pos, vel
+
 
 class BlendedReference:
-    r"""Switch from one reference to another with position and velocity continuous.
+    r"""
+    Switch from one reference to another with position and velocity continuous.
 
     At the switch time :math:`t_s` the new reference ``new`` and the old one
     differ by :math:`\Delta p, \Delta v`; over the blend time :math:`T_b`
@@ -730,9 +829,35 @@ class BlendedReference:
         """Return a reference held at the position at ``t``, with no feedforward."""
         return HeldReference(self.position(t), None, t, 0.0, None)
 
+    def sample(self, times):
+        """Return ``(positions, velocities)``, (T, l) each, at the times ``times`` (T,)."""
+        times = np.asarray(times, dtype=float)
+        pos, vel = sample_reference(self.new, times)
+        s = (times - self.t_s) / self.blend
+        on = s < 1.0
+        if np.any(on):
+            s = np.maximum(s[on], 0.0)[:, None]
+            pos[on] += ((2 * s ** 3 - 3 * s ** 2 + 1) * self.dp
+                        + (self.blend * (s ** 3 - 2 * s ** 2 + s)) * self.dv)
+            vel[on] += (((6 * s ** 2 - 6 * s) / self.blend) * self.dp
+                        + (3 * s ** 2 - 4 * s + 1) * self.dv)
+        return pos, vel
+
+
+def sample_reference(reference, times):
+    """Positions and velocities (T, l) of any reference at ``times`` (vectorized if it can)."""
+    sample = getattr(reference, 'sample', None)
+    if callable(sample):
+        pos, vel = sample(times)
+        return np.array(pos, dtype=float), np.array(vel, dtype=float)
+    pos = np.array([reference.position(t) for t in times], dtype=float)
+    vel = np.array([reference.velocity(t) for t in times], dtype=float)
+    return pos, vel
+
 
 def servo_gains(J, B, D, bandwidth, damping=1.0):
-    r"""PD gains of a joint servo with closed-loop poles at ``-bandwidth``.
+    r"""
+    PD gains of a joint servo with closed-loop poles at ``-bandwidth``.
 
     In actuator coordinates :math:`\phi = B^\top\theta` the nominal plant
     :math:`J\ddot\theta + D\dot\theta = Bu` has the inertia
@@ -765,7 +890,8 @@ def servo_gains(J, B, D, bandwidth, damping=1.0):
 
 
 class JointServo:
-    """State feedback ``u = Kp (phi_r - B^T theta) + Kd (phi_dot_r - B^T theta_dot) + u_ff``.
+    """
+    State feedback ``u = Kp (phi_r - B^T theta) + Kd (phi_dot_r - B^T theta_dot) + u_ff``.
 
     Callable as ``control(t, x)`` for :meth:`PlantStepper.step`; the
     reference is a :class:`HeldReference` (set :attr:`reference`).
@@ -777,6 +903,25 @@ class JointServo:
         self.kd = np.asarray(kd, dtype=float)
         self._n = int(n)
         self.reference = reference
+
+    def affine(self, times, size):
+        """
+        Write the servo as affine state feedback at ``times``: ``u = U[i] - G @ x``.
+
+        Returns ``U`` (T, l) ``= Kp phi_r + Kd phi_dot_r + u_ff`` and ``G`` (l, size)
+        ``= [Kp B^T, Kd B^T, 0]``, what compiled RK4 steps take
+        (:meth:`PlantStepper.step` with ``control=`` a servo).
+        """
+        ref = self.reference
+        pos, vel = sample_reference(ref, times)
+        U = pos @ self.kp.T + vel @ self.kd.T
+        if ref.u_ff is not None:
+            U += ref.u_ff
+        n = self._n
+        G = np.zeros((self.kp.shape[0], size))
+        G[:, :n] = self.kp @ self.Bt
+        G[:, n:2 * n] = self.kd @ self.Bt
+        return U, G
 
     def __call__(self, t, x):
         """Return the servo input at time ``t`` and state ``x``."""

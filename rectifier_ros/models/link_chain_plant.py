@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-r"""The fully nonlinear link chain rectifier (2.3) with appendix 6.2 as a plant.
+r"""
+The fully nonlinear link chain rectifier (2.3) with appendix 6.2 as a plant.
 
 .. math::
 
@@ -34,6 +35,11 @@ H_{ij}\cos(\theta_i - \theta_j)` and the Coriolis term
 \Re[\bar z\circ jH(z\circ\dot\theta^2)]` shares one matrix product with the
 drag.  One right-hand side is about fifteen small numpy calls and one LAPACK
 Cholesky solve (the per-call overhead, ~0.5-1 us, dominates at n = 18).
+
+:meth:`LinkChainPlant.torque_kernel` is the same right-hand side compiled with
+numba, O(n) (:mod:`.link_chain_kernel`), with fused RK4 steps: what
+:class:`~rectifier_ros.core.simulate.PlantStepper` integrates in torque mode
+when numba is importable.
 """
 
 import numpy as np
@@ -41,7 +47,7 @@ from scipy.linalg import lapack
 
 from .link_chain_model import LinkChain
 from ..core.errors import InvalidModelError
-from ..core.plant import Plant
+from ..core.plant import as_f64, Plant, TorqueKernel
 
 _POSV = lapack.get_lapack_funcs('posv', dtype=np.float64)
 
@@ -68,7 +74,8 @@ def actuated_columns(n, actuated_joints):
 
 
 class LinkChainPlant(Plant):
-    """The nonlinear link chain (2.3) for simulation (``dynamics = 'nonlinear'``).
+    """
+    The nonlinear link chain (2.3) for simulation (``dynamics = 'nonlinear'``).
 
     Parameters
     ----------
@@ -83,6 +90,7 @@ class LinkChainPlant(Plant):
 
     The right-hand side works in preallocated scratch buffers: one instance must
     not be evaluated from two threads at once (what it returns is always fresh).
+
     """
 
     dynamics = 'nonlinear'
@@ -144,6 +152,37 @@ class LinkChainPlant(Plant):
         # Fixed views into the buffers (slicing costs as much as a small ufunc call).
         self._q, self._cb_f, self._cb_c = self._qa[:n], self._cb[:n], self._cb[n:]
         self._g_n, self._rb_x, self._rb_u = self._g[:n], self._rb[:2 * n], self._rb[2 * n:]
+        self._kernel = None
+        self._kernel_tried = False
+
+    def torque_kernel(self):
+        """
+        Return the compiled O(n) :class:`~rectifier_ros.core.plant.TorqueKernel`, or None.
+
+        None when numba is unavailable (:mod:`rectifier_ros.core.jit`).  Compiled,
+        or loaded from numba's cache, on the first call (a few seconds the very
+        first time on a machine, well under one afterwards).
+        """
+        if not self._kernel_tried:
+            self._kernel_tried = True
+            try:
+                from . import link_chain_kernel as lk
+            except ImportError:
+                return None
+            c, n = self.chain, self.n
+            # [-K, -(D + C_n L^2/3), B_a] in CSR form (tridiagonal and bidiagonal blocks).
+            rows = [np.flatnonzero(row) for row in self._lin]
+            ptr = np.zeros(n + 1, dtype=np.int64)
+            ptr[1:] = np.cumsum([len(r) for r in rows])
+            idx = np.concatenate(rows).astype(np.int64) if ptr[-1] else np.zeros(0, np.int64)
+            val = np.concatenate([self._lin[i, r] for i, r in enumerate(rows)])
+            constants = tuple(as_f64(a) for a in (c.masses, c.half_lengths, c.inertias, c.ct,
+                                                  c.cn))
+            constants += (ptr, idx, as_f64(val), float(self._m))
+            self._kernel = TorqueKernel(lk.rk4_run, lk.rhs, constants,
+                                        (np.zeros((lk.WORK_ROWS, n)),), 2 * n + 4,
+                                        self.n_actuators)
+        return self._kernel
 
     # -- right-hand side ---------------------------------------------------------------
     def _velocities(self, theta, theta_dot, vx, vy):
