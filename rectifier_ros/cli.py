@@ -134,6 +134,9 @@ def cmd_plan(args, scenario):
     """Plan the optimal gait of a scenario."""
     result = scenario.plan()
     payload = {'scenario': scenario.name, **result.summary()}
+    metrics = scenario.gait_metrics(result.gait)
+    if metrics:
+        payload['metrics'] = metrics
     if args.plot:
         from . import plots
         payload['figures'] = plots.plan_figures(scenario, result, args.plot)
@@ -162,8 +165,9 @@ def cmd_simulate(args, scenario):
                                       'use --dynamics bilinear')
     else:
         plant = BilinearPlant(scenario.model)
+    method = args.method or scenario.bundle.info.get('suggested_method', 'rk4')
     run = sim.simulate(plant, result.gait, periods=args.periods, mode=args.input,
-                       dt=args.dt, method=args.method)
+                       dt=args.dt, method=method)
     average = run.average_velocity()
     payload = {'scenario': scenario.name, **result.summary(), 'dynamics': args.dynamics,
                'input': args.input, 'periods': args.periods,
@@ -197,6 +201,16 @@ def cmd_basic(args, scenario):
     """Print the basic gait (2.8) at a frequency (default: the scenario's or 1 rad/s)."""
     from .core.analysis import basic_gait
     omega = args.frequency or scenario.planning['frequency'] or 1.0
+    if scenario.family == 'batoid':
+        # Section 4.2.2: the body translates along y only (no rotation, no heave).
+        from .models.batoid import analyses
+        _, basic, metrics = analyses.basic(scenario.model_parameters, omega)
+        payload = {'scenario': scenario.name, 'status': 'ok', 'message': 'basic gait (2.8)',
+                   'thrust_ratio': basic.thrust_ratio, **basic.gait.summary(),
+                   'metrics': metrics}
+        _emit(args, payload, f'{scenario.name}: basic gait at {omega:g} rad/s, thrust ratio '
+              f'{basic.thrust_ratio:.6g}, metrics {json.dumps(_jsonable(metrics))}')
+        return EXIT_OK
     info = scenario.bundle.info
     weight = args.weight if args.weight else info.get('basic_weight')
     subspace = info.get('basic_subspace')
@@ -236,7 +250,7 @@ def _common(p, planning=True):
                        help='frequency search range (rad/s)')
         p.add_argument('--max-amplitude', type=float, help='amplitude bound (via beta)')
         p.add_argument('--amplitude-measure',
-                       choices=('shape_norm', 'shape_max', 'actuator_max', 'actuator_norm'))
+                       choices=('shape_norm', 'shape_max', 'actuator_max', 'actuator_norm', 'tip'))
 
 
 def build_parser():
@@ -253,7 +267,8 @@ def build_parser():
     p.add_argument('--input', choices=('torque', 'shape'), default='torque')
     p.add_argument('--periods', type=int, default=20)
     p.add_argument('--dt', type=float, default=None, help='fixed step (s); default automatic')
-    p.add_argument('--method', default='rk4', help="'rk4' or a solve_ivp method (RK45, LSODA)")
+    p.add_argument('--method', default=None,
+                   help="'rk4' or a solve_ivp method (RK45, LSODA, BDF); default: the model's")
     p.add_argument('--plot', metavar='DIR', help='write figures to DIR')
     p.set_defaults(func=cmd_simulate)
     p = sub.add_parser('modes', help='undamped natural modes')

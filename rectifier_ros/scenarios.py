@@ -51,8 +51,8 @@ PLANNING_PARAMETERS = (
                   min=0.0, max=1e6),
     ParameterSpec('max_amplitude', 0.0, 'amplitude bound enforced through beta (3.2); 0 = none',
                   min=0.0, max=1e6),
-    ParameterSpec('amplitude_measure', 'shape_norm', 'what max_amplitude bounds',
-                  choices=AMPLITUDE_MEASURES),
+    ParameterSpec('amplitude_measure', 'shape_norm', 'what max_amplitude bounds ("tip": the '
+                  'batoid wing-tip amplitude in m)', choices=AMPLITUDE_MEASURES + ('tip',)),
     ParameterSpec('samples_per_cycle', 64, 'samples of one period in the gait message',
                   min=3, max=100000),
 )
@@ -156,8 +156,21 @@ class Scenario:
         return self.bundle.bilinear
 
     def solve_kwargs(self):
-        """Keyword arguments of :func:`solve_optimal_gait` from the planning options."""
-        return solve_kwargs(self.planning)
+        """Return the keyword arguments of :func:`solve_optimal_gait` for this scenario."""
+        kw = solve_kwargs(self.planning)
+        measure = kw.get('amplitude_measure')
+        if measure is not None and measure not in AMPLITUDE_MEASURES:
+            family_measures = self.bundle.extras.get('amplitude_measures', {})
+            if measure not in family_measures:
+                raise InvalidArgumentError(
+                    f'amplitude_measure {measure!r} is not defined for model {self.family!r}')
+            kw['amplitude_measure'] = family_measures[measure]
+        return kw
+
+    def gait_metrics(self, gait):
+        """Return family-specific metrics of a gait (e.g. the batoid's tip amplitude), or {}."""
+        fn = self.bundle.extras.get('gait_metrics')
+        return {} if fn is None or gait is None else fn(gait)
 
     def plan(self, **overrides):
         """Solve the scenario's optimal gait problem; returns a GaitResult."""
