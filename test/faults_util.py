@@ -1,0 +1,402 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Harness of the multi-process fault and load tests (issue 6).
+
+* :class:`NodeProcess`: one node started as ``python -m rectifier_ros.nodes.<module>
+  --ros-args -r __ns:=<ns> --params-file config/leech.yaml -p ...``, its output collected
+  by reader threads; SIGKILL / SIGINT / SIGTERM helpers; the child gets SIGKILL if the
+  test process dies (``PR_SET_PDEATHSIG``), so no node outlives a crashed test run.
+* :class:`Monitor`: a node in the test process, spun by a background thread, recording
+  ``joint_commands``, ``joint_states``, ``odom`` (wall receive time and header stamp),
+  ``gait`` and ``/diagnostics`` of the loop's namespace.
+* :class:`Loop`: the processes of one test plus its monitor; :func:`loop` is the pytest
+  fixture that creates one and cleans everything up, also when the test fails.
+
+Every wait is bounded (:func:`wait_for`).  Stream figures (rate, largest stamp gap,
+largest position step relative to a velocity bound) are computed on header stamps,
+i.e. on the node clock of the publisher.
+"""
+
+import ctypes
+import itertools
+import math
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIO = ROOT / 'config' / 'leech.yaml'
+#: Bounds of waits (s): generous, two cores are shared with other test runs.
+START_TIMEOUT = 60.0
+EXIT_TIMEOUT = 20.0
+_COUNTER = itertools.count()
+_PR_SET_PDEATHSIG = 1
+
+#: Reliable, volatile, deep: the monitor queues bursts instead of dropping them.
+RECORD_QOS = QoSProfile(depth=500, history=HistoryPolicy.KEEP_LAST,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+LATCHED_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def _die_with_parent():
+    """Ask the kernel to SIGKILL this (child) process when its parent dies."""
+    try:
+        ctypes.CDLL('libc.so.6', use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    except OSError:
+        pass
+
+
+def _ros_value(value):
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, (list, tuple)):
+        return '[' + ','.join(_ros_value(v) for v in value) + ']'
+    return str(value)
+
+
+def wait_for(predicate, timeout, what, poll=0.02):
+    """Poll ``predicate()`` until truthy; fail the test with ``what`` after ``timeout`` s."""
+    deadline = time.monotonic() + timeout
+    while True:
+        value = predicate()
+        if value:
+            return value
+        if time.monotonic() > deadline:
+            pytest.fail(f'timed out after {timeout:g} s waiting for {what}')
+        time.sleep(poll)
+
+
+class NodeProcess:
+    """One node of the package as a separate process."""
+
+    def __init__(self, module, namespace, params=None, params_file=SCENARIO, args=()):
+        """Start ``python -m rectifier_ros.nodes.<module>`` in ``namespace``."""
+        self.module = module
+        env = dict(os.environ)
+        env['PYTHONPATH'] = os.pathsep.join(filter(None, [str(ROOT), env.get('PYTHONPATH')]))
+        env.update(PYTHONUNBUFFERED='1', RCUTILS_LOGGING_BUFFERED_STREAM='0')
+        cmd = [sys.executable, '-m', f'rectifier_ros.nodes.{module}', *args, '--ros-args',
+               '-r', f'__ns:={namespace}']
+        if params_file is not None:
+            cmd += ['--params-file', str(params_file)]
+        for key, value in (params or {}).items():
+            cmd += ['-p', f'{key}:={_ros_value(value)}']
+        self.cmd = cmd
+        self.started = time.monotonic()
+        self.proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, text=True,
+                                     preexec_fn=_die_with_parent)
+        self.out, self.err = [], []
+        self._readers = [threading.Thread(target=self._read, args=(s, box), daemon=True)
+                         for s, box in ((self.proc.stdout, self.out),
+                                        (self.proc.stderr, self.err))]
+        for t in self._readers:
+            t.start()
+        self.returncode = None
+
+    @staticmethod
+    def _read(stream, box):
+        for line in stream:
+            box.append(line)
+
+    @property
+    def alive(self):
+        """Whether the process is still running."""
+        return self.proc.poll() is None
+
+    def text(self):
+        """Everything the process wrote so far (stderr, then stdout)."""
+        return ''.join(self.err) + ''.join(self.out)
+
+    def kill(self):
+        """SIGKILL the process and reap it (no cleanup runs in the node)."""
+        if self.alive:
+            self.proc.send_signal(signal.SIGKILL)
+        self.returncode = self.proc.wait(timeout=EXIT_TIMEOUT)
+        return self.returncode
+
+    def stop(self, sig):
+        """Send ``sig`` and return the exit status; SIGKILL and fail after EXIT_TIMEOUT."""
+        self.proc.send_signal(sig)
+        try:
+            self.returncode = self.proc.wait(timeout=EXIT_TIMEOUT)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+            pytest.fail(f'{self.module} did not exit within {EXIT_TIMEOUT} s of '
+                        f'{signal.Signals(sig).name}:\n{self.text()[-3000:]}')
+        for t in self._readers:
+            t.join(timeout=5.0)
+        return self.returncode
+
+    def close(self):
+        """Kill the process if it still runs (fixture cleanup)."""
+        if self.alive:
+            self.proc.kill()
+        try:
+            self.proc.wait(timeout=EXIT_TIMEOUT)
+        except subprocess.TimeoutExpired:
+            pass
+        for t in self._readers:
+            t.join(timeout=2.0)
+
+
+class Stream:
+    """Messages of one JointState-like topic: receive time, stamp, positions, ..."""
+
+    def __init__(self):
+        """Start empty."""
+        self.rows = []
+
+    def add(self, recv, stamp, position, velocity=(), effort=()):
+        """Record one message (called from the spin thread)."""
+        self.rows.append((recv, stamp, np.array(position, dtype=float),
+                          np.array(velocity, dtype=float), np.array(effort, dtype=float)))
+
+    def __len__(self):
+        """Return the number of messages so far."""
+        return len(self.rows)
+
+    def since(self, recv_time):
+        """Rows received at or after ``recv_time`` (monotonic s)."""
+        return [r for r in list(self.rows) if r[0] >= recv_time]
+
+    def between(self, t0, t1):
+        """Rows received in ``[t0, t1)`` (monotonic s)."""
+        return [r for r in list(self.rows) if t0 <= r[0] < t1]
+
+    def last(self):
+        """Return the last row, or None."""
+        rows = self.rows
+        return rows[-1] if rows else None
+
+
+def arrays(rows):
+    """Return stamps (s), positions, velocities, efforts as arrays from rows."""
+    if not rows:
+        return np.zeros(0), np.zeros((0, 0)), np.zeros((0, 0)), np.zeros((0, 0))
+    return (np.array([r[1] for r in rows]), np.array([r[2] for r in rows]),
+            np.array([r[3] for r in rows]), np.array([r[4] for r in rows]))
+
+
+def stream_figures(rows, vmax=None):
+    """Return the rate (Hz, stamps), largest stamp gap (s) and largest step ratio.
+
+    The step ratio is ``max |p_k+1 - p_k| / (vmax (t_k+1 - t_k))`` over joints and
+    consecutive messages: by the mean value theorem it is at most 1 when every joint's
+    speed stays below ``vmax`` between the two stamps, whatever was lost in between.
+    """
+    t, p, v, _ = arrays(rows)
+    out = {'count': len(rows), 'rate_hz': float('nan'), 'max_gap': float('nan'),
+           'step_ratio': float('nan'), 'max_step': float('nan'), 'finite': True}
+    if len(rows) < 2:
+        return out
+    dt = np.diff(t)
+    out['rate_hz'] = (len(rows) - 1) / (t[-1] - t[0]) if t[-1] > t[0] else float('nan')
+    out['max_gap'] = float(dt.max())
+    out['min_gap'] = float(dt.min())
+    out['finite'] = bool(np.all(np.isfinite(p)) and np.all(np.isfinite(v)))
+    steps = np.abs(np.diff(p, axis=0)).max(axis=1)
+    out['max_step'] = float(steps.max())
+    if vmax is not None:
+        out['step_ratio'] = float(np.max(steps / (vmax * np.maximum(dt, 1e-9))))
+    return out
+
+
+class Monitor:
+    """Record the loop's topics in the test process (own Context, spin thread)."""
+
+    def __init__(self, namespace):
+        """Create the monitor node in ``namespace`` and start spinning it."""
+        from diagnostic_msgs.msg import DiagnosticArray
+        from nav_msgs.msg import Odometry
+        from sensor_msgs.msg import JointState
+        from trajectory_msgs.msg import JointTrajectory
+        self.namespace = namespace
+        self.context = rclpy.context.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node('fault_monitor', namespace=namespace,
+                                      context=self.context)
+        self.commands, self.states = Stream(), Stream()
+        self.odom = []            # (recv, stamp, x, y, vx)
+        self.gaits = []           # (recv, msg)
+        self.diagnostics = []     # (recv, status name, level, message, values)
+        n = self.node
+        n.create_subscription(JointState, 'joint_commands',
+                              lambda m: self._on_joint_state(self.commands, m), RECORD_QOS)
+        n.create_subscription(JointState, 'joint_states',
+                              lambda m: self._on_joint_state(self.states, m), RECORD_QOS)
+        n.create_subscription(Odometry, 'odom', self._on_odom, RECORD_QOS)
+        n.create_subscription(JointTrajectory, 'gait', self._on_gait, LATCHED_QOS)
+        n.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 50)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._thread = threading.Thread(target=self._spin, name='fault_monitor', daemon=True)
+        self._thread.start()
+
+    def _spin(self):
+        while self.context.ok():
+            try:
+                self.executor.spin_once(timeout_sec=0.05)
+            except Exception:  # noqa: B902 - the executor may be shut down under us
+                if self.context.ok():
+                    raise
+
+    @staticmethod
+    def _stamp(msg):
+        return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+    def _on_joint_state(self, stream, msg):
+        stream.add(time.monotonic(), self._stamp(msg), msg.position, msg.velocity, msg.effort)
+
+    def _on_odom(self, msg):
+        p, v = msg.pose.pose.position, msg.twist.twist.linear
+        self.odom.append((time.monotonic(), self._stamp(msg), p.x, p.y, v.x))
+
+    def _on_gait(self, msg):
+        self.gaits.append((time.monotonic(), msg))
+
+    def _on_diagnostics(self, msg):
+        now = time.monotonic()
+        for status in msg.status:
+            if status.hardware_id.startswith(self.namespace + '/'):
+                values = {kv.key: kv.value for kv in status.values}
+                self.diagnostics.append((now, status.hardware_id, status.level,
+                                         status.message, values))
+
+    def last_diagnostics(self, node_name, since=-math.inf):
+        """Values of the last /diagnostics status of ``node_name`` received after ``since``."""
+        fq = f'{self.namespace}/{node_name}'
+        for recv, hw, level, message, values in reversed(list(self.diagnostics)):
+            if hw == fq and recv >= since:
+                return dict(values, _level=level, _message=message, _recv=recv)
+        return None
+
+    def call(self, srv_type, name, request, timeout=20.0):
+        """Call a service of the loop (relative ``name``) and return the response."""
+        client = self.node.create_client(srv_type, name)
+        try:
+            wait_for(client.service_is_ready, timeout, f'service {name}')
+            future = client.call_async(request)
+            wait_for(future.done, timeout, f'an answer from {name}')
+            return future.result()
+        finally:
+            self.node.destroy_client(client)
+
+    def close(self):
+        """Stop spinning and destroy the node and its context."""
+        rclpy.try_shutdown(context=self.context)
+        self._thread.join(timeout=5.0)
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
+#: Parameters of the closed loop of the fault tests (on top of config/leech.yaml).
+PLANNER_PARAMS = {}
+OSCILLATOR_PARAMS = {'rate_hz': 100.0, 'transition_time': 1.0}
+PLANT_PARAMS = {'scenario': str(SCENARIO), 'dynamics': 'bilinear', 'input_mode': 'shape',
+                'publish_clock': False, 'real_time_factor': 1.0, 'publish_rate': 100.0}
+
+
+class Loop:
+    """Processes of one test in their own namespace, and the monitor recording them."""
+
+    DEFAULTS = {'gait_planner': PLANNER_PARAMS, 'cpg_oscillator': OSCILLATOR_PARAMS,
+                'plant_sim': PLANT_PARAMS}
+
+    def __init__(self):
+        """Create the monitor in a fresh namespace; start nothing yet."""
+        self.namespace = f'/faults_{os.getpid()}_{next(_COUNTER)}'
+        self.monitor = Monitor(self.namespace)
+        self.procs = []
+        self.running = {}
+
+    def start(self, name, **params):
+        """Start node ``name`` with the loop defaults updated by ``params``."""
+        values = dict(self.DEFAULTS[name])
+        values.update(params)
+        proc = NodeProcess(name, self.namespace, values)
+        self.procs.append(proc)
+        self.running[name] = proc
+        return proc
+
+    def check_alive(self):
+        """Fail the test, with its output, if a started node exited unexpectedly."""
+        for name, proc in self.running.items():
+            if not proc.alive:
+                pytest.fail(f'{name} exited with {proc.proc.returncode}:\n'
+                            f'{proc.text()[-3000:]}')
+
+    def wait(self, predicate, timeout, what):
+        """:func:`wait_for` that also fails at once if a node died."""
+        def check():
+            self.check_alive()
+            return predicate()
+        return wait_for(check, timeout, what)
+
+    def settle(self, seconds):
+        """Let the loop run for ``seconds`` (wall), checking that every node lives."""
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.check_alive()
+            time.sleep(min(0.05, max(end - time.monotonic(), 0.0)))
+
+    def kill(self, name):
+        """SIGKILL node ``name``; return the monotonic time of the kill."""
+        proc = self.running.pop(name)
+        t = time.monotonic()
+        proc.kill()
+        return t
+
+    def stop(self, name, sig):
+        """Stop node ``name`` with ``sig``; assert exit status 0 and no traceback."""
+        proc = self.running.pop(name)
+        rc = proc.stop(sig)
+        text = proc.text()
+        assert rc == 0, f'{name} exited with {rc} on {signal.Signals(sig).name}:\n{text[-3000:]}'
+        assert 'Traceback' not in text, text[-3000:]
+        return rc
+
+    def close(self):
+        """Kill whatever still runs and shut the monitor down."""
+        try:
+            for proc in self.procs:
+                proc.close()
+        finally:
+            self.monitor.close()
+
+
+@pytest.fixture
+def loop():
+    """Yield a :class:`Loop`; its processes and monitor are cleaned up whatever happens."""
+    made = Loop()
+    try:
+        yield made
+    finally:
+        made.close()
