@@ -206,7 +206,8 @@ def arrays(rows):
 
 
 def stream_figures(rows, vmax=None):
-    """Return the rate (Hz, stamps), largest stamp gap (s) and largest step ratio.
+    """
+    Return the rate (Hz, stamps), largest stamp gap (s) and largest step ratio.
 
     The step ratio is ``max |p_k+1 - p_k| / (vmax (t_k+1 - t_k))`` over joints and
     consecutive messages: by the mean value theorem it is at most 1 when every joint's

@@ -61,7 +61,8 @@ def _fields(model):
 
 @st.composite
 def base_models(draw, p=None, min_n=2, full=False):
-    """Draw a valid random rectifier (core_models.random_model) of ``min_n``-5 shapes.
+    """
+    Draw a valid random rectifier (core_models.random_model) of ``min_n``-5 shapes.
 
     One shape (n = 1) has no skew part: such a model never rectifies (infeasible).
     ``full``: as many actuators as shapes (l = n).
@@ -374,7 +375,8 @@ def _reward(weight):
 @given(model=base_models(full=True), speed=speeds, freq=frequency_specs(),
        weight=st.floats(1e-3, 1e3))
 def test_negative_definite_objective_is_unbounded(model, speed, freq, weight):
-    """Pi = -w I with l = n: no lambda makes X - lambda Y >= 0 (Lemma 2) wherever feasible.
+    """
+    Pi = -w I with l = n: no lambda makes X - lambda Y >= 0 (Lemma 2) wherever feasible.
 
     With l = n, P is invertible and Y (3.5) has the inertia of
     j omega S / nu - Q_1, whose trace is -tr(Q_1) < 0 (j omega S is Hermitian and
@@ -400,7 +402,8 @@ def test_negative_definite_objective_is_unbounded(model, speed, freq, weight):
        omega=st.floats(1e-2, 1e2), weight=st.floats(1e-3, 1e3))
 def test_negative_definite_objective_at_one_frequency_follows_the_inertia_of_y(
         model, speed, omega, weight):
-    """At one frequency, min{z* X z : z* Y z = 1} with X < 0 is decided by Y alone.
+    """
+    At one frequency, min{z* X z : z* Y z = 1} with X < 0 is decided by Y alone.
 
     Y indefinite: unbounded; Y <= 0: infeasible; Y > 0 (e.g. a single actuator, Y a
     positive scalar): the bounded minimum, the smallest eigenvalue of the pencil.
@@ -454,7 +457,8 @@ def _amplitude(model, theta_hat, measure):
        speed=speeds, fraction=st.floats(0.05, 0.95),
        measure=st.sampled_from(['shape_norm', 'shape_max', 'actuator_max']))
 def test_amplitude_bound_is_met_or_reported(model, objective, speed, fraction, measure):
-    """A bound between the smallest feasible amplitude and the free optimum's is met (3.2).
+    """
+    A bound between the smallest feasible amplitude and the free optimum's is met (3.2).
 
     At the optimal frequency the perturbation gait (beta = 0) has the smallest shape
     norm that reaches the speed; any bound below it is infeasible, any bound between
