@@ -35,6 +35,7 @@ import os
 from pathlib import Path
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -96,11 +97,17 @@ def average_speed(samples, t_start, t_end):
 
 def node_parameters(args, scenario_path):
     """Per-node overrides on top of the scenario file."""
-    planner = {'use_sim_time': True}
-    oscillator = {'use_sim_time': True, 'rate_hz': float(args.rate),
+    # One executor interleaves the nodes, so the plant may own the clock and run as fast
+    # as it integrates (all nodes on its simulated time).  Separate processes are not in
+    # lockstep -- a plant racing ahead would outrun the commands -- so there every node
+    # runs on the wall clock and the plant in real time, as on a robot.
+    sim_time = not args.processes
+    planner = {'use_sim_time': sim_time}
+    oscillator = {'use_sim_time': sim_time, 'rate_hz': float(args.rate),
                   'transition_time': float(args.transition_time)}
     plant = {'scenario': str(scenario_path), 'dynamics': args.dynamics,
-             'input_mode': 'shape', 'publish_clock': True, 'real_time_factor': 0.0,
+             'input_mode': 'shape', 'publish_clock': sim_time,
+             'real_time_factor': 0.0 if sim_time else 1.0,
              'publish_rate': float(args.rate)}
     if args.objective:
         planner['objective'] = args.objective
@@ -140,6 +147,8 @@ def _in_process(args, scenario_path, params, context):
 
 
 def _processes(args, scenario_path, params, env):
+    # Logs go to files: an unread pipe fills up and blocks the node that writes to it.
+    logdir = Path(tempfile.mkdtemp(prefix='rectifier_demo_'))
     procs = []
     for name, module in (('plant_sim', 'plant_sim'), ('cpg_oscillator', 'cpg_oscillator'),
                          ('gait_planner', 'gait_planner')):
@@ -148,8 +157,11 @@ def _processes(args, scenario_path, params, env):
         for key, value in params[name].items():
             text = str(value).lower() if isinstance(value, bool) else str(value)
             cmd += ['-p', f'{key}:={text}']
-        procs.append(subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL,
-                                      stderr=subprocess.PIPE))
+        log = open(logdir / f'{name}.log', 'wb')
+        proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=log)
+        proc.log_path = log.name
+        log.close()
+        procs.append(proc)
     return procs
 
 
@@ -203,11 +215,12 @@ def run(args):
                 raise RuntimeError(f'the closed loop reached only t = {monitor.sim_time:.2f} s '
                                    f'of {t_end:.2f} s simulated in {args.timeout:g} s')
             if any(p.poll() is not None for p in procs):
-                errs = [p.stderr.read().decode(errors='replace')[-2000:] for p in procs
+                errs = [Path(p.log_path).read_text(errors='replace')[-2000:] for p in procs
                         if p.poll() is not None]
                 raise RuntimeError('a node process exited early:\n' + '\n'.join(errs))
             executor.spin_once(timeout_sec=0.05)
         vx, vy = average_speed(monitor.samples, settle, t_end)
+        duration = t_end - monitor.samples[0][0]
     finally:
         executor.shutdown()
         for node in nodes:
@@ -228,7 +241,8 @@ def run(args):
         'speed_achieved': vx, 'lateral_speed_achieved': vy,
         'speed_bilinear_simulation': float(bilinear.average_velocity()[0]),
         'dynamics': args.dynamics, 'periods_measured': args.periods,
-        'simulated_time': t_end, 'wall_time': wall, 'processes': bool(args.processes),
+        'simulated_time': duration, 'wall_time': wall, 'processes': bool(args.processes),
+        'clock': 'wall' if args.processes else 'simulated (plant /clock)',
         'plan': summary, 'figures': [],
     }
     if args.out:
@@ -301,7 +315,8 @@ def main(argv=None):
               f"simulated {out['speed_bilinear_simulation']:+.4f} m/s")
         print(f"  achieved ({out['dynamics']}, ROS closed loop, {out['periods_measured']} periods)"
               f"  {out['speed_achieved']:+.4f} m/s ({100 * err:+.1f} % vs target)")
-        print(f"  {out['simulated_time']:.2f} s simulated in {out['wall_time']:.1f} s wall")
+        print(f"  {out['simulated_time']:.2f} s of motion ({out['clock']} clock) in "
+              f"{out['wall_time']:.1f} s wall")
         for path in out['figures']:
             print(f'  figure: {path}')
     return 0
