@@ -44,6 +44,9 @@ def test_bilinear_closed_loop_reaches_planned_speed(processes, tmp_path):
 
     5 % covers the averaging error of (3.3)-(4.10) (the offline bilinear
     simulation is 0.9 % fast) plus the servo's tracking and command latency.
+    The heading is unactuated and unstable at this speed (+11.7 1/s), so the
+    lateral drift depends on timing jitter: measured 0.0001-0.012 m/s across
+    processes on the wall clock, hence a 15 % bound on it.
     """
     args = ['--dynamics', 'bilinear', '--periods', '8', '--out', str(tmp_path)]
     if processes:
@@ -52,8 +55,8 @@ def test_bilinear_closed_loop_reaches_planned_speed(processes, tmp_path):
     assert out['processes'] is processes
     assert out['scenario'] == 'leech' and out['objective'] == 'power'
     assert out['frequency'] == pytest.approx(22.0, abs=0.05)
-    assert out['speed_achieved'] == pytest.approx(out['speed_target'], rel=0.05)
-    assert abs(out['lateral_speed_achieved']) < 0.05 * abs(out['speed_target'])
+    assert out['speed_achieved'] == pytest.approx(out['speed_target'], rel=0.05), out
+    assert abs(out['lateral_speed_achieved']) < 0.15 * abs(out['speed_target']), out
     for path in out['figures']:
         assert Path(path).is_file() and Path(path).stat().st_size > 10_000
 
