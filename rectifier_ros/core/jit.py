@@ -13,13 +13,20 @@
 # limitations under the License.
 
 """
-Optional numba compilation of the plants' fused RK4 kernels.
+Compiled kernels of the plants: which backend, and optional numba compilation.
 
-numba is optional.  :func:`numba_module` returns it, or ``None`` when it is not
-importable or ``RECTIFIER_NUMBA=0`` (then every plant integrates in numpy, the
-same equations, about 5-10x slower at n = 18).  Kernel modules decorate with
-:func:`kernel` and are imported lazily by the plants, so a process that never
-steps a plant (the planner) never imports numba.
+A plant's fused RK4 kernel exists in two compiled forms with the same
+algorithm: C (built with the system compiler, :mod:`.cbuild`; adds ~1 MB to a
+process) and numba (adds ~100 MB: numba, LLVM and its typing context).
+:func:`backend_order` says which to try: ``RECTIFIER_KERNEL`` = ``auto``
+(default: C, then numba), ``c``, ``numba`` or ``numpy`` (none: every plant
+integrates in numpy, the same equations, 5-10x slower at n = 18).
+``RECTIFIER_NUMBA=0`` also rules numba out.  Kernel modules are imported
+lazily by the plants, so a process that never steps a plant (the planner)
+never builds or imports them.
+
+:func:`numba_module` returns numba, or ``None`` when it is not importable or
+ruled out; numba kernel modules decorate with :func:`kernel`.
 
 Compiled code is cached on disk (``cache=True``: next to the module, or in the
 user cache directory when that is read-only; ``NUMBA_CACHE_DIR`` overrides).
@@ -29,7 +36,28 @@ make no finite-math assumption, so a diverging state is still seen as NaN/Inf.
 
 import os
 
+from .errors import InvalidArgumentError
+
 _OFF = ('0', 'false', 'no', 'off')
+#: Values of ``RECTIFIER_KERNEL`` and the backends each tries, in order.
+BACKENDS = {'auto': ('c', 'numba'), 'c': ('c',), 'numba': ('numba',), 'numpy': ()}
+
+
+def backend_order(requested=None):
+    """
+    Return the compiled backends to try, in order, for ``requested`` (default: the env).
+
+    ``requested`` is a key of :data:`BACKENDS`; None reads ``RECTIFIER_KERNEL``
+    (``auto`` when unset).  An unknown value raises InvalidArgumentError naming it.
+    """
+    name = requested or os.environ.get('RECTIFIER_KERNEL', 'auto').strip().lower() or 'auto'
+    if name not in BACKENDS:
+        raise InvalidArgumentError(
+            f'RECTIFIER_KERNEL must be one of {", ".join(BACKENDS)}, got {name!r}')
+    order = BACKENDS[name]
+    if os.environ.get('RECTIFIER_NUMBA', '1').strip().lower() in _OFF:
+        order = tuple(b for b in order if b != 'numba')
+    return order
 
 
 def numba_module():

@@ -148,13 +148,15 @@ class PlantStepper:
         ``'shape'`` takes a prescribed ``theta(t)`` and integrates ``w, v``.
     x0 : (2n + 2p,) array_like, optional
         Initial state; default the nominal posture at rest.
-    compiled : bool
+    compiled : bool or str
         Torque mode: use the plant's compiled fused RK4 steps
         (:meth:`~rectifier_ros.core.plant.Plant.torque_kernel`) when it has
         them -- held inputs, inputs ``u(t)`` and a :class:`JointServo` then
         run without a Python call per stage; other ``control`` callables, and
         plants without a kernel, use :meth:`Plant.rhs_torque` in Python.  The
         kernel is compiled (or loaded from cache) here, not at the first step.
+        A string picks the backend (``'c'``, ``'numba'``, ``'auto'``; see
+        :mod:`rectifier_ros.core.jit`); True uses the ``RECTIFIER_KERNEL`` choice.
 
     """
 
@@ -167,14 +169,20 @@ class PlantStepper:
         self._f_torque = plant.rhs_torque
         self._f_shape = plant.rhs_shape
         get_kernel = getattr(plant, 'torque_kernel', None)
-        self._kernel = (get_kernel() if compiled and self.mode == 'torque'
-                        and callable(get_kernel) else None)
+        self._kernel = None
+        if compiled and self.mode == 'torque' and callable(get_kernel):
+            self._kernel = get_kernel() if compiled is True else get_kernel(compiled)
         self.reset(x0)
 
     @property
     def compiled(self):
-        """Whether torque-mode steps run in the plant's compiled kernel."""
+        """Return whether torque-mode steps run in the plant's compiled kernel."""
         return self._kernel is not None
+
+    @property
+    def backend(self):
+        """Return the compiled backend of the steps (``'c'``, ``'numba'``) or ``'numpy'``."""
+        return 'numpy' if self._kernel is None else self._kernel.backend
 
     # -- state ------------------------------------------------------------------
     def reset(self, x0=None, t0=0.0):

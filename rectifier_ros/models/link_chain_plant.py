@@ -36,10 +36,10 @@ H_{ij}\cos(\theta_i - \theta_j)` and the Coriolis term
 drag.  One right-hand side is about fifteen small numpy calls and one LAPACK
 Cholesky solve (the per-call overhead, ~0.5-1 us, dominates at n = 18).
 
-:meth:`LinkChainPlant.torque_kernel` is the same right-hand side compiled with
-numba, O(n) (:mod:`.link_chain_kernel`), with fused RK4 steps: what
-:class:`~rectifier_ros.core.simulate.PlantStepper` integrates in torque mode
-when numba is importable.
+:meth:`LinkChainPlant.torque_kernel` is the same right-hand side compiled, in
+O(n) (C: :mod:`.link_chain_ckernel`, or numba: :mod:`.link_chain_kernel`), with
+fused RK4 steps: what :class:`~rectifier_ros.core.simulate.PlantStepper`
+integrates in torque mode when a C compiler or numba is available.
 """
 
 import numpy as np
@@ -47,7 +47,7 @@ from scipy.linalg import lapack
 
 from .link_chain_model import LinkChain
 from ..core.errors import InvalidModelError
-from ..core.plant import as_f64, Plant, TorqueKernel
+from ..core.plant import as_f64, build_kernel, Plant
 
 _POSV = lapack.get_lapack_funcs('posv', dtype=np.float64)
 
@@ -152,37 +152,47 @@ class LinkChainPlant(Plant):
         # Fixed views into the buffers (slicing costs as much as a small ufunc call).
         self._q, self._cb_f, self._cb_c = self._qa[:n], self._cb[:n], self._cb[n:]
         self._g_n, self._rb_x, self._rb_u = self._g[:n], self._rb[:2 * n], self._rb[2 * n:]
-        self._kernel = None
-        self._kernel_tried = False
+        self._kernels = {}
+        #: Why compiled backends were not available (see ``build_kernel``).
+        self.kernel_problems = []
 
-    def torque_kernel(self):
+    def torque_kernel(self, backend=None):
         """
         Return the compiled O(n) :class:`~rectifier_ros.core.plant.TorqueKernel`, or None.
 
-        None when numba is unavailable (:mod:`rectifier_ros.core.jit`).  Compiled,
-        or loaded from numba's cache, on the first call (a few seconds the very
-        first time on a machine, well under one afterwards).
+        ``backend``: ``'auto'``, ``'c'`` (:mod:`.link_chain_ckernel`), ``'numba'``
+        (:mod:`.link_chain_kernel`) or ``'numpy'`` (None); default the
+        ``RECTIFIER_KERNEL`` environment (:mod:`rectifier_ros.core.jit`).  Built,
+        or loaded from the cache, on the first call for that backend (C: well
+        under a second the first time on a machine; numba: several seconds).
         """
-        if not self._kernel_tried:
-            self._kernel_tried = True
-            try:
-                from . import link_chain_kernel as lk
-            except ImportError:
-                return None
+        key = backend or 'default'
+        if key not in self._kernels:
             c, n = self.chain, self.n
             # [-K, -(D + C_n L^2/3), B_a] in CSR form (tridiagonal and bidiagonal blocks).
             rows = [np.flatnonzero(row) for row in self._lin]
             ptr = np.zeros(n + 1, dtype=np.int64)
             ptr[1:] = np.cumsum([len(r) for r in rows])
-            idx = np.concatenate(rows).astype(np.int64) if ptr[-1] else np.zeros(0, np.int64)
-            val = np.concatenate([self._lin[i, r] for i, r in enumerate(rows)])
-            constants = tuple(as_f64(a) for a in (c.masses, c.half_lengths, c.inertias, c.ct,
-                                                  c.cn))
-            constants += (ptr, idx, as_f64(val), float(self._m))
-            self._kernel = TorqueKernel(lk.rk4_run, lk.rhs, constants,
-                                        (np.zeros((lk.WORK_ROWS, n)),), 2 * n + 4,
-                                        self.n_actuators)
-        return self._kernel
+            idx = (np.concatenate(rows).astype(np.int64) if ptr[-1]
+                   else np.zeros(0, dtype=np.int64))
+            val = (np.concatenate([self._lin[i, r] for i, r in enumerate(rows)]) if ptr[-1]
+                   else np.zeros(0))
+            arrays = (c.masses, c.half_lengths, c.inertias, c.ct, c.cn)
+
+            def c_parts():
+                from . import link_chain_ckernel
+                return link_chain_ckernel.make_kernel(*arrays, ptr, idx, val, self._m,
+                                                      self.n_actuators)
+
+            def numba_parts():
+                from . import link_chain_kernel as lk
+                constants = tuple(as_f64(a) for a in arrays) + (ptr, idx, as_f64(val),
+                                                                float(self._m))
+                return lk.rk4_run, lk.rhs, constants, (np.zeros((lk.WORK_ROWS, n)),)
+
+            self._kernels[key], self.kernel_problems = build_kernel(
+                {'c': c_parts, 'numba': numba_parts}, 2 * n + 4, self.n_actuators, backend)
+        return self._kernels[key]
 
     # -- right-hand side ---------------------------------------------------------------
     def _velocities(self, theta, theta_dot, vx, vy):

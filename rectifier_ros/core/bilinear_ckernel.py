@@ -1,0 +1,178 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+r"""
+The bilinear rectifier's (2.6) right-hand side and fused RK4 steps in C, loaded with ctypes.
+
+Line for line the numba form :mod:`rectifier_ros.core.bilinear_kernel` (see its
+docstring for the equations), built by :mod:`rectifier_ros.core.cbuild`.
+:func:`make_kernel` raises ImportError when no C compiler is available.
+"""
+
+import ctypes
+
+from .cbuild import Binding, load
+from .plant import as_f64
+
+SOURCE = r"""
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+
+typedef struct {
+    int64_t n, l, p;
+    const double *Jinv, *B, *D, *K, *Lam, *A0, *Q0, *Q1, *Q2, *eta;
+    double m;
+} bil_t;
+
+/* dx/dt of (2.6); scratch S holds L (p x n), r (n), Q (p x p), th (n). */
+void bl_rhs(const bil_t *b, const double *x, const double *u, double *out, double *S)
+{
+    const int64_t n = b->n, p = b->p, l = b->l, v0 = 2 * n + p;
+    double *L = S, *r = S + p * n, *Q = r + n, *th = Q + p * p;
+    for (int64_t j = 0; j < n; ++j)
+        th[j] = x[j] - b->eta[j];
+    for (int64_t k = 0; k < p; ++k)
+        for (int64_t i = 0; i < n; ++i) {
+            const double *row = b->Lam + (k * n + i) * n;
+            double e = 0.0;
+            for (int64_t j = 0; j < n; ++j)
+                e += row[j] * th[j];
+            L[k * n + i] = e;
+        }
+    for (int64_t i = 0; i < n; ++i) {
+        double e = 0.0;
+        for (int64_t j = 0; j < l; ++j)
+            e += b->B[i * l + j] * u[j];
+        for (int64_t j = 0; j < n; ++j)
+            e -= b->D[i * n + j] * x[n + j] + b->K[i * n + j] * th[j];
+        for (int64_t k = 0; k < p; ++k)
+            e -= L[k * n + i] * x[v0 + k];
+        r[i] = e;
+    }
+    for (int64_t i = 0; i < n; ++i) {
+        double e = 0.0;
+        for (int64_t j = 0; j < n; ++j)
+            e += b->Jinv[i * n + j] * r[j];
+        out[n + i] = e;
+        out[i] = x[n + i];
+    }
+    for (int64_t a = 0; a < p; ++a)
+        for (int64_t c = 0; c < p; ++c) {
+            double e = b->Q0[a * p + c];
+            const double *q1 = b->Q1 + (a * p + c) * n, *q2 = b->Q2 + (a * p + c) * n * n;
+            for (int64_t i = 0; i < n; ++i) {
+                double f = q1[i];
+                for (int64_t j = 0; j < n; ++j)
+                    f += q2[i * n + j] * th[j];
+                e += f * th[i];
+            }
+            Q[a * p + c] = e;
+        }
+    for (int64_t a = 0; a < p; ++a) {
+        double e = 0.0;
+        for (int64_t i = 0; i < n; ++i)
+            e += (b->A0[i * p + a] + L[a * n + i]) * x[n + i];
+        for (int64_t c = 0; c < p; ++c)
+            e += Q[a * p + c] * x[v0 + c];
+        out[2 * n + a] = x[v0 + a];
+        out[v0 + a] = -e / b->m;
+    }
+}
+
+int64_t bl_rk4(const bil_t *b, double *x, double h, const double *U, int64_t rows,
+               const double *G, int64_t g_rows, int64_t g_cols, int64_t count, double *u_out)
+{
+    const int64_t n = b->n, p = b->p, l = b->l, size = 2 * n + 2 * p;
+    const int held = rows == 1, feedback = g_rows > 0;
+    const int64_t scratch = p * n + n + p * p + n;
+    double *buf = malloc(sizeof(double) * (scratch + 5 * size + l));
+    if (!buf)
+        return -1;
+    double *S = buf, *K = buf + scratch, *xs = K + 4 * size, *us = xs + size;
+    int64_t done = count;
+    for (int64_t step = 0; step < count; ++step) {
+        for (int stage = 0; stage < 4; ++stage) {
+            if (stage == 0) {
+                for (int64_t i = 0; i < size; ++i)
+                    xs[i] = x[i];
+            } else {
+                const double a = stage == 3 ? h : 0.5 * h;
+                const double *k = K + (stage - 1) * size;
+                for (int64_t i = 0; i < size; ++i)
+                    xs[i] = x[i] + a * k[i];
+            }
+            const int64_t row = held ? 0 : 2 * step + (stage == 0 ? 0 : (stage == 3 ? 2 : 1));
+            for (int64_t j = 0; j < l; ++j) {
+                double e = U[row * l + j];
+                if (feedback)
+                    for (int64_t i = 0; i < g_cols; ++i)
+                        e -= G[j * g_cols + i] * xs[i];
+                us[j] = e;
+            }
+            bl_rhs(b, xs, us, K + stage * size, S);
+        }
+        int finite = 1;
+        for (int64_t i = 0; i < size; ++i) {
+            xs[i] = x[i] + (h / 6.0) * (K[i] + 2.0 * (K[size + i] + K[2 * size + i])
+                                        + K[3 * size + i]);
+            if (!isfinite(xs[i]))
+                finite = 0;
+        }
+        if (!finite) {
+            done = step;
+            break;
+        }
+        for (int64_t i = 0; i < size; ++i)
+            x[i] = xs[i];
+        for (int64_t j = 0; j < l; ++j)
+            u_out[j] = us[j];
+    }
+    free(buf);
+    return done;
+}
+"""
+
+_FIELDS = ('Jinv', 'B', 'D', 'K', 'Lam', 'A0', 'Q0', 'Q1', 'Q2', 'eta')
+
+
+class _Bilinear(ctypes.Structure):
+    _fields_ = ([(k, ctypes.c_int64) for k in ('n', 'l', 'p')]
+                + [(k, ctypes.c_void_p) for k in _FIELDS] + [('m', ctypes.c_double)])
+
+
+def _library():
+    lib = load('bilinear_kernel', SOURCE)
+    ptr, i64, dbl = ctypes.c_void_p, ctypes.c_int64, ctypes.c_double
+    lib.bl_rhs.argtypes = [ptr, ptr, ptr, ptr, ptr]
+    lib.bl_rhs.restype = None
+    lib.bl_rk4.argtypes = [ptr, ptr, dbl, ptr, i64, ptr, i64, i64, i64, ptr]
+    lib.bl_rk4.restype = i64
+    return lib
+
+
+def make_kernel(Jinv, B, D, K, Lam, A0, Q0, Q1, Q2, eta, m):
+    """
+    Return ``(rk4_run, rhs, constants, scratch)`` for ``TorqueKernel``.
+
+    Arrays as in :func:`rectifier_ros.core.bilinear_kernel.rhs`.
+    """
+    lib = _library()
+    keep = [as_f64(a) for a in (Jinv, B, D, K, Lam, A0, Q0, Q1, Q2, eta)]
+    n, ell, p = keep[0].shape[0], keep[1].shape[1], keep[6].shape[0]
+    st = _Bilinear(n, ell, p, *[a.ctypes.data for a in keep], float(m))
+    handle = ctypes.pointer(st)
+    binding = Binding(lib.bl_rk4, lib.bl_rhs, handle, (st, keep), 2 * n + 2 * p, ell,
+                      p * n + n + p * p + n, 'bilinear kernel')
+    return binding.parts()

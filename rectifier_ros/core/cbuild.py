@@ -1,0 +1,202 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Build and load small C kernels with the system C compiler (ctypes, no Python headers).
+
+The plants' fused RK4 kernels have a C form (source text in
+:mod:`rectifier_ros.core.bilinear_ckernel` and
+:mod:`rectifier_ros.models.link_chain_ckernel`).  :func:`load` compiles one
+with ``$CC`` (or ``cc``) into a cache directory the first time -- a fraction of a
+second -- and loads the shared library with :mod:`ctypes`; later processes just
+load it.  The file name holds a hash of the source, the compiler, its flags and
+the platform, and is written atomically, so concurrent first runs are safe.
+Nothing here is needed: without a compiler :func:`load` raises
+:class:`KernelUnavailable` and the plants use numba or numpy
+(:func:`rectifier_ros.core.jit.backends`).
+
+Cache directory: ``$RECTIFIER_KERNEL_CACHE``, else ``$XDG_CACHE_HOME/rectifier_ros``
+(``~/.cache/rectifier_ros``), else a per-user directory under the temp dir.
+"""
+
+import ctypes
+import hashlib
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+#: IEEE arithmetic: no -ffast-math (NaN/Inf must propagate to be detected); FMA
+#: contraction and no errno from libm are fine (same as the numba kernels' flags).
+CFLAGS = ('-O3', '-std=c99', '-fno-math-errno', '-ffp-contract=fast', '-fPIC', '-shared')
+_LOADED = {}
+
+
+class KernelUnavailable(ImportError):
+    """The C kernel cannot be built or loaded here (no compiler, or it failed)."""
+
+
+def compiler():
+    """Return the C compiler command (``$CC`` or ``cc``/``gcc``/``clang`` on PATH) or None."""
+    cc = os.environ.get('CC', '').strip()
+    if cc:
+        return cc.split()
+    for name in ('cc', 'gcc', 'clang'):
+        path = shutil.which(name)
+        if path:
+            return [path]
+    return None
+
+
+def cache_dir():
+    """Return the directory for compiled kernels (created if needed)."""
+    base = os.environ.get('RECTIFIER_KERNEL_CACHE')
+    if not base:
+        xdg = os.environ.get('XDG_CACHE_HOME') or os.path.join(os.path.expanduser('~'), '.cache')
+        base = os.path.join(xdg, 'rectifier_ros')
+    for path in (base, os.path.join(tempfile.gettempdir(), f'rectifier_ros-{os.getuid()}')):
+        try:
+            os.makedirs(path, mode=0o700, exist_ok=True)
+            if os.access(path, os.W_OK | os.X_OK):
+                return path
+        except OSError:
+            continue
+    raise KernelUnavailable('no writable cache directory for compiled kernels')
+
+
+def load(name, source):
+    """
+    Return the ``ctypes.CDLL`` of C ``source`` (compiled once per machine and version).
+
+    Raises :class:`KernelUnavailable` (an ImportError) with the reason when there
+    is no compiler or the build fails.
+    """
+    cc = compiler()
+    if cc is None:
+        raise KernelUnavailable('no C compiler found (set CC)')
+    key = hashlib.sha256('\0'.join(
+        [source, ' '.join(cc), ' '.join(CFLAGS), platform.machine(), platform.system(),
+         sys.version]).encode()).hexdigest()[:20]
+    if key in _LOADED:
+        return _LOADED[key]
+    directory = cache_dir()
+    path = os.path.join(directory, f'{name}-{key}.so')
+    if not os.path.exists(path):
+        _build(cc, source, path, directory)
+    try:
+        lib = ctypes.CDLL(path)
+    except OSError as exc:
+        raise KernelUnavailable(f'cannot load {path}: {exc}') from None
+    _LOADED[key] = lib
+    return lib
+
+
+def _build(cc, source, path, directory):
+    fd, src = tempfile.mkstemp(suffix='.c', dir=directory)
+    tmp = src[:-2] + '.so'
+    try:
+        with os.fdopen(fd, 'w') as f:
+            f.write(source)
+        try:
+            proc = subprocess.run([*cc, *CFLAGS, '-o', tmp, src, '-lm'], capture_output=True,
+                                  text=True, timeout=120)
+        except (OSError, subprocess.TimeoutExpired) as exc:
+            raise KernelUnavailable(f'C compiler {cc[0]} failed to run: {exc}') from None
+        if proc.returncode != 0:
+            raise KernelUnavailable(f'C compiler {cc[0]} failed: '
+                                    + ' '.join(proc.stderr.strip().splitlines()[-3:]))
+        os.replace(tmp, path)
+    finally:
+        for leftover in (src, tmp):
+            try:
+                os.remove(leftover)
+            except OSError:
+                pass
+
+
+class Binding:
+    """
+    Call a compiled kernel pair through preallocated buffers.
+
+    The pair is ``rk4(handle, x, h, U, rows, G, g_rows, g_cols, count, u_out)`` and
+    ``rhs(handle, x, u, out, scratch)``.
+    Reading an array's address (``ndarray.ctypes.data``) costs about as much as a
+    small kernel call, so the arrays the C code reads and writes live in buffers
+    whose addresses are computed once; arguments are copied in and results out.
+    :meth:`parts` gives the ``(rk4_run, rhs, constants, scratch)`` that
+    :class:`~rectifier_ros.core.plant.TorqueKernel` takes.  Not thread-safe.
+    """
+
+    def __init__(self, rk4, rhs, handle, keep, size, n_inputs, scratch_size, name):
+        self._rk4, self._rhs, self._handle, self._keep = rk4, rhs, handle, keep
+        self.name = name
+        self.size, self.ell = int(size), int(n_inputs)
+        self._x = np.zeros(self.size)
+        self._u = np.zeros(self.ell)
+        self._out = np.zeros(self.size)
+        self._uo = np.zeros(self.ell)
+        self._G = np.zeros((self.ell, self.size))
+        self._S = np.zeros(max(int(scratch_size), 1))
+        self._U = np.zeros((0, self.ell))
+        names = ('_x', '_u', '_out', '_uo', '_G', '_S')
+        self._addr = {k: getattr(self, k).ctypes.data for k in names}
+        self._U_addr = 0
+        self._h = ctypes.cast(handle, ctypes.c_void_p).value
+
+    def _stage_inputs(self, U):
+        rows = U.shape[0]
+        if rows > self._U.shape[0]:
+            self._U = np.zeros((max(rows, 2 * self._U.shape[0]), self.ell))
+            self._U_addr = self._U.ctypes.data
+        self._U[:rows] = U
+        return rows
+
+    def run(self, x, h, U, G, count, u_out):
+        """Advance ``x`` in place (the TorqueKernel contract); return the steps taken."""
+        a = self._addr
+        self._x[:] = x
+        self._uo[:] = u_out
+        rows = self._stage_inputs(U)
+        g_rows, g_cols = G.shape
+        if g_rows:
+            self._G[:, :g_cols] = G
+            self._G[:, g_cols:] = 0.0
+        done = self._rk4(self._h, a['_x'], h, self._U_addr, rows, a['_G'], g_rows, self.size,
+                         count, a['_uo'])
+        if done < 0:
+            raise MemoryError(f'{self.name}: out of memory')
+        x[:] = self._x
+        u_out[:] = self._uo
+        return done
+
+    def rhs(self, x, u, out):
+        """Write ``dx/dt`` at ``x``, ``u`` into ``out``."""
+        a = self._addr
+        self._x[:] = x
+        self._u[:] = u
+        self._rhs(self._h, a['_x'], a['_u'], a['_out'], a['_S'])
+        out[:] = self._out
+
+    def parts(self):
+        """Return ``(rk4_run, rhs, constants, scratch)`` for TorqueKernel."""
+        def rk4_run(binding, x, h, U, G, count, u_out):
+            return binding.run(x, h, U, G, count, u_out)
+
+        def rhs(binding, x, u, out):
+            binding.rhs(x, u, out)
+        return rk4_run, rhs, (self,), ()
