@@ -842,13 +842,21 @@ class BlendedReference:
         times = np.asarray(times, dtype=float)
         pos, vel = sample_reference(self.new, times)
         s = (times - self.t_s) / self.blend
+        if s[0] >= 1.0 and np.all(s >= 1.0):
+            return pos, vel
+        # Hermite basis in Horner form; s >= 1 rows get zero weights (the blend is over).
         on = s < 1.0
-        if np.any(on):
-            s = np.maximum(s[on], 0.0)[:, None]
-            pos[on] += ((2 * s ** 3 - 3 * s ** 2 + 1) * self.dp
-                        + (self.blend * (s ** 3 - 2 * s ** 2 + s)) * self.dv)
-            vel[on] += (((6 * s ** 2 - 6 * s) / self.blend) * self.dp
-                        + (3 * s ** 2 - 4 * s + 1) * self.dv)
+        s = np.where(on, np.maximum(s, 0.0), 1.0)
+        b = self.blend
+        h = np.empty((4, s.size))
+        h[0] = (2.0 * s - 3.0) * s * s + 1.0          # h00
+        h[1] = b * ((s - 2.0) * s + 1.0) * s          # T_b h10
+        h[2] = (6.0 * s - 6.0) * s / b                # h00'
+        h[3] = (3.0 * s - 4.0) * s + 1.0              # T_b h10' / T_b
+        h[:, ~on] = 0.0
+        dpdv = np.stack((self.dp, self.dv))
+        pos += h[:2].T @ dpdv
+        vel += h[2:].T @ dpdv
         return pos, vel
 
 
@@ -922,14 +930,20 @@ class JointServo:
         """
         ref = self.reference
         pos, vel = sample_reference(ref, times)
-        U = pos @ self.kp.T + vel @ self.kd.T
+        U = pos @ self.kp.T
+        U += vel @ self.kd.T
         if ref.u_ff is not None:
             U += ref.u_ff
-        n = self._n
-        G = np.zeros((self.kp.shape[0], size))
-        G[:, :n] = self.kp @ self.Bt
-        G[:, n:2 * n] = self.kd @ self.Bt
-        return U, G
+        key = (self.kp, self.kd, self.Bt, size)
+        cached = getattr(self, '_gain', None)
+        if cached is None or any(a is not b for a, b in zip(cached[0], key)):
+            n = self._n
+            G = np.zeros((self.kp.shape[0], size))
+            G[:, :n] = self.kp @ self.Bt
+            G[:, n:2 * n] = self.kd @ self.Bt
+            G.setflags(write=False)
+            self._gain = cached = (key, G)
+        return U, cached[1]
 
     def __call__(self, t, x):
         """Return the servo input at time ``t`` and state ``x``."""

@@ -1,0 +1,306 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+ROS benchmarks (issue 5, sections 2, 3 and 5, and the soak): nodes as processes.
+
+* **service**: round-trip latency of ``~/plan_gait`` (std_srvs/Trigger) of a
+  ``gait_planner`` on the leech, from the probe process (future + event, no
+  polling): p50 / p99 over ``calls`` calls, the solver's own time from the
+  reply's JSON, back-to-back throughput (sequential, and 8 calls in flight).
+* **stream**: ``gait_planner`` + ``cpg_oscillator`` + ``plant_sim`` (leech,
+  nonlinear, shape input behind the joint servo, real time) in one namespace;
+  for each executor of the oscillator (``--executor=events`` and ``single``)
+  and each rate (``rate_hz`` set at run time through the parameter service):
+  achieved rate, period (receive-time and stamp differences) and stamp-to-
+  receive latency p50 / p99 / max, fraction of periods over 1.5x nominal, CPU
+  share of the oscillator (psutil) and of the plant, the plant's real-time
+  capacity.  Windows alternate between the executors (ABAB...) so that load
+  drifts hit both; figures are medians over the windows.
+* **memory**: peak RSS (VmHWM) of every node process, read just before SIGINT.
+* **soak** (``--soak``): the closed loop for ``soak_seconds``; per 10 s
+  window the command rate, the RSS of each node and the swimming speed from
+  ``odom``.
+"""
+
+import json
+import statistics
+import threading
+import time
+
+from common import distribution, median_dict
+from nav_msgs.msg import Odometry
+import numpy as np
+
+NS = 1_000_000_000
+
+
+def _float(values, key):
+    try:
+        return float(values[key])
+    except (KeyError, TypeError, ValueError):
+        return None
+
+
+# -- service ---------------------------------------------------------------------------------
+def service(group, probe, calls):
+    """Round-trip latency and throughput of ``~/plan_gait``."""
+    ns = '/bench_service'
+    planner = group.start('gait_planner', {'scenario': 'leech', 'plan_on_start': False}, ns)
+    out = {'scenario': 'leech', 'calls': calls}
+    try:
+        client = probe.trigger_client(f'{ns}/gait_planner/plan_gait')
+        if not probe.wait_for_service(client, 60.0):
+            return {'error': 'plan_gait not available within 60 s',
+                    'output': planner.output(800)}
+        for _ in range(3):                     # warm-up: imports, first solve
+            probe.call(client, 60.0)
+        latencies, solves, failures = [], [], 0
+        cpu0, t0 = planner.cpu_seconds(), time.perf_counter()
+        for _ in range(calls):
+            seconds, resp = probe.call(client, 60.0)
+            if resp is None or not resp.success:
+                failures += 1
+                continue
+            latencies.append(seconds)
+            try:
+                solves.append(float(json.loads(resp.message)['solve_time']))
+            except (KeyError, TypeError, ValueError):
+                pass
+        elapsed = time.perf_counter() - t0
+        out['cpu_share_planner'] = (planner.cpu_seconds() - cpu0) / elapsed
+        out['failures'] = failures
+        out['latency_ms'] = distribution(latencies, 1e3)
+        out['solve_time_ms'] = distribution(solves, 1e3)
+        if latencies and solves:
+            out['overhead_ms_p50'] = round(1e3 * (statistics.median(latencies)
+                                                  - statistics.median(solves)), 4)
+        out['throughput_sequential_per_s'] = len(latencies) / elapsed
+        out['throughput_pipelined_per_s'] = _pipelined(probe, client, max(8, calls // 4))
+    finally:
+        planner.stop()
+    out['peak_rss_mb'] = planner.peak_rss
+    return out
+
+
+def _pipelined(probe, client, calls, in_flight=8):
+    """Plans per second with ``in_flight`` calls outstanding (the server serializes them)."""
+    from std_srvs.srv import Trigger
+    lock = threading.Lock()
+    state = {'sent': 0, 'done': 0}
+    finished = threading.Event()
+
+    def send():
+        state['sent'] += 1
+        client.call_async(Trigger.Request()).add_done_callback(done)
+
+    def done(_future):
+        with lock:
+            state['done'] += 1
+            if state['done'] >= calls:
+                finished.set()
+            elif state['sent'] < calls:
+                send()
+
+    t0 = time.perf_counter()
+    with lock:
+        for _ in range(min(in_flight, calls)):
+            send()
+    if not finished.wait(120.0):
+        return None
+    return calls / (time.perf_counter() - t0)
+
+
+# -- stream --------------------------------------------------------------------------------
+def window_stats(recv, stamp, rate):
+    """Figures of one recorded window of a stream at nominal ``rate`` (Hz)."""
+    if recv.size < 3:
+        return {'messages': int(recv.size)}
+    nominal = 1.0 / rate
+    p_recv = np.diff(recv) / NS
+    p_stamp = np.diff(stamp) / NS
+    lat = (recv - stamp) / NS
+    span = (recv[-1] - recv[0]) / NS
+    return {'messages': int(recv.size),
+            'rate_hz': (recv.size - 1) / span,
+            'rate_stamps_hz': (recv.size - 1) / ((stamp[-1] - stamp[0]) / NS),
+            'period_p50_ms': 1e3 * float(np.percentile(p_recv, 50)),
+            'period_p99_ms': 1e3 * float(np.percentile(p_recv, 99)),
+            'period_max_ms': 1e3 * float(np.max(p_recv)),
+            'stamp_period_p99_ms': 1e3 * float(np.percentile(p_stamp, 99)),
+            'stamp_period_max_ms': 1e3 * float(np.max(p_stamp)),
+            'over_1_5x_fraction': float(np.mean(p_recv > 1.5 * nominal)),
+            'stamp_over_1_5x_fraction': float(np.mean(p_stamp > 1.5 * nominal)),
+            'latency_p50_ms': 1e3 * float(np.percentile(lat, 50)),
+            'latency_p99_ms': 1e3 * float(np.percentile(lat, 99)),
+            'latency_max_ms': 1e3 * float(np.max(lat))}
+
+
+def _loop_nodes(group, ns, plant_rtf=1.0):
+    planner = group.start('gait_planner', {'scenario': 'leech'}, ns)
+    plant = group.start('plant_sim', {'scenario': 'leech', 'dynamics': 'nonlinear',
+                                      'input_mode': 'shape', 'real_time_factor': plant_rtf},
+                        ns)
+    return planner, plant
+
+
+def stream(group, probe, rates, window_s, rounds, executors=('events', 'single')):
+    """Measure the oscillator stream at each rate and executor, with the plant running."""
+    ns = '/bench_stream'
+    planner, plant = _loop_nodes(group, ns)
+    capacity = int(max(rates) * window_s * 1.5) + 1000
+    rec = probe.record_joint_states(f'{ns}/joint_commands', capacity)
+    windows = {ex: {r: [] for r in rates} for ex in executors}
+    procs = {'gait_planner': planner, 'plant_sim': plant}
+    peak = {}
+    errors = []
+    try:
+        for round_ in range(rounds):
+            for ex in executors:
+                osc = group.start('cpg_oscillator', {'rate_hz': float(rates[0])}, ns,
+                                  args=[f'--executor={ex}'])
+                try:
+                    rec.start()
+                    if not probe.wait_for_messages(rec, 20, 90.0):
+                        errors.append(f'{ex}: no joint_commands within 90 s: '
+                                      + osc.output(600) + plant.output(300))
+                        continue
+                    for rate in rates:
+                        if not probe.set_parameters(f'{ns}/cpg_oscillator',
+                                                    {'rate_hz': float(rate)}):
+                            errors.append(f'{ex}: rate_hz {rate} refused')
+                            continue
+                        time.sleep(0.5)                      # the new period settles
+                        windows[ex][rate].append(_window(probe, rec, rate, window_s, osc,
+                                                         plant))
+                finally:
+                    osc.stop()
+                    peak['cpg_oscillator_' + ex] = max(peak.get('cpg_oscillator_' + ex) or 0,
+                                                       osc.peak_rss or 0)
+    finally:
+        for p in procs.values():
+            p.stop()
+    for name, p in procs.items():
+        peak[name] = p.peak_rss
+    out = {'window_s': window_s, 'rounds': rounds, 'rates_hz': list(rates), 'errors': errors,
+           'results': []}
+    for ex in executors:
+        for rate in rates:
+            runs = windows[ex][rate]
+            if runs:
+                out['results'].append({'executor': ex, 'rate_hz_nominal': rate,
+                                       'windows': len(runs), **median_dict(runs)})
+    out['best_executor'] = _best(out['results'], rates)
+    out['peak_rss_mb'] = peak
+    return out
+
+
+def _window(probe, rec, rate, seconds, osc, plant):
+    """Record one window; return its figures with the CPU shares."""
+    rec.start()
+    c_osc, c_plant, t0 = osc.cpu_seconds(), plant.cpu_seconds(), time.monotonic()
+    since = time.monotonic()
+    threading.Event().wait(seconds)
+    recv, stamp = rec.stop()
+    wall = time.monotonic() - t0
+    res = window_stats(recv, stamp, rate)
+    res['cpu_share_oscillator'] = (osc.cpu_seconds() - c_osc) / wall
+    res['cpu_share_plant'] = (plant.cpu_seconds() - c_plant) / wall
+    diag = probe.diagnostic('bench_stream/plant_sim', newer_than=since, timeout=2.0)
+    if diag is not None:
+        res['plant_rtf_achieved'] = _float(diag, 'real_time_factor_achieved')
+        res['plant_rtf_capacity'] = _float(diag, 'real_time_factor_capacity')
+    return res
+
+
+def _best(results, rates):
+    """Pick the executor that holds the top rate best: achieved rate, then p99, then CPU."""
+    by = {}
+    for r in results:
+        by.setdefault(r['executor'], {})[r['rate_hz_nominal']] = r
+    if len(by) < 2:
+        return next(iter(by), None)
+    top = max(rates)
+
+    def key(ex):
+        res = by[ex].get(top, {})
+        return (-(res.get('rate_hz') or 0.0), res.get('period_p99_ms') or 1e9,
+                res.get('cpu_share_oscillator') or 1e9)
+    return min(by, key=key)
+
+
+# -- soak ----------------------------------------------------------------------------------
+class _OdomRecorder:
+    def __init__(self):
+        self.samples = []
+
+    def __call__(self, msg):
+        p = msg.pose.pose.position
+        self.samples.append((time.monotonic(), p.x, p.y))
+
+
+def soak(group, probe, seconds, rate, executor, window_s=10.0):
+    """Run the closed loop for ``seconds``: rate, RSS and speed per window."""
+    ns = '/bench_soak'
+    planner, plant = _loop_nodes(group, ns)
+    osc = group.start('cpg_oscillator', {'rate_hz': float(rate)}, ns,
+                      args=[f'--executor={executor}'])
+    procs = {'gait_planner': planner, 'plant_sim': plant, 'cpg_oscillator': osc}
+    rec = probe.record_joint_states(f'{ns}/joint_commands', int(rate * window_s * 2) + 1000)
+    odom = _OdomRecorder()
+    probe.node.create_subscription(Odometry, f'{ns}/odom', odom, 50)
+    rows = []
+    try:
+        rec.start()
+        if not probe.wait_for_messages(rec, 20, 90.0):
+            return {'error': 'no joint_commands within 90 s', 'output': osc.output(600)}
+        threading.Event().wait(5.0)            # the CPG fades in (transition_time 2 s)
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            k0 = len(odom.samples)
+            res = _window(probe, rec, rate, window_s, osc, plant)
+            seg = odom.samples[k0:]
+            if len(seg) > 2:
+                (ta, xa, ya), (tb, xb, yb) = seg[0], seg[-1]
+                res['speed_m_s'] = float(np.hypot(xb - xa, yb - ya) / (tb - ta))
+            for name, p in procs.items():
+                res[f'rss_mb_{name}'] = p.rss_mb()
+            res['t_s'] = round(seconds - (end - time.monotonic()), 1)
+            rows.append({k: res.get(k) for k in (
+                't_s', 'rate_hz', 'period_p99_ms', 'over_1_5x_fraction', 'speed_m_s',
+                'cpu_share_oscillator', 'cpu_share_plant', 'plant_rtf_achieved',
+                'rss_mb_gait_planner', 'rss_mb_plant_sim', 'rss_mb_cpg_oscillator')})
+    finally:
+        for p in procs.values():
+            p.stop()
+    out = {'seconds': seconds, 'rate_hz_nominal': rate, 'executor': executor,
+           'window_s': window_s, 'windows': rows}
+    if rows:
+        speeds = [r['speed_m_s'] for r in rows if r.get('speed_m_s') is not None]
+        out['rate_hz_min'] = min(r['rate_hz'] or 0 for r in rows)
+        out['rate_hz_median'] = statistics.median(r['rate_hz'] or 0 for r in rows)
+        if speeds:
+            out['speed_m_s_median'] = statistics.median(speeds)
+            out['speed_rel_spread'] = (max(speeds) - min(speeds)) / max(
+                abs(statistics.median(speeds)), 1e-12)
+        for name in procs:
+            series = [r[f'rss_mb_{name}'] for r in rows if r.get(f'rss_mb_{name}')]
+            if len(series) >= 2:
+                minutes = (rows[-1]['t_s'] - rows[0]['t_s']) / 60.0
+                out[f'rss_mb_{name}'] = {'first': series[0], 'last': series[-1],
+                                         'max': max(series),
+                                         'growth_mb_per_min': (series[-1] - series[0])
+                                         / max(minutes, 1e-9)}
+    out['peak_rss_mb'] = {name: p.peak_rss for name, p in procs.items()}
+    return out
