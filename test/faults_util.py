@@ -20,7 +20,8 @@ Harness of the multi-process fault and load tests (issue 6).
   by reader threads; SIGKILL / SIGINT / SIGTERM helpers; the child gets SIGKILL if the
   test process dies (``PR_SET_PDEATHSIG``), so no node outlives a crashed test run.
 * :class:`Monitor`: a node in the test process, spun by a background thread, recording
-  ``joint_commands``, ``joint_states``, ``odom`` (wall receive time and header stamp),
+  ``joint_commands``, ``joint_states``, ``odom`` (monotonic receive time, and header stamp
+  in seconds since the monitor started),
   ``gait`` and ``/diagnostics`` of the loop's namespace.
 * :class:`Loop`: the processes of one test plus its monitor; :func:`loop` is the pytest
   fixture that creates one and cleans everything up, also when the test fails.
@@ -64,12 +65,16 @@ LATCHED_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
-def _die_with_parent():
-    """Ask the kernel to SIGKILL this (child) process when its parent dies."""
-    try:
-        ctypes.CDLL('libc.so.6', use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
-    except OSError:
-        pass
+def _child_setup(nice):
+    """Return a preexec function: SIGKILL the child when its parent dies; renice it."""
+    def setup():
+        try:
+            ctypes.CDLL('libc.so.6', use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+        except OSError:
+            pass
+        if nice:
+            os.nice(nice)
+    return setup
 
 
 def _ros_value(value):
@@ -95,7 +100,8 @@ def wait_for(predicate, timeout, what, poll=0.02):
 class NodeProcess:
     """One node of the package as a separate process."""
 
-    def __init__(self, module, namespace, params=None, params_file=SCENARIO, args=()):
+    def __init__(self, module, namespace, params=None, params_file=SCENARIO, args=(),
+                 ros_args=(), nice=0):
         """Start ``python -m rectifier_ros.nodes.<module>`` in ``namespace``."""
         self.module = module
         env = dict(os.environ)
@@ -107,11 +113,12 @@ class NodeProcess:
             cmd += ['--params-file', str(params_file)]
         for key, value in (params or {}).items():
             cmd += ['-p', f'{key}:={_ros_value(value)}']
+        cmd += list(ros_args)
         self.cmd = cmd
         self.started = time.monotonic()
         self.proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
                                      stderr=subprocess.PIPE, text=True,
-                                     preexec_fn=_die_with_parent)
+                                     preexec_fn=_child_setup(nice))
         self.out, self.err = [], []
         self._readers = [threading.Thread(target=self._read, args=(s, box), daemon=True)
                          for s, box in ((self.proc.stdout, self.out),
@@ -221,6 +228,7 @@ def stream_figures(rows, vmax=None):
     dt = np.diff(t)
     out['rate_hz'] = (len(rows) - 1) / (t[-1] - t[0]) if t[-1] > t[0] else float('nan')
     out['max_gap'] = float(dt.max())
+    out['max_gap_at'] = float(t[int(np.argmax(dt))])      # stamp where the gap starts
     out['min_gap'] = float(dt.min())
     out['finite'] = bool(np.all(np.isfinite(p)) and np.all(np.isfinite(v)))
     steps = np.abs(np.diff(p, axis=0)).max(axis=1)
@@ -228,6 +236,34 @@ def stream_figures(rows, vmax=None):
     if vmax is not None:
         out['step_ratio'] = float(np.max(steps / (vmax * np.maximum(dt, 1e-9))))
     return out
+
+
+def gait_of(msg):
+    """Recover the gait of a ``gait`` message (TrajectoryFit: omega, offset, phi_hat, ...)."""
+    from rectifier_ros.core.harmonic import fit_trajectory
+    from rectifier_ros.nodes.messages import trajectory_arrays
+    a = trajectory_arrays(msg)
+    return fit_trajectory(a.t, a.positions, a.velocities, a.accelerations, a.efforts)
+
+
+def max_velocity(fit):
+    """Largest joint speed of a settled gait, ``max_i |phi_hat_i| omega``."""
+    return float(np.abs(fit.phi_hat).max() * fit.omega)
+
+
+def harmonic_fit(rows, omega):
+    """
+    Least-squares fit ``p(t) = a + Re[p_hat e^{j omega t}]`` of each joint's commands.
+
+    Returns ``(amplitudes, max residual)``: the stream is the gait at ``omega`` when the
+    amplitudes are the gait's and the residual is at rounding level.
+    """
+    t, p, _, _ = arrays(rows)
+    t = t - t[0]
+    basis = np.column_stack([np.ones_like(t), np.cos(omega * t), np.sin(omega * t)])
+    coef, *_ = np.linalg.lstsq(basis, p, rcond=None)
+    residual = float(np.abs(basis @ coef - p).max())
+    return np.hypot(coef[1], coef[2]), residual
 
 
 class Monitor:
@@ -240,6 +276,7 @@ class Monitor:
         from sensor_msgs.msg import JointState
         from trajectory_msgs.msg import JointTrajectory
         self.namespace = namespace
+        self.epoch_ns = time.time_ns()
         self.context = rclpy.context.Context()
         rclpy.init(context=self.context)
         self.node = rclpy.create_node('fault_monitor', namespace=namespace,
@@ -248,6 +285,7 @@ class Monitor:
         self.odom = []            # (recv, stamp, x, y, vx)
         self.gaits = []           # (recv, msg)
         self.diagnostics = []     # (recv, status name, level, message, values)
+        self._relays = []
         n = self.node
         n.create_subscription(JointState, 'joint_commands',
                               lambda m: self._on_joint_state(self.commands, m), RECORD_QOS)
@@ -269,9 +307,11 @@ class Monitor:
                 if self.context.ok():
                     raise
 
-    @staticmethod
-    def _stamp(msg):
-        return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+    def _stamp(self, msg):
+        # Seconds since the monitor started: an epoch stamp (~1.8e9 s) as a float64 would
+        # carry only ~2e-7 s of resolution, a 3e-6 rad error at these joint speeds.
+        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        return (ns - self.epoch_ns) * 1e-9
 
     def _on_joint_state(self, stream, msg):
         stream.add(time.monotonic(), self._stamp(msg), msg.position, msg.velocity, msg.effort)
@@ -288,6 +328,7 @@ class Monitor:
         for status in msg.status:
             if status.hardware_id.startswith(self.namespace + '/'):
                 values = {kv.key: kv.value for kv in status.values}
+                values['_stamp'] = self._stamp(msg)
                 self.diagnostics.append((now, status.hardware_id, status.level,
                                          status.message, values))
 
@@ -298,6 +339,22 @@ class Monitor:
             if hw == fq and recv >= since:
                 return dict(values, _level=level, _message=message, _recv=recv)
         return None
+
+    def publishers(self, topic):
+        """Return the number of publishers of ``topic`` (relative) the monitor has discovered."""
+        return self.node.count_publishers(f'{self.namespace}/{topic}')
+
+    def subscribers(self, topic):
+        """Return the number of subscribers of ``topic`` (relative) discovered."""
+        return self.node.count_subscribers(f'{self.namespace}/{topic}')
+
+    def relay_gait(self, msg, topic):
+        """Publish ``msg`` latched on ``topic`` (relative); keep the publisher alive."""
+        from trajectory_msgs.msg import JointTrajectory
+        pub = self.node.create_publisher(JointTrajectory, topic, LATCHED_QOS)
+        pub.publish(msg)
+        self._relays.append(pub)
+        return pub
 
     def call(self, srv_type, name, request, timeout=20.0):
         """Call a service of the loop (relative ``name``) and return the response."""
@@ -331,18 +388,27 @@ class Loop:
     DEFAULTS = {'gait_planner': PLANNER_PARAMS, 'cpg_oscillator': OSCILLATOR_PARAMS,
                 'plant_sim': PLANT_PARAMS}
 
-    def __init__(self):
+    def __init__(self, params_file=SCENARIO):
         """Create the monitor in a fresh namespace; start nothing yet."""
         self.namespace = f'/faults_{os.getpid()}_{next(_COUNTER)}'
+        self.params_file = Path(params_file)
         self.monitor = Monitor(self.namespace)
         self.procs = []
         self.running = {}
 
-    def start(self, name, **params):
-        """Start node ``name`` with the loop defaults updated by ``params``."""
+    def start(self, name, args=(), ros_args=(), nice=0, **params):
+        """
+        Start node ``name`` with the loop's defaults updated by ``params``.
+
+        ``args`` follow the module name, ``ros_args`` the parameters (e.g. remappings);
+        ``nice`` lowers the process priority (a background solver).
+        """
         values = dict(self.DEFAULTS[name])
+        if name == 'plant_sim':
+            values['scenario'] = str(self.params_file)
         values.update(params)
-        proc = NodeProcess(name, self.namespace, values)
+        proc = NodeProcess(name, self.namespace, values, params_file=self.params_file,
+                           args=args, ros_args=ros_args, nice=nice)
         self.procs.append(proc)
         self.running[name] = proc
         return proc
@@ -401,3 +467,19 @@ def loop():
         yield made
     finally:
         made.close()
+
+
+@pytest.fixture
+def loop_factory():
+    """Yield ``make(params_file)`` -> :class:`Loop`; every loop made is cleaned up."""
+    made = []
+
+    def make(params_file=SCENARIO):
+        made.append(Loop(params_file))
+        return made[-1]
+
+    try:
+        yield make
+    finally:
+        for item in made:
+            item.close()

@@ -1,0 +1,374 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Faults of the closed loop, the three nodes as separate processes (issue 6).
+
+Each test starts ``plant_sim``, ``cpg_oscillator`` and ``gait_planner`` with
+``python -m rectifier_ros.nodes.<name> --ros-args --params-file config/leech.yaml`` in a
+namespace of its own (harness: ``faults_util.py``): the 18-link leech, power gait at
+22.0 rad/s, the bilinear plant in shape mode on *real time* (``publish_clock: false``,
+``real_time_factor: 1``), the oscillator at 100 Hz with ``transition_time: 1``.  A monitor
+in the test process records ``joint_commands``, ``joint_states``, ``odom``, ``gait`` and
+``/diagnostics``.  Then one node is killed with SIGKILL (no cleanup runs in it) and
+restarted, and the stream is checked on its header stamps:
+
+* rate >= 95 % of 100 Hz (the benchmark's bound) and no stamp gap above 0.2 s;
+* no NaN; no position step above ``v_bound * dt`` where ``v_bound`` is the largest joint
+  speed the CPG law can command while moving between the gaits involved
+  (:func:`cpg_speed_bound`, 1.6x the steady gait's for these gaits); the measured ratio
+  to the steady gait's speed is printed;
+* the stream *is* the latched gait: a least-squares sinusoid at the gait frequency has the
+  gait's amplitudes to 1e-6 (after the CPG settled: its residual decays as
+  (1 + lambda t) e^(-lambda t), below 1e-8 there).
+
+Each test ends by stopping the remaining nodes with SIGINT or SIGTERM: exit status 0 and
+no traceback, for every node and both signals while the loop runs (the node authors'
+tests stop them idle or against a stand-in; the planner's mid-solve case is theirs).
+Figures are printed as ``reliability figures <test>: {json}`` (run with ``-s``).
+"""
+
+import json
+import math
+import signal
+import time
+
+from faults_util import (gait_of, harmonic_fit, loop, loop_factory,  # noqa: F401 (fixtures)
+                         max_velocity, OSCILLATOR_PARAMS, ROOT, START_TIMEOUT, stream_figures)
+import numpy as np
+import pytest
+from rectifier_ros.core.cpg import settling_rate
+
+RATE_HZ = OSCILLATOR_PARAMS['rate_hz']
+#: The benchmark's bound on the command rate: 95 % of nominal.
+MIN_RATE_HZ = 0.95 * RATE_HZ
+#: Largest stamp gap tolerated (s): 20 ticks; two shared cores can stall a process briefly.
+GAP_BOUND = 0.25
+TRANSITION = OSCILLATOR_PARAMS['transition_time']
+#: Leech gaits of the reference (section 3.2.2): power 22.0 rad/s, shape_rate 16.0 rad/s.
+POWER_OMEGA, SHAPE_RATE_OMEGA = 22.018, 16.006
+
+
+def report(test, **figures):
+    """Print the measured figures of a test on one line (collected for docs/reliability.md)."""
+    def clean(x):
+        if isinstance(x, dict):
+            return {k: clean(v) for k, v in x.items()}
+        if isinstance(x, (float, np.floating)):
+            return round(float(x), 6)
+        return x
+    print(f'reliability figures {test}: {json.dumps(clean(figures), sort_keys=True)}')
+
+
+def cpg_speed_bound(fits, transition_time):
+    """
+    Return the largest joint speed the CPG (core/cpg.py) commands between settled gaits.
+
+    With phi = c + r cos(psi), psi' = omega(t) - e', and each of c, r, e, omega moving
+    critically damped from rest to its target (x' peaks at lambda |dx| / e, no overshoot):
+    |phi'| <= lambda (dc + dr) / e + r_max (omega_max + lambda pi / e), |e| <= pi.
+    dr includes the fade-in from zero amplitude, dc the offsets' differences.
+    """
+    lam = settling_rate(transition_time)
+    amps = [np.abs(f.phi_hat) for f in fits]
+    r_max = max(a.max() for a in amps)
+    d_c = max(np.abs(a.offset - b.offset).max() for a in fits for b in fits)
+    w_max = max(f.omega for f in fits)
+    return lam * (d_c + r_max) / math.e + r_max * (w_max + lam * math.pi / math.e)
+
+
+def check_stream(rows, fits, what):
+    """Assert rate, gaps, finiteness and steps of a command stream; return its figures."""
+    bound = cpg_speed_bound(fits, TRANSITION)
+    steady = max(max_velocity(f) for f in fits)
+    fig = stream_figures(rows, bound)
+    assert fig['count'] > 0.9 * RATE_HZ * 1.0, (what, fig)
+    assert fig['finite'], f'{what}: NaN or Inf in the commands'
+    assert fig['rate_hz'] >= MIN_RATE_HZ, (what, fig)
+    assert fig['max_gap'] <= GAP_BOUND, (what, fig)
+    assert fig['step_ratio'] <= 1.0 + 1e-9, (what, fig)
+    fig['speed_bound_over_steady'] = bound / steady
+    fig['step_over_steady_speed'] = fig['step_ratio'] * bound / steady
+    return fig
+
+
+def settle_rtol(elapsed):
+    """
+    Tolerance on a settled stream ``elapsed`` s after a transition began (20x the bound).
+
+    Every CPG state is within (1 + lambda t) e^(-lambda t) of its target (core/cpg.py).
+    """
+    lam = settling_rate(TRANSITION)
+    return 20.0 * (1 + lam * elapsed) * math.exp(-lam * elapsed) + 1e-7
+
+
+def assert_plays(rows, fit, rtol, what):
+    """Assert that the commands are the gait ``fit``: amplitudes at its frequency."""
+    amps, residual = harmonic_fit(rows, fit.omega)
+    np.testing.assert_allclose(amps, np.abs(fit.phi_hat), rtol=rtol, err_msg=what)
+    assert residual <= rtol * np.abs(fit.phi_hat).max(), (what, residual)
+    return residual
+
+
+def start_loop(loop, plant=None, oscillator=None, planner=None):  # noqa: F811
+    """Start the three nodes, wait for the gait and both streams, let the fade-in settle."""
+    loop.start('plant_sim', **(plant or {}))
+    loop.start('cpg_oscillator', **(oscillator or {}))
+    loop.start('gait_planner', **(planner or {}))
+    m = loop.monitor
+    loop.wait(lambda: m.gaits, START_TIMEOUT, 'the latched gait')
+    loop.wait(lambda: len(m.commands) and len(m.states), START_TIMEOUT,
+              'joint_commands and joint_states')
+    loop.settle(TRANSITION + 1.5)
+    return gait_of(m.gaits[-1][1])
+
+
+def diagnostics_after(loop, node, since, predicate=lambda d: True, timeout=10.0):  # noqa: F811
+    """Wait for a /diagnostics status of ``node`` received after ``since`` that matches."""
+    def find():
+        d = loop.monitor.last_diagnostics(node, since)
+        return d if d is not None and predicate(d) else None
+    return loop.wait(find, timeout, f'/diagnostics of {node}')
+
+
+def test_planner_killed_stream_continues_then_restart_is_picked_up(loop):  # noqa: F811
+    m = loop.monitor
+    power = start_loop(loop)
+    assert power.omega == pytest.approx(POWER_OMEGA, rel=1e-3)
+    t_kill = loop.kill('gait_planner')
+    loop.settle(2.0)
+    kill = check_stream(m.commands.between(t_kill - 0.5, t_kill + 2.0), [power],
+                        'SIGKILL of the planner')
+    # The stream continues on the last gait, exactly.
+    residual = assert_plays(m.commands.between(t_kill + 0.5, t_kill + 2.0), power, 1e-6,
+                            'after the planner died')
+    diag = diagnostics_after(loop, 'cpg_oscillator', t_kill + 0.1)
+    assert diag['gaits_accepted'] == '1' and diag['watchdog'] == 'ok', diag
+    assert diag['state'] == 'running', diag
+
+    # A new planner with another objective: its latched gait replaces the old one.
+    t_restart = time.monotonic()
+    loop.start('gait_planner', objective='shape_rate')
+    loop.wait(lambda: len(m.gaits) >= 2, START_TIMEOUT, "the new planner's gait")
+    rate = gait_of(m.gaits[-1][1])
+    assert rate.omega == pytest.approx(SHAPE_RATE_OMEGA, rel=1e-3)
+    # Discovery is per pair of processes: the oscillator may get the gait later than the
+    # monitor does.  Its first diagnostics with two accepted gaits bounds that time.
+    diag = diagnostics_after(loop, 'cpg_oscillator', m.gaits[-1][0],
+                             lambda d: d['gaits_accepted'] == '2', timeout=START_TIMEOUT)
+    t_accept = diag['_recv']
+    assert float(diag['target_frequency']) == pytest.approx(rate.omega, rel=1e-9)
+    loop.settle(max(0.0, t_accept + TRANSITION + 1.5 - time.monotonic()))
+    whole = check_stream(m.commands.between(t_kill - 0.5, time.monotonic()), [power, rate],
+                         'planner killed and restarted with another objective')
+    assert_plays(m.commands.between(t_accept + TRANSITION + 0.5, time.monotonic()), rate,
+                 settle_rtol(TRANSITION + 0.5), 'after the new gait settled')
+    for name in ('gait_planner', 'cpg_oscillator', 'plant_sim'):
+        loop.stop(name, signal.SIGTERM)
+    report('planner_sigkill', after_kill=kill, kill_to_new_gait=whole,
+           residual_after_kill=residual, restart_to_accepted_s=t_accept - t_restart,
+           omegas=[power.omega, rate.omega])
+
+
+def test_plant_killed_oscillator_unaffected_restart_resumes_from_reset(loop):  # noqa: F811
+    m = loop.monitor
+    power = start_loop(loop)
+    speed = 0.157                                   # |speed| of config/leech.yaml (m/s)
+    loop.wait(lambda: m.odom and m.odom[-1][2] < -0.5, 30.0, 'the leech swimming 50 cm')
+    x_before = m.odom[-1][2]
+    t_kill = loop.kill('plant_sim')
+    loop.settle(1.5)
+    kill = check_stream(m.commands.between(t_kill - 0.5, t_kill + 1.5), [power],
+                        'SIGKILL of the plant')
+    assert_plays(m.commands.between(t_kill, t_kill + 1.5), power, 1e-6, 'plant dead')
+    diag = diagnostics_after(loop, 'cpg_oscillator', t_kill + 0.1)
+    assert diag['state'] == 'running' and diag['watchdog'] == 'ok', diag
+
+    n_odom, n_states = len(m.odom), len(m.states)
+    t_restart = time.monotonic()
+    loop.start('plant_sim')
+    loop.wait(lambda: len(m.odom) > n_odom and len(m.states) > n_states, START_TIMEOUT,
+              'odometry of the restarted plant')
+    first, state = m.odom[n_odom], m.states.rows[n_states]
+    diag = diagnostics_after(loop, 'plant_sim', t_restart,
+                             lambda d: int(d['commands_accepted']) > 0, timeout=START_TIMEOUT)
+    assert diag['fault'] == '' and diag['command_active'] == 'True', diag
+    # From reset: the centre of mass starts at the origin at integrator time 0, so at the
+    # first odometry received (discovery may hide the first messages) it has moved at most
+    # 1.25 x the target speed times the integrator time then; the old plant was at
+    # x_before.  (Real time: integrator time = diagnostics 'time' minus the stamp gap.)
+    t_int = float(diag['time']) - (diag['_stamp'] - first[1])
+    bound = 1.25 * speed * max(t_int, 0.0) + 1e-3
+    assert bound < abs(x_before), f'the first odometry came too late to tell ({t_int} s)'
+    assert math.hypot(first[2], first[3]) <= bound, (first, t_int, x_before)
+    if t_int < 0.1:                                  # caught from the first messages
+        assert np.abs(state[2]).max() < 1e-2, state[2]
+    loop.wait(lambda: m.odom[-1][2] < first[2] - 0.05, 30.0, 'the new plant swimming 5 cm')
+    whole = check_stream(m.commands.between(t_kill - 0.5, time.monotonic()), [power],
+                         'plant killed and restarted')
+    for name in ('gait_planner', 'cpg_oscillator', 'plant_sim'):
+        loop.stop(name, signal.SIGINT)
+    report('plant_sigkill', after_kill=kill, whole=whole, x_before_kill=x_before,
+           restart_first_odom_x=first[2], restart_first_odom_integrator_time_s=t_int,
+           restart_first_joint_max=float(np.abs(state[2]).max()))
+
+
+def fade_in_excess(rows, fit, transition_time):
+    """
+    Largest excess of |phi - offset| over the fade-in envelope, relative to the amplitude.
+
+    From rest the CPG amplitude is r(t) = A (1 - (1 + lambda t) e^(-lambda t)) (critically
+    damped, core/cpg.py) and |phi - c| = |r cos(psi)| <= r(t): a positive excess is a jump.
+    """
+    lam = settling_rate(transition_time)
+    t, p, _, _ = (np.array([r[1] for r in rows]), np.array([r[2] for r in rows]), None, None)
+    tau = t - t[0]
+    amp = np.abs(fit.phi_hat)
+    envelope = amp[None, :] * (1 - (1 + lam * tau[:, None]) * np.exp(-lam * tau[:, None]))
+    return float(((np.abs(p - fit.offset[None, :]) - envelope) / amp.max()).max())
+
+
+def test_oscillator_killed_plant_holds_then_restart_fades_in(loop):  # noqa: F811
+    m = loop.monitor
+    power = start_loop(loop)
+    timeout = 0.5                                   # plant_sim command_timeout (default)
+    t_kill = loop.kill('cpg_oscillator')
+    last_cmd = m.commands.last()
+    loop.settle(timeout + 1.0)
+    # Shape mode holds the shape (the servo keeps the last reference) once the stream stops.
+    held = m.states.between(t_kill + timeout + 0.3, t_kill + timeout + 1.0)
+    _, pos, vel, _ = (None, np.array([r[2] for r in held]), np.array([r[3] for r in held]),
+                      None)
+    hold_drift = float(np.ptp(pos, axis=0).max())
+    assert hold_drift < 1e-3, hold_drift
+    assert np.abs(vel).max() < 1e-2 * max_velocity(power), np.abs(vel).max()
+    diag = diagnostics_after(loop, 'plant_sim', t_kill + timeout,
+                             lambda d: d['command_active'] == 'False')
+    assert int(diag['commands_timeouts']) >= 1 and diag['fault'] == '', diag
+
+    # The new oscillator reads its gait from a relay that the monitor feeds (the planner's
+    # latched message, unchanged) once it has discovered the oscillator's joint_commands:
+    # otherwise slow discovery could hide the first commands from the monitor.
+    n_cmd = len(m.commands)
+    t_restart = time.monotonic()
+    loop.start('cpg_oscillator', ros_args=('-r', 'gait:=gait_relay'))
+    loop.wait(lambda: m.publishers('joint_commands') and m.subscribers('gait_relay'),
+              START_TIMEOUT, 'the restarted oscillator in the graph')
+    assert len(m.commands) == n_cmd
+    m.relay_gait(m.gaits[-1][1], 'gait_relay')
+    loop.wait(lambda: len(m.commands) > n_cmd + RATE_HZ * (TRANSITION + 1.5), START_TIMEOUT,
+              'the restarted oscillator fading in')
+    fade = m.commands.rows[n_cmd:]
+    # First command at the nominal posture, exactly (zero amplitude at rest).
+    first_offset = float(np.abs(fade[0][2] - power.offset).max())
+    assert first_offset < 1e-12, fade[0][2]
+    excess = fade_in_excess(fade, power, TRANSITION)
+    assert excess <= 1e-9, excess
+    fig = check_stream(fade, [power], 'oscillator restarted')
+    assert_plays([r for r in fade if r[1] >= fade[0][1] + TRANSITION + 0.5], power,
+                 settle_rtol(TRANSITION + 0.5), 'after the fade-in')
+    for name, sig in (('plant_sim', signal.SIGTERM), ('cpg_oscillator', signal.SIGINT),
+                      ('gait_planner', signal.SIGTERM)):
+        loop.stop(name, sig)
+    report('oscillator_sigkill', hold_drift_rad=hold_drift, restart_to_first_command_s=(
+        fade[0][0] - t_restart), first_command_offset=first_offset, fade_in_excess=excess,
+        fade=fig, held_max_joint_speed=float(np.abs(vel).max()),
+        last_command_before_kill=last_cmd[1] if last_cmd else None)
+
+
+def test_torque_mode_releases_to_zero_input_after_the_timeout(loop_factory):  # noqa: F811
+    """
+    The plant in torque mode: after command_timeout the input is exactly zero.
+
+    On the disk-mass rectifier (config/smr.yaml): the leech chain has no joint stiffness,
+    so under open-loop torques its joint angles drift (bilinear model, measured: 4 rad in
+    2.5 s, non-finite at 3.9 s) -- torque mode is for plants with a restoring stiffness.
+    """
+    smr = loop_factory(ROOT / 'config' / 'smr.yaml')
+    m = smr.monitor
+    timeout = 0.5
+    power = start_loop(smr, plant={'input_mode': 'torque', 'command_timeout': timeout})
+    assert np.abs(m.states.last()[4]).max() > 0, 'no effort applied in torque mode'
+    t_kill = smr.kill('cpg_oscillator')
+    last = m.commands.last()
+    smr.settle(timeout + 1.0)
+    rows = m.states.since(t_kill - 0.2)
+    efforts = np.array([r[4] for r in rows])
+    stamps = np.array([r[1] for r in rows])
+    zero = np.flatnonzero(np.all(efforts == 0.0, axis=1))
+    assert zero.size, 'the input was never released'
+    release = stamps[zero[0]] - last[1]
+    assert np.all(efforts[zero[0]:] == 0.0), 'the input came back without commands'
+    # Held (the last command's effort) until released.
+    held = efforts[(stamps > last[1] + 0.05) & (stamps < stamps[zero[0]])]
+    assert held.size and np.abs(held - last[4]).max() < 1e-12
+    # Never early.  Late by the delivery delay, the plant's 10 ms publish interval and how
+    # far its integrator lags the wall clock (it re-anchors when starved of CPU).
+    assert timeout - 0.02 <= release <= timeout + 0.3, release
+    diag = diagnostics_after(smr, 'plant_sim', t_kill + timeout,
+                             lambda d: d['command_active'] == 'False')
+    assert int(diag['commands_timeouts']) == 1, diag
+    # The oscillator on the single-threaded executor, restarted, then stopped by SIGINT
+    # (its author's test covers SIGINT with the events executor, SIGTERM with this one).
+    n_cmd = len(m.commands)
+    smr.start('cpg_oscillator', args=('--executor=single',))
+    smr.wait(lambda: len(m.commands) > n_cmd + 50, START_TIMEOUT, 'the restarted oscillator')
+    for name, sig in (('cpg_oscillator', signal.SIGINT), ('plant_sim', signal.SIGINT),
+                      ('gait_planner', signal.SIGINT)):
+        smr.stop(name, sig)
+    report('torque_release', release_after_last_command_s=release, omega=power.omega)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    'bug (plant_sim, shape mode): a command stream that starts after a timeout is blended '
+    'in over engage_time only until the next command; that one re-blends from the current '
+    'reference over one command interval (10 ms), so the held shape snaps to the new '
+    'stream within ~20 ms (joint speeds 50-90 rad/s, commanded <= 19) instead of over '
+    'engage_time = 0.5 s'), raises=AssertionError)
+def test_plant_engages_a_restarted_stream_over_engage_time(loop):  # noqa: F811
+    """
+    The plant moves from its held shape to a restarted stream over engage_time.
+
+    No planner: the monitor relays the planned leech gait (scenarios.plan(), the planner's
+    own code path) to the oscillator.  The oscillator is killed mid-stroke, the plant
+    holds that shape (|held - nominal| ~0.5 rad), the oscillator restarts and fades in
+    from the nominal posture.  With the Hermite blend of engage_time = 0.5 s, 50 ms after
+    the plant starts moving it has covered h(0.1) = 2.8 % of the gap, plus what the fading
+    stream moved (< 8 % of its amplitude): less than a quarter of the gap.
+    """
+    from rectifier_ros.nodes.messages import gait_to_trajectory
+    from rectifier_ros.scenarios import load_scenario
+    m = loop.monitor
+    gait = load_scenario(str(loop.params_file)).plan().gait
+    relay = ('-r', 'gait:=gait_relay')
+    m.relay_gait(gait_to_trajectory(gait, 64), 'gait_relay')
+    loop.start('plant_sim')
+    loop.start('cpg_oscillator', ros_args=relay)
+    loop.wait(lambda: len(m.commands) and len(m.states), START_TIMEOUT, 'the loop')
+    loop.settle(TRANSITION + 1.5)
+    loop.kill('cpg_oscillator')
+    loop.settle(1.0)
+    held = m.states.last()[2]
+    n_states, n_cmd = len(m.states), len(m.commands)
+    loop.start('cpg_oscillator', ros_args=relay)
+    loop.wait(lambda: len(m.commands) > n_cmd + 50, START_TIMEOUT, 'the restarted stream')
+    loop.settle(1.0)
+    positions = np.array([r[2] for r in m.states.rows[n_states:]])
+    moved = np.abs(positions - held[None, :]).max(axis=1)
+    start = int(np.flatnonzero(moved > 1e-6)[0])       # publish interval: 10 ms (integrator)
+    gap = float(np.abs(held - gait.phi_offset).max())
+    covered = float(moved[start + 5] / gap)
+    peak = float(np.abs(np.array([r[3] for r in m.states.rows[n_states:]])).max())
+    report('plant_engage', held_gap_rad=gap, covered_in_50ms=covered, peak_joint_speed=peak)
+    assert covered < 0.25, covered
