@@ -486,10 +486,7 @@ def test_amplitude_bound_is_met_or_reported(model, objective, speed, fraction, m
         assert 'amplitude bound' in tight.message
 
 
-# -- inputs the validators accept but the solver does not handle (bugs, reported) ------------
-@pytest.mark.xfail(strict=True, reason=(
-    'bug: validation.as_real_array casts a complex ndarray to its real part (numpy '
-    'ComplexWarning) instead of rejecting it; a list of complex numbers is rejected'))
+# -- inputs the validators once accepted but the solver did not handle (fixed) -------------
 def test_complex_matrix_is_rejected():
     fields = _fields(random_model(n=2, seed=3))
     fields['K'] = np.array(fields['K']) * (1 + 1e-3j)
@@ -499,26 +496,17 @@ def test_complex_matrix_is_rejected():
             BilinearRectifier(**fields)
 
 
-@pytest.mark.xfail(strict=True, raises=(ValueError, TypeError), reason=(
-    'bug: solve_optimal_gait converts max_amplitude with a bare float(): a string raises '
-    'a plain ValueError, a list a TypeError, neither naming max_amplitude'))
 @pytest.mark.parametrize('bound', ['tight', [0.1, 0.2]])
 def test_non_numeric_max_amplitude_is_a_named_error(bound):
     with pytest.raises(InvalidArgumentError, match='max_amplitude'):
         solve_optimal_gait(random_model(n=3, seed=1), 'power', 0.3, max_amplitude=bound)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "bug: make_objective('power+nope') reports 'bad objective weight' (the except "
-    'ValueError around the weight parse also catches the unknown-name error)'))
 def test_unknown_name_in_an_objective_sum_is_reported_as_unknown():
     with pytest.raises(InvalidArgumentError, match='unknown objective'):
         make_objective('power+nope')
 
 
-@pytest.mark.xfail(strict=True, raises=np.linalg.LinAlgError, reason=(
-    'bug: a custom objective with an infinite coefficient passes the Hermitian check '
-    '(allclose(inf, inf)) and the eigensolver raises LinAlgError'))
 def test_infinite_objective_coefficient_is_a_named_error():
     model = random_model(n=3, seed=1)
     obj = PolynomialObjective('inf', lambda m: {0: np.diag(
@@ -527,23 +515,17 @@ def test_infinite_objective_coefficient_is_a_named_error():
         solve_optimal_gait(model, obj, 0.3, frequency=1.0)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'bug: with a single actuator Y(omega) is a scalar; a reward (Pi < 0) then costs '
-    '-|X| / Y, which tends to -inf where Y(omega) crosses zero, but the frequency search '
-    'reports ok (a finite "global optimum" next to that crossing)'))
 def test_reward_with_one_actuator_is_unbounded_over_frequency():
     model = random_model(n=2, ell=1, seed=13)
     res = solve_optimal_gait(model, _reward(1.0), 0.3)
-    # Y changes sign next to the reported frequency, where the cost has no lower bound.
-    w = res.frequency_range[0] if res.gait is None else res.gait.omega
+    assert res.status == 'unbounded', res.message
+    # Y changes sign at the frequency the message names, where the cost has no lower bound.
+    import re
+    w = float(re.search(r'toward ([0-9.e+-]+) rad/s', res.message).group(1))
     ys = [np.linalg.eigvalsh(_pencil_y(model, 0.3, w * f))[-1] for f in (0.999, 1.001)]
     assert min(ys) < 0 < max(ys)
-    assert res.status == 'unbounded', res.message
 
 
-@pytest.mark.xfail(strict=True, raises=(np.linalg.LinAlgError, OverflowError), reason=(
-    'bug: finite, accepted inputs whose scale overflows double precision escape as '
-    'LinAlgError / OverflowError instead of a named error or the status failed'))
 @pytest.mark.parametrize('kwargs', [
     {'speed': 1e150}, {'speed': -1e-300},
     {'speed': 0.3, 'frequency_range': (1e-200, 1e200)}, {'speed': 0.3, 'frequency': 1e200},

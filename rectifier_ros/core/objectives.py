@@ -125,6 +125,9 @@ class PolynomialObjective(Objective):
                     raise InvalidArgumentError(
                         f'objective {self.name}: coefficient of omega**{k} has shape '
                         f'{M.shape}; expected ({size}, {size})')
+                if not np.all(np.isfinite(M)):
+                    raise InvalidArgumentError(
+                        f'objective {self.name}: coefficient of omega**{k} must be finite')
                 if not np.allclose(M, M.conj().T, rtol=1e-10,
                                    atol=1e-12 * max(np.abs(M).max(), 1e-300)):
                     raise InvalidArgumentError(
@@ -333,9 +336,11 @@ def make_objective(spec):
         for part in spec.split('+'):
             weight, _, name = part.strip().rpartition('*')
             try:
-                terms.append((float(weight) if weight else 1.0, make_objective(name.strip())))
+                w = float(weight) if weight else 1.0
             except ValueError:
-                raise InvalidArgumentError(f'bad objective weight in {spec!r}') from None
+                raise InvalidArgumentError(
+                    f'bad objective weight {weight!r} in {spec!r}') from None
+            terms.append((w, make_objective(name.strip())))
         return WeightedSum(terms, name=spec.replace(' ', ''))
     try:
         return OBJECTIVES[spec]()

@@ -287,11 +287,15 @@ def auto_frequency_range(model, speed):
     if inert > 0 and damp > 0:
         scales.append(damp / inert)
     scales = [s for s in scales if np.isfinite(s) and s > 0] or [1.0]
-    return 1e-2 * min(scales), 1e2 * max(scales)
+    lo, hi = 1e-2 * min(scales), 1e2 * max(scales)
+    # Keep the grid finite for degenerate scales (at most 16 decades around the median).
+    mid = float(np.median(scales))
+    return max(lo, mid * 1e-8), min(hi, mid * 1e8)
 
 
 def _log_grid(lo, hi, points_per_decade):
-    count = max(int(np.ceil(np.log10(hi / lo) * points_per_decade)) + 1, 5)
+    decades = np.log10(hi) - np.log10(lo)
+    count = max(int(np.ceil(min(decades, 400.0) * points_per_decade)) + 1, 5)
     return np.geomspace(lo, hi, count)
 
 
@@ -388,6 +392,11 @@ class _Search:
             if cand is not None and (best is None or cand[3] < best[3]):
                 best = cand
         w, th, uh, c = best
+        edge = self._diverging_edge(grid, cost, st) if c < 0 else None
+        if edge is not None:
+            msg = (f'unbounded: the cost falls without bound toward {edge:.6g} rad/s, where '
+                   'Y(omega) loses its positive eigenvalue (the objective rewards motion)')
+            return ('unbounded', msg, None, None, None, np.nan, grid, cost, None, None)
         k = int(np.nanargmin(np.where(np.isfinite(cost), cost, np.nan)))
         at_edge = None
         if w <= grid[0] * (1 + 1e-12) or (k == 0 and w <= grid[1]):
@@ -487,6 +496,34 @@ class _Search:
             best = (wk, th, uh, c)
         return best
 
+    def _diverging_edge(self, grid, cost, st):
+        """Frequency where a negative cost diverges at the edge of feasibility, or None.
+
+        Near a frequency where Y(omega) loses its last positive eigenvalue the
+        constraint needs ever larger gaits; a cost that is negative there (an
+        objective that rewards motion) then has no lower bound over omega even
+        though every fixed-frequency problem is bounded.  Objectives with
+        Pi >= 0 never get here (their cost is >= 0).
+        """
+        p = self.problem
+        for k in np.flatnonzero(np.isfinite(cost) & (cost < 0)):
+            for nb in (k - 1, k + 1):
+                if not 0 <= nb < grid.size or st[nb] != pencil.INFEASIBLE:
+                    continue
+                a, b, last = float(grid[k]), float(grid[nb]), float(cost[k])
+                for _ in range(60):
+                    mid = float(np.sqrt(a * b))
+                    c, s, _, _ = p.evaluate([mid], vectors=False)
+                    if s[0] == pencil.INFEASIBLE:
+                        b = mid
+                    elif np.isfinite(c[0]):
+                        a, last = mid, float(c[0])
+                    else:
+                        return mid
+                if last < 1e3 * float(cost[k]):
+                    return b
+        return None
+
     def _fail_message(self, status, grid, st):
         p = self.problem
         span = (f'at {grid[0]:.6g} rad/s' if grid.size == 1 else
@@ -564,7 +601,11 @@ def solve_optimal_gait(model, objective, speed, frequency=None, frequency_range=
             f'amplitude_measure must be one of {", ".join(AMPLITUDE_MEASURES)} or a callable, '
             f'got {amplitude_measure!r}')
     if max_amplitude is not None:
-        max_amplitude = float(max_amplitude)
+        try:
+            max_amplitude = float(max_amplitude)
+        except (TypeError, ValueError):
+            raise InvalidArgumentError(
+                f'max_amplitude must be a positive number, got {max_amplitude!r}') from None
         if not np.isfinite(max_amplitude) or max_amplitude <= 0:
             raise InvalidArgumentError(f'max_amplitude must be positive, got {max_amplitude}')
     try:
@@ -583,6 +624,20 @@ def solve_optimal_gait(model, objective, speed, frequency=None, frequency_range=
         evaluations[0] += problem.evaluations
         return out, problem, s.range
 
+    try:
+        return _solve(search, model, obj, speed, max_amplitude, amplitude_measure, t0,
+                      evaluations)
+    except (np.linalg.LinAlgError, FloatingPointError, OverflowError) as exc:
+        # Finite inputs whose scale overflows double precision (|speed| ~ 1e150,
+        # omega ~ 1e200, ...): a status, not an escaped exception.
+        return GaitResult('failed', f'numerical failure: {type(exc).__name__}: {exc} '
+                          '(are the model and speed in sensible units?)',
+                          n_evaluations=evaluations[0],
+                          solve_time=time.perf_counter() - t0)
+
+
+def _solve(search, model, obj, speed, max_amplitude, amplitude_measure, t0, evaluations):
+    """Run the search at beta = 1 and, for an amplitude bound, the beta search."""
     out, problem, searched = search(1.0)
     beta = 1.0
     if max_amplitude is not None and out[0] in ('ok', 'boundary', 'unbounded'):

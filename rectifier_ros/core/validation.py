@@ -22,12 +22,25 @@ from .errors import InvalidArgumentError, InvalidModelError
 STRUCTURE_RTOL = 1e-9
 
 
+def _has_complex(value):
+    """Return True if a nested list/tuple holds a complex number."""
+    if isinstance(value, (complex, np.complexfloating)):
+        return True
+    if isinstance(value, np.ndarray):
+        return np.iscomplexobj(value)
+    if isinstance(value, (list, tuple)):
+        return any(_has_complex(v) for v in value)
+    return False
+
+
 def as_real_array(value, name, shape=None, error=InvalidModelError):
     """
     Return ``value`` as a finite float array, checking its shape.
 
     ``shape`` may contain ``None`` for a free dimension.
     """
+    if _has_complex(value):
+        raise error(f'{name} must be a real numeric array (complex values given)')
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
