@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Baselines the planner is measured against (issue 5), written the obvious way.
+"""
+Baselines the planner is measured against (issue 5), written the obvious way.
 
 * :func:`eig_loop` -- a straightforward per-frequency loop: form X, Y exactly as
   Lemma 1 prints them, general ``scipy.linalg.eig`` of the pair, keep the real

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Planner-core benchmark: prints one JSON object (issue 5, section 1).
+"""
+Planner-core benchmark: prints one JSON object (issue 5, section 1).
 
 For each case: median time of one fixed-frequency solve and of the global
 search, frequency evaluations, and, run in the same process, the ratio to a
@@ -32,15 +33,14 @@ os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
 os.environ.setdefault('OMP_NUM_THREADS', '1')
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-import numpy as np  # noqa: E402
-import scipy  # noqa: E402
-
 from baselines import eig_loop, multistart_slsqp  # noqa: E402
+import numpy as np  # noqa: E402
 from rectifier_ros.core.objectives import make_objective  # noqa: E402
 from rectifier_ros.core.solver import solve_optimal_gait  # noqa: E402
 from rectifier_ros.core.threads import limit_blas_threads  # noqa: E402
 from rectifier_ros.models.registry import build_model  # noqa: E402
 from rectifier_ros.scenarios import load_scenario  # noqa: E402
+import scipy  # noqa: E402
 
 
 def machine():

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Batoid figures (matplotlib, Agg; no ROS).  Each function writes one PNG, returns its path.
+"""
+Batoid figures (matplotlib, Agg; no ROS).  Each function writes one PNG, returns its path.
 
 * :func:`wing_contours` -- amplitude and phase contours over the wings (Figs. 4.16/4.18/4.24);
 * :func:`gait_snapshots` -- the wings in the body frame at t = 0, T/4, T/2, 3T/4 (Fig. 4.12);

@@ -125,7 +125,8 @@ def test_observed_gait_speed_and_minimum_perturbation(atlantic_sym):
 
 
 def test_steady_speed_formula_agrees_with_simulation(atlantic_sym):
-    """Check (4.10) against the bilinear dynamics with the observed shape imposed.
+    """
+    Check (4.10) against the bilinear dynamics with the observed shape imposed.
 
     RK4 with 100 steps per period; the averaging of (3.3) neglects the speed ripple: 1 %.
     """
@@ -155,7 +156,8 @@ def test_minimum_curvature_reports_the_boundary():
 
 
 def test_curvature_optimum_is_independent_of_stiffness():
-    """Section 4.1.3: with curvature as the objective the stiffness drops out exactly.
+    """
+    Section 4.1.3: with curvature as the objective the stiffness drops out exactly.
 
     Full actuation, and the passive body rows of Z carry no stiffness.
     """
@@ -239,7 +241,8 @@ def _at_observed(params, objectives=('curvature', 'power', 'actuation')):
 
 
 def test_sensitivity_to_body_mass_and_stiffness_placement():
-    """Atlantic (rect, symmetric) at the observed frequency.
+    """
+    Atlantic (rect, symmetric) at the observed frequency.
 
      Measured: body mass x0.5 / x2 moves the tip amplitude by <= 9 % for curvature and power, <= 8
     % for actuation; the stiffness location (midpoint of the two joints vs the point mass) by <= 1
@@ -262,7 +265,8 @@ def test_sensitivity_to_body_mass_and_stiffness_placement():
 
 
 def test_largest_grid_full_body_solve():
-    """Cownose rectangular grid, full 6-DOF body (n = 215): fixed-frequency solve.
+    """
+    Cownose rectangular grid, full 6-DOF body (n = 215): fixed-frequency solve.
 
     The full optimum equals the better of the two reductions.
     """
@@ -279,7 +283,8 @@ def test_largest_grid_full_body_solve():
 
 
 def test_torque_driven_bilinear_plant_reaches_the_planned_speed():
-    """Simulate u(t) of an optimal gait on the bilinear plant.
+    """
+    Simulate u(t) of an optimal gait on the bilinear plant.
 
     BDF, because D2 = d2 K makes the fastest wing modes decay at ~1e5 1/s.  With one
     velocity axis (antisymmetric model) the average speed is the target within 0.5 %: the

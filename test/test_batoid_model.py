@@ -209,7 +209,8 @@ def test_inertia_matches_the_kinetic_energy_of_the_exact_kinematics(radial):
 # -- bilinearization (2.6) against finite differences of the exact forces ---------------------
 @pytest.mark.parametrize('dof', ['free', 'surge'])
 def test_bilinear_coefficients_match_finite_differences(dof):
-    """Check Lambda = dA/dtheta, Q1 = dQ/dtheta and Q2 = Hessian/2 of the exact forces.
+    """
+    Check Lambda = dA/dtheta, Q1 = dQ/dtheta and Q2 = Hessian/2 of the exact forces.
 
     Central differences with h = 1e-6 (truncation ~1e-10 relative) for the first
     derivatives, Richardson-extrapolated second differences for Q2.
@@ -297,7 +298,8 @@ def test_body_mass_override_scales_the_thickness_plate_inertia():
 
 
 def test_printed_xy_ratios_equal_the_local_frame_on_rectangular_grids():
-    """Check that the printed x/y ratios equal the local frame on rectangular grids.
+    """
+    Check that the printed x/y ratios equal the local frame on rectangular grids.
 
     curvature_frame='xy' (zero denominators dropped) is the default 'local' frame there; on
     a radial grid the printed ratios blow up.
@@ -316,7 +318,8 @@ def test_printed_xy_ratios_equal_the_local_frame_on_rectangular_grids():
 
 
 def test_radial_stiffness_is_calibrated_by_the_bending_test():
-    """Section 4.1.3 fits both grids to one bending test of an Atlantic ray.
+    """
+    Section 4.1.3 fits both grids to one bending test of an Atlantic ray.
 
     With our curvature the recalibrated radial value gives the rectangular grid's tip
     stiffness (to the 4 digits stored); with the printed x/y ratios the reference's radial

@@ -65,7 +65,8 @@ def run(cpg, dts, events=None):
 
 
 def assert_continuous(res, dts, accel_bound):
-    """Position and velocity have no step; the acceleration is bounded.
+    """
+    Position and velocity have no step; the acceleration is bounded.
 
     For a velocity with derivative bounded by ``amax``, the trapezoid rule errs by
     at most ``amax dt^2 / 4`` and ``|dv| <= amax dt``; a jump in either would break
@@ -83,7 +84,8 @@ def assert_continuous(res, dts, accel_bound):
 
 
 def transition_accel_bound(lam, gaits):
-    r"""Bound of |phi''| over transitions between settled gaits (from rest).
+    r"""
+    Bound of |phi''| over transitions between settled gaits (from rest).
 
     For the critically damped law from rest, |x''| <= lam^2 |dx|, |x'| <= lam |dx| / e,
     and the phase error is at most pi.  Term by term in

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The bilinear rectifier (2.6) of the link chain against the nonlinear model.
+"""
+The bilinear rectifier (2.6) of the link chain against the nonlinear model.
 
 (a) analytic Taylor coefficients vs complex-step derivatives of the nonlinear
 matrices R(theta)^T Gamma N(theta), N^T Gamma N; (b) the straight-posture
@@ -52,7 +53,8 @@ def drag_blocks(chain, theta):
 
 
 def taylor_by_complex_step(chain, eta):
-    """Lambda (2, n, n), Q1 (2, 2, n) by complex step; Q2 by complex step + central difference.
+    """
+    Lambda (2, n, n), Q1 (2, 2, n) by complex step; Q2 by complex step + central difference.
 
     Complex step h = 1e-30 is exact to rounding for first derivatives; the Hessian uses a
     real central difference (delta = 1e-5, truncation ~1e-10) of the complex-step gradient.

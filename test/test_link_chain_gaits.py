@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Optimal gaits of the link chain: the leech results of section 3.2.2 reproduced.
+"""
+Optimal gaits of the link chain: the leech results of section 3.2.2 reproduced.
 
 Straight posture (Fig. 3.4-3.6), bow posture (Fig. 3.7-3.9, Table 3.3 whose
 numbers are withheld: checked here by the properties the text states), the
@@ -88,7 +89,8 @@ def test_leech_straight_simulations(leech):
 
 # -- bow posture ---------------------------------------------------------------
 def bisect_beta(model, objective, speed, bound):
-    """Largest beta of the blend (3.2) whose optimum has ||theta_hat|| <= bound.
+    """
+    Largest beta of the blend (3.2) whose optimum has ||theta_hat|| <= bound.
 
     An independent driver of the fixed-beta solver (bisection on logit(beta));
     used for the power gait, whose beta = 1 problem is unbounded.
@@ -201,7 +203,8 @@ def test_bow_simulations(bow, bow_gaits):
 
 # -- long chains ---------------------------------------------------------------
 class JointAngleFormulation:
-    """The straight-chain shape-rate problem in joint-angle coordinates (no Lemma 1).
+    """
+    The straight-chain shape-rate problem in joint-angle coordinates (no Lemma 1).
 
     Unknowns: joint-angle phasors phi_hat (n-1); the link angles are
     vartheta = T phi + e h (T: cumulative sums, B^T T = I) with the heading h fixed

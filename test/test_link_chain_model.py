@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Link chain kinematics and the nonlinear equations of motion (2.3) with appendix 6.2.
+"""
+Link chain kinematics and the nonlinear equations of motion (2.3) with appendix 6.2.
 
 The equations are checked against an independent Newton-Euler derivation in
 maximal coordinates (link centres, angles and joint forces, no F/H/J(theta)),
@@ -43,7 +44,8 @@ def cross(a, b):
 
 
 def newton_euler(chain, theta, theta_dot, v, u_full):
-    """Accelerations from free-body equations of every link plus joint constraints.
+    """
+    Accelerations from free-body equations of every link plus joint constraints.
 
     Unknowns: centre accelerations a_i (2n), angular accelerations (n) and the
     joint forces lam_j on link j from link j+1 (2(n-1)).  Drag per link is (3.11)

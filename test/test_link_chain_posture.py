@@ -36,7 +36,8 @@ def leech(n=18):
 
 
 def joint_moments(chain, eta, nu):
-    """Independent statics: moment about joint j of the loads on links 1..j.
+    """
+    Independent statics: moment about joint j of the loads on links 1..j.
 
     Load on link i = its drag (3.11) at velocity v_o minus its share m_i/m of the net
     drag (the fictitious force of (2.5) acts on the centre of mass, w).

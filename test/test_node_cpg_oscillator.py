@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The cpg_oscillator node in-process (own rclpy Context per test, style.md 1.7).
+"""
+The cpg_oscillator node in-process (own rclpy Context per test, style.md 1.7).
 
 Most tests drive the node with simulated time: the test publishes ``/clock`` on
 a 10 ms grid and waits for each tick, so stamps and values are deterministic and

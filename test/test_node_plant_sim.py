@@ -189,7 +189,8 @@ def test_invalid_startup_configuration_raises_with_reason(ros_context):
 
 # -- integration and publication --------------------------------------------------------
 def _stream_gait(h, mode, until, lead=0.0):
-    """Answer every joint_states message with the circular gait's command for its stamp.
+    """
+    Answer every joint_states message with the circular gait's command for its stamp.
 
     Shape mode sends phi = theta(t) and its velocity; torque mode sends u(t) at
     ``t + lead`` (the command is applied from its reception until the next one).

@@ -33,7 +33,8 @@ OMEGA = 2 * math.pi
 
 
 class LinearPlant(Plant):
-    """n = p = l = 1 linear test plant with a closed-form solution.
+    """
+    n = p = l = 1 linear test plant with a closed-form solution.
 
     theta'' = a (theta - eta) + b theta' + c v + g u,  v' = e (theta - eta) + f theta' + h v.
     """
@@ -54,7 +55,8 @@ class LinearPlant(Plant):
         return e * (theta - self.eta) + f * theta_dot + h * v
 
     def exact(self, x0, t, forcing):
-        """Exact state at ``t`` under u = 1 ('const') or u = sin(2 t) ('sin').
+        """
+        Exact state at ``t`` under u = 1 ('const') or u = sin(2 t) ('sin').
 
         Augmented linear system in z = [theta - eta, theta', w, v, s, q]: s = sin 2t and
         q = cos 2t solve s' = 2q, q' = -2s; u = 1 enters through a constant state.
@@ -77,7 +79,8 @@ class LinearPlant(Plant):
 
 
 def disk_mass(point_mass=0.1, c=1.0, d=0.5, a=0.2, disk_inertia=0.2, k=0.0):
-    """Build the disk-mass rectifier (3.9) by hand as a BilinearRectifier.
+    """
+    Build the disk-mass rectifier (3.9) by hand as a BilinearRectifier.
 
     (3.9) prints the rectifying term of its second line as ``c rho^T S rho``, which is
     identically zero for the skew S; deriving it from (2.6) with A(rho) = L(rho) =
@@ -91,7 +94,8 @@ def disk_mass(point_mass=0.1, c=1.0, d=0.5, a=0.2, disk_inertia=0.2, k=0.0):
 
 
 def speed_4_10(model, omega, theta_hat):
-    """(4.10): v = Re(th* S th) / (th* Q_1 th + 2 a_1), S = j omega (Lam1 - Lam1^T) / 2.
+    """
+    (4.10): v = Re(th* S th) / (th* Q_1 th + 2 a_1), S = j omega (Lam1 - Lam1^T) / 2.
 
     Derived again from (3.3) with Lemma 6 (<x^T M y> = Re(x_hat^* M y_hat) / 2):
     <theta_dot^T Lam1 theta> = -th* S th / 2 and <a_1 + theta^T Q_1 theta> =

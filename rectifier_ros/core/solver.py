@@ -497,7 +497,8 @@ class _Search:
         return best
 
     def _diverging_edge(self, grid, cost, st):
-        """Frequency where a negative cost diverges at the edge of feasibility, or None.
+        """
+        Frequency where a negative cost diverges at the edge of feasibility, or None.
 
         Near a frequency where Y(omega) loses its last positive eigenvalue the
         constraint needs ever larger gaits; a cost that is negative there (an

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The flapping-wing (batoid) rectifier of chapter 4.
+"""
+The flapping-wing (batoid) rectifier of chapter 4.
 
 Model family ``batoid`` (see :mod:`rectifier_ros.models.registry`):
 ``PARAMETERS`` and ``build(params) -> ModelBundle``.  Modules: ``data``

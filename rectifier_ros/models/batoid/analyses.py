@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Batoid analyses of section 4.2: modes, basic, observed and optimal gaits.
+"""
+Batoid analyses of section 4.2: modes, basic, observed and optimal gaits.
 
 Gait metrics are reported in physical units on the full wing: reduced
 models are expanded with their embedding first (``theta = T theta_r``).
@@ -82,7 +83,8 @@ EDGE_AMPLITUDE_FLOOR = 0.1
 
 
 def edge_phases(bundle, theta_hat):
-    """Unwrapped phases of z along the right wing's outer edge, head to tail.
+    """
+    Unwrapped phases of z along the right wing's outer edge, head to tail.
 
     Edge joints whose amplitude is below ``EDGE_AMPLITUDE_FLOOR`` times the
     largest edge amplitude are skipped (their phase is ill-defined).
@@ -128,7 +130,8 @@ def gait_metrics(bundle, gait):
 
 # -- bending test (section 4.1.3) --------------------------------------------------------------
 def bending_test(bundle, force=1.0):
-    """Apply a static tip load to the clamped wing (Fig. 4.9); return (tip stiffness, z).
+    """
+    Apply a static tip load to the clamped wing (Fig. 4.9); return (tip stiffness, z).
 
     The force pulls the outermost joints of the right wing up (shared equally);
     the body is held, so only the wing block of K acts.
@@ -145,7 +148,8 @@ def bending_test(bundle, force=1.0):
 
 # -- natural modes -------------------------------------------------------------
 def modes(bundle, count=10):
-    """Compute the first ``count`` undamped natural modes; rigid rotations are skipped.
+    """
+    Compute the first ``count`` undamped natural modes; rigid rotations are skipped.
 
     Returns a list of ``{'frequency', 'symmetry', 'tip_amplitude'}`` (mode
     shapes J-normalized) and the :class:`NaturalModes` object.
@@ -161,7 +165,8 @@ def modes(bundle, count=10):
 
 # -- basic gait (2.8) --------------------------------------------------------------
 def basic(params, omega=1.0):
-    """Compute the basic gait of section 4.2.2: body translating along y only, curvature measure.
+    """
+    Compute the basic gait of section 4.2.2: body translating along y only, curvature measure.
 
     ``params`` are batoid parameters; the surge-only, symmetric model is built
     (the wings are independent there, footnote 1 of section 4.2.2, so the
@@ -182,7 +187,8 @@ def basic(params, omega=1.0):
 
 # -- observed gait (Table 4.4), (4.10) and Lemma 5 -------------------------------------
 def observed_wing(bundle, tip=None, lag=None):
-    """Return the wing phasor of Table 4.4: amplitude proportional to x^2, straight phase lag in y.
+    """
+    Return the wing phasor of Table 4.4: amplitude proportional to x^2, straight phase lag in y.
 
     The amplitude is ``tip * (x / x_tip)^2`` (x from the midline, x_tip the
     outermost joint), the phase ``lag * (y - y_tail) / (y_head - y_tail)``
@@ -206,7 +212,8 @@ def observed_wing(bundle, tip=None, lag=None):
 
 
 def imposed_shape(bundle, z_left, z_right, omega, speed, passive_body=True):
-    r"""Model shape phasor for imposed wing heights; body angles respond passively.
+    r"""
+    Model shape phasor for imposed wing heights; body angles respond passively.
 
     The unactuated rows of (2.6) give the body angles,
     :math:`Z_{bb}\hat\phi_b = -Z_{bz}\hat z` (or zero if not ``passive_body``).
@@ -226,7 +233,8 @@ def imposed_shape(bundle, z_left, z_right, omega, speed, passive_body=True):
 
 
 def observed_analysis(bundle, omega=None, speed=None):
-    """Steady speed (4.10) of the observed gait and the Lemma 5 gait reaching ``speed``.
+    """
+    Steady speed (4.10) of the observed gait and the Lemma 5 gait reaching ``speed``.
 
     Defaults: the observed frequency of Table 4.4 and 2 body lengths per second.
     """
@@ -264,7 +272,8 @@ def _solve(bundle, objective, speed, **kw):
 
 def optimal(bundle, objective, frequency=None, frequency_range=(0.3, 300.0), max_tip=None,
             speed=None):
-    """Solve one optimal gait problem and attach the batoid metrics.
+    """
+    Solve one optimal gait problem and attach the batoid metrics.
 
     ``frequency`` fixes omega (e.g. the observed one), otherwise the range is
     searched; ``max_tip`` bounds the tip amplitude through beta (3.2).
@@ -287,7 +296,8 @@ def optimal(bundle, objective, frequency=None, frequency_range=(0.3, 300.0), max
 
 def bounded_optimal(bundle, objective, max_tip, frequency=None, frequency_range=(0.3, 300.0),
                     speed=None, rtol=1e-3, points_per_decade=12):
-    r"""Optimal gait with the tip amplitude bounded through beta of (3.2).
+    r"""
+    Optimal gait with the tip amplitude bounded through beta of (3.2).
 
     The largest beta whose optimum of :math:`(1-\beta)\Pi_a + \beta\Pi_o`
     keeps the tip amplitude within ``max_tip`` is found by bisection on
@@ -353,7 +363,8 @@ def reduced_bundles(bundle):
 
 
 def solve_by_symmetry(bundle, objective, speed=None, **kwargs):
-    """Solve the full model's optimal gait through its two reductions (section 3.1.2).
+    """
+    Solve the full model's optimal gait through its two reductions (section 3.1.2).
 
     The mirror symmetry block-diagonalizes X(omega) and Y(omega), so the full
     optimum is the better of the symmetric and antisymmetric optima (tested

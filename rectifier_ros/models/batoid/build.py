@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-r"""Assemble the batoid's bilinear rectifier (2.6) from its parameters.
+r"""
+Assemble the batoid's bilinear rectifier (2.6) from its parameters.
 
 Ordering.  :math:`\theta = (z_{left}, z_{right}, \alpha_b, \beta_b, \gamma_b)`
 (n = n_p + 3; the reference's n = n_p + 6 also counts w), l = n_p actuators,

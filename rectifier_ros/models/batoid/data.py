@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Reference data of chapter 4 (section 4.1.3, Tables 4.1-4.4).
+"""
+Reference data of chapter 4 (section 4.1.3, Tables 4.1-4.4).
 
 Lengths in metres unless the name says otherwise.  Rows run from head
 (largest y) to tail; the tables describe the right wing (x > 0).

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-r"""Wing surface geometry: point heights, slopes (4.4)/(4.6), curvatures, B (4.9).
+r"""
+Wing surface geometry: point heights, slopes (4.4)/(4.6), curvatures, B (4.9).
 
 Every quantity here is linear in the joint heights z of one wing and is
 returned as a matrix acting on z.
@@ -63,7 +64,8 @@ def _prev_joint_xy(wing):
 
 
 def slopes(wing):
-    """Slope matrices (Sx, Sy) with :math:`s_x = S_x z`, :math:`s_y = S_y z` (4.6).
+    """
+    Slope matrices (Sx, Sy) with :math:`s_x = S_x z`, :math:`s_y = S_y z` (4.6).
 
     Returns ``(Sx, Sy, counts)`` where ``counts`` gives how many points used
     each edge rule.
@@ -110,7 +112,8 @@ def slopes(wing):
 
 
 def normal_4_4(wing, z):
-    """Unnormalized normal of (4.4) from the four cross products, shape (N, 3).
+    """
+    Unnormalized normal of (4.4) from the four cross products, shape (N, 3).
 
     Literal transcription (used to check :func:`slopes`): neighbours that do
     not exist follow the edge rule; isolated points are not supported here.
@@ -142,7 +145,8 @@ def normal_4_4(wing, z):
 
 
 def curvature_pairs(wing):
-    """Point pairs of (4.6): rows (p, (i, j-1)) and columns (p, (i-1, j)).
+    """
+    Point pairs of (4.6): rows (p, (i, j-1)) and columns (p, (i-1, j)).
 
     Returns ``(p, o, kind, delta, mid)``: point index, other index (-1 for the
     root, whose slope is zero), 0 = row / 1 = column, joint separation
@@ -165,7 +169,8 @@ def curvature_pairs(wing):
 
 
 def curvature_operators(wing, Sx, Sy, frame='local'):
-    r"""Return the bending and twist operators (C_par, C_perp), each (P, N), and the pairs.
+    r"""
+    Return the bending and twist operators (C_par, C_perp), each (P, N), and the pairs.
 
     Row q of C_par gives :math:`c_\parallel` of pair q as a linear function of z.
     ``frame='xy'`` instead returns the printed ratios of (4.6) as stacked

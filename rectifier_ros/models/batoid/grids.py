@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Body-fixed wing grids (section 4.1.1, Tables 4.1 and 4.2, Fig. 4.7).
+"""
+Body-fixed wing grids (section 4.1.1, Tables 4.1 and 4.2, Fig. 4.7).
 
 A wing is a set of rows; row i starts at the body joint ``r_{i,0}`` and has
 joints ``r_{i,j}``, j = 1..n_{r_i}, spaced d along the row direction.  The
@@ -48,12 +49,12 @@ class Wing:
 
     @property
     def size(self):
-        """Number of joints (= point masses) on the wing."""
+        """Return the number of joints (= point masses) on the wing."""
         return self.row.size
 
     @property
     def n_rows(self):
-        """Number of rows."""
+        """Return the number of rows."""
         return self.roots.shape[0]
 
     def names(self):
@@ -68,7 +69,8 @@ class Wing:
         return np.array([last[i] for i in sorted(last)], dtype=int)
 
     def tip(self, tol=None):
-        """Return indices of the outermost joints (largest distance |x| from the midline).
+        """
+        Return indices of the outermost joints (largest distance |x| from the midline).
 
         Every row end within ``tol`` (default d/2) of the largest |x| counts.
         """
@@ -90,7 +92,7 @@ class BatoidGrid:
 
     @property
     def wings(self):
-        """The two wings, left first."""
+        """Return the two wings, left first."""
         return (self.left, self.right)
 
     @property
@@ -121,7 +123,8 @@ class BatoidGrid:
 
 
 def _wing(side, rows, spacing, stagger=0.0):
-    """Build a wing from rows (y0, x0, count, angle); mirror x for the left wing.
+    """
+    Build a wing from rows (y0, x0, count, angle); mirror x for the left wing.
 
     ``stagger`` shifts the joints of row k toward the body by frac(k*stagger)*d
     (only the first segment gets shorter), the shifted radial grid.
@@ -168,7 +171,8 @@ def _make(name, kind, rows, spacing, stagger=0.0):
 
 
 def species_grid(species, kind, stagger=0.5):
-    """Grid of a batoid: ``kind`` 'rect' (Table 4.1), 'radial' (Table 4.2) or 'radial_shifted'.
+    """
+    Grid of a batoid: ``kind`` 'rect' (Table 4.1), 'radial' (Table 4.2) or 'radial_shifted'.
 
     The shifted radial grid (Cownose only in the reference) staggers the joints
     of successive rows by ``stagger`` d (see docs/batoid.md).
@@ -189,7 +193,8 @@ def species_grid(species, kind, stagger=0.5):
 
 
 def simple_grid(n_rows, n_cols, root_x=data.BODY_WIDTH / 2, spacing=data.SPACING):
-    """Rectangular wing of ``n_rows`` x ``n_cols`` point masses (section 4.2.2).
+    """
+    Rectangular wing of ``n_rows`` x ``n_cols`` point masses (section 4.2.2).
 
     The wing joins the body along x = root_x; rows are centred on y = 0.
     """

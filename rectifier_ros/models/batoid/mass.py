@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Thickness (Table 4.3), point masses and the main body's mass and inertia.
+"""
+Thickness (Table 4.3), point masses and the main body's mass and inertia.
 
 The reference gives ``m_i = rho d^2 t(x_p, y_p)`` but not the main body's
 mass or inertia.  Our choice (docs/batoid.md): the body is the box

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-r"""Kinetic energy (4.1)-(4.3) and fluid forces (4.5) of the flapping-wing rectifier.
+r"""
+Kinetic energy (4.1)-(4.3) and fluid forces (4.5) of the flapping-wing rectifier.
 
 Coordinates :math:`\theta = (z, \phi_b)`, :math:`\phi_b` = (yaw, roll,
 pitch), and w the centre of mass, inertial axes (x, y, z) in this module.
@@ -55,7 +56,8 @@ AXES = ('x', 'y', 'z')
 
 
 class Mechanics:
-    """Exact and bilinear mechanics of one batoid at the flat nominal posture.
+    """
+    Exact and bilinear mechanics of one batoid at the flat nominal posture.
 
     Parameters
     ----------
@@ -73,6 +75,7 @@ class Mechanics:
         Body drag coefficient.
     body_dof : {'free', 'surge'}
         Full 6-DOF body or the y-translating body of section 4.2.2.
+
     """
 
     def __init__(self, points, heights, Sx, Sy, masses, c_n, c_t, body, a_b,

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Batoid report: every analysis of section 4.2 for one scenario, from the command line.
+"""
+Batoid report: every analysis of section 4.2 for one scenario, from the command line.
 
 ``python -m rectifier_ros.models.batoid.report SCENARIO [--set NAME=VALUE] [--out DIR]
 [--tip-bound 0.03] [--bench] [--json]`` prints natural modes, the basic gait,

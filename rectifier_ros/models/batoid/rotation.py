@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-r"""Body orientation (section 4.1.2): z-y-x Euler angles phi_b = (yaw, roll, pitch).
+r"""
+Body orientation (section 4.1.2): z-y-x Euler angles phi_b = (yaw, roll, pitch).
 
 :math:`R^\top = R_z(\alpha) R_y(\beta) R_x(\gamma)` maps body to inertial
 coordinates, and the body angular velocity in the body frame is
