@@ -313,6 +313,10 @@ class Monitor:
         ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         return (ns - self.epoch_ns) * 1e-9
 
+    def stamp_of(self, monotonic):
+        """Convert a monotonic time of the test process to the monitor's stamp seconds."""
+        return (time.time_ns() - self.epoch_ns) * 1e-9 - (time.monotonic() - monotonic)
+
     def _on_joint_state(self, stream, msg):
         stream.add(time.monotonic(), self._stamp(msg), msg.position, msg.velocity, msg.effort)
 

@@ -53,8 +53,10 @@ from rectifier_ros.core.cpg import settling_rate
 RATE_HZ = OSCILLATOR_PARAMS['rate_hz']
 #: The benchmark's bound on the command rate: 95 % of nominal.
 MIN_RATE_HZ = 0.95 * RATE_HZ
-#: Largest stamp gap tolerated (s): 20 ticks; two shared cores can stall a process briefly.
-GAP_BOUND = 0.25
+#: Largest stamp gap tolerated (s): below the plant's command_timeout (0.5 s), so a gap never
+#: makes the plant drop the stream.  Typical gaps are 10-30 ms; on two cores shared with
+#: other test runs we saw single stalls of ~0.33 s (see docs/reliability.md).
+GAP_BOUND = 0.4
 TRANSITION = OSCILLATOR_PARAMS['transition_time']
 #: Leech gaits of the reference (section 3.2.2): power 22.0 rad/s, shape_rate 16.0 rad/s.
 POWER_OMEGA, SHAPE_RATE_OMEGA = 22.018, 16.006
@@ -174,18 +176,24 @@ def test_planner_killed_stream_continues_then_restart_is_picked_up(loop):  # noq
                          'planner killed and restarted with another objective')
     assert_plays(m.commands.between(t_accept + TRANSITION + 0.5, time.monotonic()), rate,
                  settle_rtol(TRANSITION + 0.5), 'after the new gait settled')
+    osc = diagnostics_after(loop, 'cpg_oscillator', time.monotonic())
     for name in ('gait_planner', 'cpg_oscillator', 'plant_sim'):
         loop.stop(name, signal.SIGTERM)
     report('planner_sigkill', after_kill=kill, kill_to_new_gait=whole,
            residual_after_kill=residual, restart_to_accepted_s=t_accept - t_restart,
-           omegas=[power.omega, rate.omega])
+           omegas=[power.omega, rate.omega],
+           events={'kill': m.stamp_of(t_kill), 'restart': m.stamp_of(t_restart),
+                   'accepted_by': m.stamp_of(t_accept)},
+           oscillator_period_max_ms=float(osc['period_max_ms']))
 
 
 def test_plant_killed_oscillator_unaffected_restart_resumes_from_reset(loop):  # noqa: F811
     m = loop.monitor
     power = start_loop(loop)
     speed = 0.157                                   # |speed| of config/leech.yaml (m/s)
-    loop.wait(lambda: m.odom and m.odom[-1][2] < -0.5, 30.0, 'the leech swimming 50 cm')
+    # Far enough that a restart from reset is told apart from a continuation even when
+    # discovery hides the new plant's first seconds of odometry (seen: 2.6 s).
+    loop.wait(lambda: m.odom and m.odom[-1][2] < -0.8, 40.0, 'the leech swimming 80 cm')
     x_before = m.odom[-1][2]
     t_kill = loop.kill('plant_sim')
     loop.settle(1.5)
