@@ -20,7 +20,7 @@ ROS benchmarks (issue 5, sections 2, 3 and 5, and the soak): nodes as processes.
   polling): p50 / p99 over ``calls`` calls, the solver's own time from the
   reply's JSON, back-to-back throughput (sequential, and 8 calls in flight).
 * **stream**: ``gait_planner`` + ``cpg_oscillator`` + ``plant_sim`` (leech,
-  nonlinear, shape input behind the joint servo, real time) in one namespace;
+  :data:`LOOP_PLANT`: nonlinear, torque input, real time) in one namespace;
   for each executor of the oscillator (``--executor=events`` and ``single``)
   and each rate (``rate_hz`` set at run time through the parameter service):
   achieved rate, period (receive-time and stamp differences) and stamp-to-
@@ -147,18 +147,22 @@ def window_stats(recv, stamp, rate):
             'latency_max_ms': 1e3 * float(np.max(lat))}
 
 
-def _loop_nodes(group, ns, plant_rtf=1.0):
+#: The plant of the loop: nonlinear leech driven by the commanded efforts.  (Shape input
+#: behind the joint servo diverges after 10-30 s of a real-time ROS loop -- both with the
+#: numpy and the compiled steps, not offline: see bench/RESULTS.md.)
+LOOP_PLANT = {'dynamics': 'nonlinear', 'input_mode': 'torque'}
+
+
+def _loop_nodes(group, ns, plant=None):
     planner = group.start('gait_planner', {'scenario': 'leech'}, ns)
-    plant = group.start('plant_sim', {'scenario': 'leech', 'dynamics': 'nonlinear',
-                                      'input_mode': 'shape', 'real_time_factor': plant_rtf},
-                        ns)
-    return planner, plant
+    params = {'scenario': 'leech', 'real_time_factor': 1.0, **LOOP_PLANT, **(plant or {})}
+    return planner, group.start('plant_sim', params, ns)
 
 
-def stream(group, probe, rates, window_s, rounds, executors=('events', 'single')):
+def stream(group, probe, rates, window_s, rounds, executors=('events', 'single'), plant=None):
     """Measure the oscillator stream at each rate and executor, with the plant running."""
     ns = '/bench_stream'
-    planner, plant = _loop_nodes(group, ns)
+    planner, plant = _loop_nodes(group, ns, plant)
     capacity = int(max(rates) * window_s * 1.5) + 1000
     rec = probe.record_joint_states(f'{ns}/joint_commands', capacity)
     windows = {ex: {r: [] for r in rates} for ex in executors}
@@ -194,7 +198,7 @@ def stream(group, probe, rates, window_s, rounds, executors=('events', 'single')
     for name, p in procs.items():
         peak[name] = p.peak_rss
     out = {'window_s': window_s, 'rounds': rounds, 'rates_hz': list(rates), 'errors': errors,
-           'results': []}
+           'plant': {**LOOP_PLANT, **(plant or {})}, 'results': []}
     for ex in executors:
         for rate in rates:
             runs = windows[ex][rate]
@@ -250,10 +254,11 @@ class _OdomRecorder:
         self.samples.append((time.monotonic(), p.x, p.y))
 
 
-def soak(group, probe, seconds, rate, executor, window_s=10.0):
+def soak(group, probe, seconds, rate, executor, window_s=10.0, plant=None):
     """Run the closed loop for ``seconds``: rate, RSS and speed per window."""
     ns = '/bench_soak'
-    planner, plant = _loop_nodes(group, ns)
+    planner, plant_proc = _loop_nodes(group, ns, plant)
+    plant_params, plant = plant, plant_proc
     osc = group.start('cpg_oscillator', {'rate_hz': float(rate)}, ns,
                       args=[f'--executor={executor}'])
     procs = {'gait_planner': planner, 'plant_sim': plant, 'cpg_oscillator': osc}
@@ -270,22 +275,26 @@ def soak(group, probe, seconds, rate, executor, window_s=10.0):
         while time.monotonic() < end:
             k0 = len(odom.samples)
             res = _window(probe, rec, rate, window_s, osc, plant)
-            seg = odom.samples[k0:]
+            seg = np.array(odom.samples[k0:])
             if len(seg) > 2:
-                (ta, xa, ya), (tb, xb, yb) = seg[0], seg[-1]
-                res['speed_m_s'] = float(np.hypot(xb - xa, yb - ya) / (tb - ta))
+                # Path speed: the chain may turn (torque input), so length over time.
+                path = np.sum(np.hypot(np.diff(seg[:, 1]), np.diff(seg[:, 2])))
+                res['speed_m_s'] = float(path / (seg[-1, 0] - seg[0, 0]))
+            diag = probe.diagnostic('bench_soak/plant_sim', timeout=1.0) or {}
+            res['plant_fault'] = diag.get('fault') or None
             for name, p in procs.items():
                 res[f'rss_mb_{name}'] = p.rss_mb()
             res['t_s'] = round(seconds - (end - time.monotonic()), 1)
             rows.append({k: res.get(k) for k in (
                 't_s', 'rate_hz', 'period_p99_ms', 'over_1_5x_fraction', 'speed_m_s',
-                'cpu_share_oscillator', 'cpu_share_plant', 'plant_rtf_achieved',
+                'plant_fault', 'cpu_share_oscillator', 'cpu_share_plant', 'plant_rtf_achieved',
                 'rss_mb_gait_planner', 'rss_mb_plant_sim', 'rss_mb_cpg_oscillator')})
     finally:
         for p in procs.values():
             p.stop()
     out = {'seconds': seconds, 'rate_hz_nominal': rate, 'executor': executor,
-           'window_s': window_s, 'windows': rows}
+           'window_s': window_s, 'plant': {**LOOP_PLANT, **(plant_params or {})},
+           'windows': rows}
     if rows:
         speeds = [r['speed_m_s'] for r in rows if r.get('speed_m_s') is not None]
         out['rate_hz_min'] = min(r['rate_hz'] or 0 for r in rows)

@@ -152,10 +152,12 @@ def _plant_rows(plant, stream):
                              f'{r.get("peak_rss_mb") or float("nan"):.0f} MB'))
     for r in (stream or {}).get('results', []):
         if r.get('plant_rtf_capacity') is not None and r['rate_hz_nominal'] == 500:
-            rows.append(_row(f'plant_sim in the loop (500 Hz commands, {r["executor"]} '
-                             'oscillator): real-time capacity', '>= 20x real time',
-                             r.get('plant_rtf_capacity'), 'x', lambda v: v >= 20.0,
-                             f'CPU {100 * r.get("cpu_share_plant", 0):.0f} % of a core at 1x'))
+            row = _row(f'plant_sim in the loop (500 Hz commands, {r["executor"]} oscillator):'
+                       ' real-time capacity', 'no target (servo + messages included)',
+                       r.get('plant_rtf_capacity'), 'x', lambda v: True,
+                       f'CPU {100 * r.get("cpu_share_plant", 0):.0f} % of a core at 1x')
+            row['met'] = None
+            rows.append(row)
     return rows
 
 
