@@ -30,9 +30,10 @@ Tolerances: 1e-8 relative is four orders above the solver's own refinement
 (1e-10 on omega, Newton-polished eigenvectors) and below any modelling effect;
 the models are kept in a well-conditioned range (speeds 1e-3..10 m/s, frequency
 ranges inside 1e-3..1e4 rad/s).  What happens outside that range is pinned by
-the strict xfail tests at the end (bugs reported to the lead).
+the targeted tests at the end (bugs found by this fuzzing, fixed in the core).
 """
 
+import re
 import warnings
 
 from core_models import direct_cost, random_model
@@ -520,7 +521,6 @@ def test_reward_with_one_actuator_is_unbounded_over_frequency():
     res = solve_optimal_gait(model, _reward(1.0), 0.3)
     assert res.status == 'unbounded', res.message
     # Y changes sign at the frequency the message names, where the cost has no lower bound.
-    import re
     w = float(re.search(r'toward ([0-9.e+-]+) rad/s', res.message).group(1))
     ys = [np.linalg.eigvalsh(_pencil_y(model, 0.3, w * f))[-1] for f in (0.999, 1.001)]
     assert min(ys) < 0 < max(ys)

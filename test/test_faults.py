@@ -68,7 +68,7 @@ def report(test, **figures):
         if isinstance(x, dict):
             return {k: clean(v) for k, v in x.items()}
         if isinstance(x, (float, np.floating)):
-            return round(float(x), 6)
+            return float(f'{float(x):.6g}')
         return x
     print(f'reliability figures {test}: {json.dumps(clean(figures), sort_keys=True)}')
 
