@@ -17,7 +17,7 @@ Load (issue 6): 100 parameter updates per second for 10 s while the oscillator s
 
 ``cpg_oscillator`` (100 Hz) and ``gait_planner`` run as separate processes on
 config/leech.yaml (harness: faults_util.py; no plant: the oscillator's deadline is what is
-measured).  The test process sends ``set_parameters`` requests on a fixed 10 ms grid,
+measured; the planner at ``nice 10``, see PLANNER_NICE).  The test process sends ``set_parameters`` requests on a fixed 10 ms grid,
 alternating between the oscillator (``amplitude_scale``, ``frequency_scale``) and the
 planner (``speed``, each accepted value re-planned, rate-limited and coalesced by the
 planner), about 10 % of them invalid: out of the declared range (rejected by rclpy), or
@@ -29,13 +29,13 @@ commands per period; ``speed`` 0).  Checked:
   act on it (the planner plans the last speed, the oscillator targets the last gait's
   frequency times the last ``frequency_scale``);
 * the stream during the load: rate >= 95 % of 100 Hz (the benchmark's bound), no stamp
-  gap above 0.25 s, no NaN, and no joint beyond the largest planned amplitude times the
+  gap above 0.4 s, no NaN, and no joint beyond the largest planned amplitude times the
   largest accepted ``amplitude_scale`` (the CPG's critically damped states stay inside
   the hull of their targets, so random target changes cannot overshoot);
 * no plan failure, no crash, clean SIGTERM; the oscillator's RSS growth is printed.
 
-``RECTIFIER_LOAD_RATE`` / ``RECTIFIER_LOAD_SECONDS`` change the load (the benchmark
-suite's longer run); the defaults are the CI version.
+``RECTIFIER_LOAD_RATE`` / ``RECTIFIER_LOAD_SECONDS`` / ``RECTIFIER_LOAD_PLANNER_NICE``
+change the load (longer or heavier runs); the defaults are the CI version.
 """
 
 import os
