@@ -159,10 +159,11 @@ def _loop_nodes(group, ns, plant=None):
     return planner, group.start('plant_sim', params, ns)
 
 
-def stream(group, probe, rates, window_s, rounds, executors=('events', 'single'), plant=None):
+def stream(group, probe, rates, window_s, rounds, executors=('events', 'single'),
+           plant_params=None):
     """Measure the oscillator stream at each rate and executor, with the plant running."""
     ns = '/bench_stream'
-    planner, plant = _loop_nodes(group, ns, plant)
+    planner, plant = _loop_nodes(group, ns, plant_params)
     capacity = int(max(rates) * window_s * 1.5) + 1000
     rec = probe.record_joint_states(f'{ns}/joint_commands', capacity)
     windows = {ex: {r: [] for r in rates} for ex in executors}
@@ -198,7 +199,7 @@ def stream(group, probe, rates, window_s, rounds, executors=('events', 'single')
     for name, p in procs.items():
         peak[name] = p.peak_rss
     out = {'window_s': window_s, 'rounds': rounds, 'rates_hz': list(rates), 'errors': errors,
-           'plant': {**LOOP_PLANT, **(plant or {})}, 'results': []}
+           'plant': {**LOOP_PLANT, **(plant_params or {})}, 'results': []}
     for ex in executors:
         for rate in rates:
             runs = windows[ex][rate]
@@ -254,11 +255,10 @@ class _OdomRecorder:
         self.samples.append((time.monotonic(), p.x, p.y))
 
 
-def soak(group, probe, seconds, rate, executor, window_s=10.0, plant=None):
+def soak(group, probe, seconds, rate, executor, window_s=10.0, plant_params=None):
     """Run the closed loop for ``seconds``: rate, RSS and speed per window."""
     ns = '/bench_soak'
-    planner, plant_proc = _loop_nodes(group, ns, plant)
-    plant_params, plant = plant, plant_proc
+    planner, plant = _loop_nodes(group, ns, plant_params)
     osc = group.start('cpg_oscillator', {'rate_hz': float(rate)}, ns,
                       args=[f'--executor={executor}'])
     procs = {'gait_planner': planner, 'plant_sim': plant, 'cpg_oscillator': osc}
