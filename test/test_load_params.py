@@ -16,12 +16,13 @@
 Load (issue 6): 100 parameter updates per second for 10 s while the oscillator streams.
 
 ``cpg_oscillator`` (100 Hz) and ``gait_planner`` run as separate processes on
-config/leech.yaml (harness: faults_util.py; no plant: the oscillator's deadline is what is
-measured; the planner at ``nice 10``, see PLANNER_NICE).  The test process sends
-``set_parameters`` requests on a fixed 10 ms grid, alternating between the oscillator (``amplitude_scale``, ``frequency_scale``) and the
-planner (``speed``, each accepted value re-planned, rate-limited and coalesced by the
-planner), about 10 % of them invalid: out of the declared range (rejected by rclpy), or
-accepted by the range but not by the node (``frequency_scale`` leaving fewer than 4
+config/leech.yaml (harness: faults_util.py; no plant: the oscillator's deadline is what
+is measured; the planner at ``nice 10``, see PLANNER_NICE).  The test process sends
+``set_parameters`` requests on a fixed 10 ms grid, alternating between the oscillator
+(``amplitude_scale``, ``frequency_scale``) and the planner (``speed``, each accepted
+value re-planned, rate-limited and coalesced by the planner), about 10 % of them
+invalid: out of the declared range (rejected by rclpy), or accepted by the range but
+not by the node (``frequency_scale`` leaving fewer than 4
 commands per period; ``speed`` 0).  Checked:
 
 * every request answered; each one accepted exactly when it is valid, every rejection
