@@ -338,12 +338,6 @@ def test_torque_mode_releases_to_zero_input_after_the_timeout(loop_factory):  # 
     report('torque_release', release_after_last_command_s=release, omega=power.omega)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'bug (plant_sim, shape mode): a command stream that starts after a timeout is blended '
-    'in over engage_time only until the next command; that one re-blends from the current '
-    'reference over one command interval (10 ms), so the held shape snaps to the new '
-    'stream within ~20 ms (joint speeds 50-90 rad/s, commanded <= 19) instead of over '
-    'engage_time = 0.5 s'), raises=AssertionError)
 def test_plant_engages_a_restarted_stream_over_engage_time(loop):  # noqa: F811
     """
     The plant moves from its held shape to a restarted stream over engage_time.

@@ -815,6 +815,23 @@ class BlendedReference:
         self.dv = old.velocity(t_s) - new.velocity(t_s)
         self.u_ff = new.u_ff
 
+    @classmethod
+    def offset(cls, new, dp, dv, t_s, blend):
+        """
+        Return ``new`` plus a given difference ``(dp, dv)`` at ``t_s``, faded out over ``blend``.
+
+        The plant's engage blend keeps one such offset while the stream beneath
+        it keeps changing, so a restarted stream is joined over the whole blend.
+        """
+        ref = cls.__new__(cls)
+        ref.new = new
+        ref.t_s = float(t_s)
+        ref.blend = max(float(blend), 1e-12)
+        ref.dp = np.array(dp, dtype=float)
+        ref.dv = np.array(dv, dtype=float)
+        ref.u_ff = new.u_ff
+        return ref
+
     def position(self, t):
         """Return the reference position at ``t``."""
         s = (t - self.t_s) / self.blend

@@ -291,6 +291,8 @@ class PlantSim(Node):
         self._u_cmd = None
         self._t_cmd = None
         self._last_phi = None
+        self._stream = None
+        self._engage = None
         self._reference = HeldReference(plant.B.T @ plant.eta)
         if cfg.servo is not None:
             cfg.servo.reference = self._reference
@@ -371,11 +373,24 @@ class PlantSim(Node):
         self._last_phi = (phi, t_c, fields.get('velocity'))
         self._t_cmd = t_c
         fresh = HeldReference(phi, phi_dot, t_c, hold, u_ff, phi_ddot)
-        # Blend from the current reference over one command interval (over engage_time
-        # when a stream starts): position and velocity stay continuous and the velocity
-        # is the rate of the path followed.
-        blend = cfg.engage_time if engaging else spacing
-        self._reference = BlendedReference(fresh, self._reference, t, max(blend, cfg.dt))
+        # Successive commands blend into each other over one command interval; a stream
+        # that starts is joined over engage_time by an offset from the current reference
+        # that decays on its own while the stream beneath it moves on.  Position and
+        # velocity stay continuous and the velocity is the rate of the path followed.
+        if engaging or self._stream is None:
+            self._stream = fresh
+            self._engage = (t, self._reference.position(t) - fresh.position(t),
+                            self._reference.velocity(t) - fresh.velocity(t),
+                            max(cfg.engage_time, cfg.dt))
+        else:
+            self._stream = BlendedReference(fresh, self._stream, t, max(spacing, cfg.dt))
+        self._reference = self._stream
+        if self._engage is not None:
+            t_s, dp, dv, t_blend = self._engage
+            if t < t_s + t_blend:
+                self._reference = BlendedReference.offset(self._stream, dp, dv, t_s, t_blend)
+            else:
+                self._engage = None
         if cfg.servo is not None:
             cfg.servo.reference = self._reference
         return None
@@ -390,6 +405,8 @@ class PlantSim(Node):
             what = 'zero input'
         else:
             self._reference = self._reference.stopped(self._stepper.t)
+            self._stream = None
+            self._engage = None
             if cfg.servo is not None:
                 cfg.servo.reference = self._reference
             what = 'holding the shape'
