@@ -22,8 +22,8 @@ plant node takes it (held input, one step per call and ten per call), and of
 ten steps behind the joint servo (shape mode); the numpy path
 (``compiled=False``: the code before the kernels) against each compiled
 backend (C, numba), in the same run.  Inputs are the fixed-frequency
-(22 rad/s) optimal torques of the chain, from rest, 250 steps per repetition
-(the bilinear leech driven by torques diverges physically after ~0.9 s).  Also
+(22 rad/s) optimal torques of the chain at a quarter amplitude (see
+:func:`plants`), from rest, 250 steps per repetition.  Also
 the build / cache-load time and RSS cost of each backend (fresh processes) and
 the real-time factor of the ``plant_sim`` node process (``real_time_factor:
 0``, torque input) read from its /diagnostics, per backend for n = 18.
@@ -41,6 +41,7 @@ from common import per_call
 import numpy as np
 from rectifier_ros.core.plant import BilinearPlant
 from rectifier_ros.core.simulate import HeldReference, JointServo, PlantStepper, servo_gains
+from rectifier_ros.core.simulate import SimulationDivergedError
 from rectifier_ros.scenarios import find_scenario, load_scenario
 
 DT = 1e-3
@@ -49,9 +50,16 @@ OMEGA = 22.0
 
 
 def plants(n):
-    """``({'nonlinear': plant, 'bilinear': plant}, gait)`` of the n-link leech."""
+    """
+    Return ``({'nonlinear': plant, 'bilinear': plant}, gait)`` of the n-link leech.
+
+    The gait is the optimal one at 22 rad/s scaled to a quarter of its amplitude
+    (joint amplitudes ~0.1 rad): the bilinear model (2.6) holds for small
+    oscillations only, and torque-driven at full amplitude some of these chains
+    diverge physically within 0.25 s (the cost per step does not depend on it).
+    """
     sc = load_scenario('leech', {'n_links': n})
-    gait = sc.plan(frequency=OMEGA).gait
+    gait = sc.plan(frequency=OMEGA).gait.scaled(amplitude_scale=0.25)
     return {'nonlinear': sc.bundle.nonlinear, 'bilinear': BilinearPlant(sc.bundle.bilinear)}, gait
 
 
@@ -123,6 +131,17 @@ def bench_plant(plant, model, gait, repeat, backends=('c', 'numba')):
             d = finals[label] - finals['numpy']
             out[f'trajectory_{label}_vs_numpy_rel'] = float(
                 np.max(np.abs(d)) / max(np.max(np.abs(finals['numpy'])), 1e-300))
+    # Intrinsic sensitivity: numpy again from x0 perturbed by 1e-14 (relative).  Long
+    # chains amplify rounding quickly (n = 144: 1e-14 -> ~1e-4 in 0.25 s), so the
+    # compiled-vs-numpy trajectory difference must be read against this, not 1e-12.
+    st = PlantStepper(plant, DT, compiled=False)
+    x1 = x0 + 1e-14 * np.maximum(np.abs(x0), 1.0) * np.random.default_rng(0).choice(
+        (-1.0, 1.0), x0.size)
+    st.reset(x1)
+    for k in range(STEPS):
+        st.step(u=U[k])
+    out['trajectory_numpy_perturbed_1e-14_rel'] = float(
+        np.max(np.abs(st.x - finals['numpy'])) / max(np.max(np.abs(finals['numpy'])), 1e-300))
     return out
 
 
@@ -233,8 +252,12 @@ def run(quick, group, probe):
     for n in sizes:
         pl, gait = plants(n)
         for dyn in ('nonlinear', 'bilinear'):
-            out['in_process'].append(bench_plant(pl[dyn], pl['bilinear'].model, gait, repeat,
-                                                 ('c',) if quick else ('c', 'numba')))
+            try:
+                res = bench_plant(pl[dyn], pl['bilinear'].model, gait, repeat,
+                                  ('c',) if quick else ('c', 'numba'))
+            except SimulationDivergedError as exc:
+                res = {'n': n, 'dynamics': dyn, 'error': str(exc)}
+            out['in_process'].append(res)
     out['kernel_load'] = compile_times(cold=not quick, backends=('c',) if quick else
                                        ('c', 'numba'))
     if quick:

@@ -36,14 +36,17 @@ import os
 import platform
 import shutil
 import subprocess
-import sys
 import tempfile
 
 import numpy as np
 
-#: IEEE arithmetic: no -ffast-math (NaN/Inf must propagate to be detected); FMA
-#: contraction and no errno from libm are fine (same as the numba kernels' flags).
-CFLAGS = ('-O3', '-std=c99', '-fno-math-errno', '-ffp-contract=fast', '-fPIC', '-shared')
+#: No -ffast-math: NaN and Inf must propagate to be detected (no finite-math
+#: assumption).  Reassociation (vectorized sums), FMA contraction and no errno from
+#: libm are fine: the same freedom the numba kernels get ('reassoc', 'contract').
+CFLAGS = ('-O3', '-std=c99', '-fno-math-errno', '-ffp-contract=fast', '-fassociative-math',
+          '-fno-signed-zeros', '-fno-trapping-math', '-fPIC', '-shared')
+#: Tried first (the library is then specific to this CPU: its flags are in the cache key).
+NATIVE = ('-march=native',)
 _LOADED = {}
 
 
@@ -79,41 +82,61 @@ def cache_dir():
     raise KernelUnavailable('no writable cache directory for compiled kernels')
 
 
+def _cpu_flags():
+    try:
+        with open('/proc/cpuinfo') as f:
+            for line in f:
+                if line.startswith(('flags', 'Features')):
+                    return line.split(':', 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor()
+
+
 def load(name, source):
     """
     Return the ``ctypes.CDLL`` of C ``source`` (compiled once per machine and version).
 
-    Raises :class:`KernelUnavailable` (an ImportError) with the reason when there
-    is no compiler or the build fails.
+    Built with :data:`NATIVE` + :data:`CFLAGS` when the compiler takes them, else with
+    :data:`CFLAGS`.  Raises :class:`KernelUnavailable` (an ImportError) with the reason
+    when there is no compiler or the build fails.
     """
     cc = compiler()
     if cc is None:
         raise KernelUnavailable('no C compiler found (set CC)')
-    key = hashlib.sha256('\0'.join(
-        [source, ' '.join(cc), ' '.join(CFLAGS), platform.machine(), platform.system(),
-         sys.version]).encode()).hexdigest()[:20]
-    if key in _LOADED:
-        return _LOADED[key]
-    directory = cache_dir()
-    path = os.path.join(directory, f'{name}-{key}.so')
-    if not os.path.exists(path):
-        _build(cc, source, path, directory)
-    try:
-        lib = ctypes.CDLL(path)
-    except OSError as exc:
-        raise KernelUnavailable(f'cannot load {path}: {exc}') from None
-    _LOADED[key] = lib
-    return lib
+    directory = None
+    problem = None
+    for flags in (NATIVE + CFLAGS, CFLAGS):
+        key = hashlib.sha256('\0'.join(
+            [source, ' '.join(cc), ' '.join(flags), platform.machine(), platform.system(),
+             _cpu_flags() if flags[0] in NATIVE else '']).encode()).hexdigest()[:20]
+        if key in _LOADED:
+            return _LOADED[key]
+        directory = directory or cache_dir()
+        path = os.path.join(directory, f'{name}-{key}.so')
+        try:
+            if not os.path.exists(path):
+                _build(cc, flags, source, path, directory)
+            lib = ctypes.CDLL(path)
+        except KernelUnavailable as exc:
+            problem = exc
+            continue
+        except OSError as exc:
+            problem = KernelUnavailable(f'cannot load {path}: {exc}')
+            continue
+        _LOADED[key] = lib
+        return lib
+    raise problem
 
 
-def _build(cc, source, path, directory):
+def _build(cc, flags, source, path, directory):
     fd, src = tempfile.mkstemp(suffix='.c', dir=directory)
     tmp = src[:-2] + '.so'
     try:
         with os.fdopen(fd, 'w') as f:
             f.write(source)
         try:
-            proc = subprocess.run([*cc, *CFLAGS, '-o', tmp, src, '-lm'], capture_output=True,
+            proc = subprocess.run([*cc, *flags, '-o', tmp, src, '-lm'], capture_output=True,
                                   text=True, timeout=120)
         except (OSError, subprocess.TimeoutExpired) as exc:
             raise KernelUnavailable(f'C compiler {cc[0]} failed to run: {exc}') from None
