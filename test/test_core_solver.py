@@ -375,3 +375,13 @@ def test_model_validation_names_the_field():
         kw[field] = value
         with pytest.raises(InvalidModelError, match=match):
             BilinearRectifier(**kw)
+
+
+def test_shape_is_the_shape_derivative_as_section_3_2_2_names_it():
+    """'shape' (16.0 rad/s for the leech in the reference) is the shape derivative."""
+    model = random_model(n=4, ell=3, seed=2)
+    w = [0.7, 3.0]
+    assert np.array_equal(make_objective('shape').pi(model, w),
+                          make_objective('shape_rate').pi(model, w))
+    magnitude = make_objective('shape_magnitude').pi(model, w)
+    assert np.allclose(magnitude[0], magnitude[1])   # no omega dependence

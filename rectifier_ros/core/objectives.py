@@ -304,11 +304,14 @@ def power():
                                definite_shift=lambda m, v: -m.a1 * v * v)
 
 
-#: Named objectives (``make_objective``); the batoid names use T_c (4.13).
+#: Named objectives (``make_objective``); the batoid names use T_c (4.13).  ``shape`` is
+#: the shape *derivative*, as section 3.2.2 labels its leech result ("16.0 rad/s
+#: (shape)"); ``shape_rate`` is the same objective, ``shape_magnitude`` Table 3.1's row 2.
 OBJECTIVES = {
     'perturbation': perturbation,
-    'shape': shape,
+    'shape': lambda: shape_rate(name='shape'),
     'shape_rate': shape_rate,
+    'shape_magnitude': lambda: shape(name='shape_magnitude'),
     'torque': torque,
     'torque_rate': torque_rate,
     'power': power,
