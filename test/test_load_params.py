@@ -114,7 +114,7 @@ def test_hundred_parameter_updates_per_second_while_streaming(loop):  # noqa: F8
         sent.append((node, name, value, valid, clients[node].call_async(request)))
     t1 = time.monotonic()
     loop.check_alive()
-    # A loaded machine answers late (seen: > 60 s once), not never.
+    # Once, on a machine loaded by other test runs, not all answers came within 60 s.
     wait_for(lambda: all(f.done() for *_, f in sent), 120.0, 'every parameter answer')
     t_answered = time.monotonic() - t1
     rss1 = psutil.Process(osc.proc.pid).memory_info().rss
