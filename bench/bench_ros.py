@@ -35,6 +35,7 @@ ROS benchmarks (issue 5, sections 2, 3 and 5, and the soak): nodes as processes.
 """
 
 import json
+import os
 import statistics
 import threading
 import time
@@ -188,7 +189,7 @@ def stream(group, probe, rates, window_s, rounds, executors=('events', 'single')
                             continue
                         time.sleep(0.5)                      # the new period settles
                         windows[ex][rate].append(_window(probe, rec, rate, window_s, osc,
-                                                         plant))
+                                                         plant, ns))
                 finally:
                     osc.stop()
                     peak['cpg_oscillator_' + ex] = max(peak.get('cpg_oscillator_' + ex) or 0,
@@ -211,8 +212,8 @@ def stream(group, probe, rates, window_s, rounds, executors=('events', 'single')
     return out
 
 
-def _window(probe, rec, rate, seconds, osc, plant):
-    """Record one window; return its figures with the CPU shares."""
+def _window(probe, rec, rate, seconds, osc, plant, ns):
+    """Record one window; return its figures with the CPU shares and the load average."""
     rec.start()
     c_osc, c_plant, t0 = osc.cpu_seconds(), plant.cpu_seconds(), time.monotonic()
     since = time.monotonic()
@@ -222,7 +223,8 @@ def _window(probe, rec, rate, seconds, osc, plant):
     res = window_stats(recv, stamp, rate)
     res['cpu_share_oscillator'] = (osc.cpu_seconds() - c_osc) / wall
     res['cpu_share_plant'] = (plant.cpu_seconds() - c_plant) / wall
-    diag = probe.diagnostic('bench_stream/plant_sim', newer_than=since, timeout=2.0)
+    res['load_1min'] = os.getloadavg()[0]
+    diag = probe.diagnostic(f'{ns.strip("/")}/plant_sim', newer_than=since, timeout=2.0)
     if diag is not None:
         res['plant_rtf_achieved'] = _float(diag, 'real_time_factor_achieved')
         res['plant_rtf_capacity'] = _float(diag, 'real_time_factor_capacity')
@@ -274,7 +276,7 @@ def soak(group, probe, seconds, rate, executor, window_s=10.0, plant_params=None
         end = time.monotonic() + seconds
         while time.monotonic() < end:
             k0 = len(odom.samples)
-            res = _window(probe, rec, rate, window_s, osc, plant)
+            res = _window(probe, rec, rate, window_s, osc, plant, ns)
             seg = np.array(odom.samples[k0:])
             if len(seg) > 2:
                 # Path speed: the chain may turn (torque input), so length over time.
@@ -288,6 +290,7 @@ def soak(group, probe, seconds, rate, executor, window_s=10.0, plant_params=None
             rows.append({k: res.get(k) for k in (
                 't_s', 'rate_hz', 'period_p99_ms', 'over_1_5x_fraction', 'speed_m_s',
                 'plant_fault', 'cpu_share_oscillator', 'cpu_share_plant', 'plant_rtf_achieved',
+                'load_1min',
                 'rss_mb_gait_planner', 'rss_mb_plant_sim', 'rss_mb_cpg_oscillator')})
     finally:
         for p in procs.values():

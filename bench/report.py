@@ -145,11 +145,14 @@ def memory(sec):
 def soak(sec):
     """Return the soak table."""
     rows = [(w.get('t_s'), _f(w.get('rate_hz'), 5), _f(w.get('period_p99_ms')),
-             _f(w.get('speed_m_s')), _f(w.get('rss_mb_plant_sim')),
-             _f(w.get('rss_mb_cpg_oscillator')), _f(w.get('rss_mb_gait_planner')))
+             _f(w.get('cpu_share_oscillator')), _f(w.get('speed_m_s')),
+             _f(w.get('rss_mb_plant_sim')), _f(w.get('rss_mb_cpg_oscillator')),
+             _f(w.get('rss_mb_gait_planner')), _f(w.get('load_1min')),
+             w.get('plant_fault') or '')
             for w in sec.get('windows', [])]
-    return table(('t (s)', 'rate (Hz)', 'period p99 (ms)', 'speed (m/s)', 'plant RSS (MB)',
-                  'oscillator RSS (MB)', 'planner RSS (MB)'), rows)
+    return table(('t (s)', 'rate (Hz)', 'period p99 (ms)', 'oscillator CPU', 'speed (m/s)',
+                  'plant RSS (MB)', 'oscillator RSS (MB)', 'planner RSS (MB)', 'load (1 min)',
+                  'plant fault'), rows)
 
 
 def render(report):
