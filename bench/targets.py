@@ -70,8 +70,12 @@ def evaluate(results):
         if c is None:
             continue
         chk = checks.get(name, {})
-        note = ('optimum = eig loop' if chk.get('optimum_ok') else
-                'optimum NOT confirmed' if chk else 'optimum not checked (quick)')
+        note = (f'optimum confirmed by {chk.get("reference")}' if chk.get('optimum_ok') else
+                f'optimum NOT confirmed: {chk.get("reference")} finds cost ratio '
+                f'{chk.get("cost_ratio", float("nan")):.6f} at omega '
+                f'{chk.get("reference_omega", float("nan")):.4g} (ours '
+                f'{chk.get("omega", float("nan")):.4g})' if chk else
+                'optimum not checked (quick)')
         rows.append(_row(f'{name} global search', '<= 0.5 s, correct optimum',
                          c.get('global_search_s'), 's',
                          lambda v, ok=chk.get('optimum_ok', True): v <= 0.5 and ok, note))
@@ -100,8 +104,10 @@ def evaluate(results):
                          f'({soak.get("rate_hz_nominal")} Hz)',
                          '>= 99.8 % of nominal in every window', soak.get('rate_hz_min'),
                          'Hz', lambda v: v >= 0.998 * soak['rate_hz_nominal'],
-                         f'RSS growth max {growth} MB/min, speed spread '
-                         f'{soak.get("speed_rel_spread")}'))
+                         f'median {soak.get("rate_hz_median", float("nan")):.1f} Hz; RSS '
+                         f'growth <= {growth or 0.0:.3g} MB/min; speed median '
+                         f'{soak.get("speed_m_s_median", float("nan")):.4f} m/s, spread '
+                         f'{100 * (soak.get("speed_rel_spread") or 0.0):.0f} %'))
     return rows
 
 
