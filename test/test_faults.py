@@ -365,6 +365,12 @@ def test_plant_engages_a_restarted_stream_over_engage_time(loop):  # noqa: F811
     n_states, n_cmd = len(m.states), len(m.commands)
     loop.start('cpg_oscillator', ros_args=relay)
     loop.wait(lambda: len(m.commands) > n_cmd + 50, START_TIMEOUT, 'the restarted stream')
+
+    def following():
+        rows = m.states.rows[n_states:]
+        return any(np.abs(np.asarray(r[2]) - held).max() > 1e-6 for r in rows)
+    # Discovery of the new oscillator by the plant can take seconds under load.
+    loop.wait(following, START_TIMEOUT, 'the plant to follow the restarted stream')
     loop.settle(1.0)
     positions = np.array([r[2] for r in m.states.rows[n_states:]])
     moved = np.abs(positions - held[None, :]).max(axis=1)

@@ -222,6 +222,12 @@ def run_node(node_factory, args=None, executor_factory=SingleThreadedExecutor):
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # A signal handler may shut the context down between the executor's ok()
+        # check and its wait set (rclpy raises RCLError, a RuntimeError, there):
+        # that is a clean shutdown too; anything else is re-raised.
+        if rclpy.ok():
+            raise
     except RectifierValueError as exc:
         print(f'error: {exc}', file=sys.stderr)
         status = 2
