@@ -25,15 +25,14 @@ import argparse
 import json
 import os
 import platform
-import statistics
 import sys
-import time
 
 os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
 os.environ.setdefault('OMP_NUM_THREADS', '1')
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from baselines import eig_loop, multistart_slsqp  # noqa: E402
+from common import median_of as median_time  # noqa: E402
 import numpy as np  # noqa: E402
 from rectifier_ros.core.objectives import make_objective  # noqa: E402
 from rectifier_ros.core.solver import solve_optimal_gait  # noqa: E402
@@ -48,16 +47,6 @@ def machine():
     return {'platform': platform.platform(), 'python': platform.python_version(),
             'cpus': os.cpu_count(), 'numpy': np.__version__, 'scipy': scipy.__version__,
             'openblas_threads': os.environ.get('OPENBLAS_NUM_THREADS')}
-
-
-def median_time(fn, repeat):
-    times = []
-    out = None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
 
 
 def bench_case(name, model, objective, speed, repeat, baselines=True):
