@@ -14,6 +14,9 @@
 
 """The optimal gait solver against closed forms, brute force and local optimizers."""
 
+import os
+import sys
+
 from core_models import direct_cost, random_model
 import numpy as np
 import pytest
@@ -139,6 +142,50 @@ def test_global_search_beats_dense_brute_force(seed, objective):
     assert res.gait.cost <= cost[finite].min() * (1 + 1e-9) + 1e-15
     k = np.argmin(np.where(finite, cost, np.inf))
     assert res.gait.omega == pytest.approx(grid[k], rel=0.01)
+
+
+def _random_rectifier(n, seed):
+    """The benchmark's random rectifiers (bench/planner_cases.py), whose curves are multimodal."""
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                                    'bench'))
+    try:
+        from planner_cases import random_rectifier
+    finally:
+        sys.path.pop(0)
+    return random_rectifier(n, seed)
+
+
+@pytest.mark.parametrize('n, seed', [(18, 1), (36, 0)])
+def test_global_search_finds_the_deepest_of_close_minima(n, seed):
+    """
+    Multimodal cost curves: the search must not stop in the wrong one of two close minima.
+
+    These models have a lower minimum hidden inside one interval of the
+    8-points-per-decade grid: two minima 0.06 decades apart (n = 36; the
+    search without densification ended 1.2 % high), and a dip 0.04 decades
+    wide between two grid points of nearly equal cost (n = 18; with half the
+    curvature safety factor the densified search still ended 0.73 % high).  The
+    reference is an independent scan of 3000 frequencies refined by bounded
+    Brent; the search must match it to 1e-9 (the refinement's tolerance on a
+    smooth minimum is far below that).
+    """
+    model = _random_rectifier(n, seed)
+    res = solve_optimal_gait(model, 'power', 1.0)
+    assert res.status == 'ok'
+    grid = np.geomspace(*res.frequency_range, 3000)
+    cost = np.concatenate([cost_curve(model, 'power', 1.0, grid[i:i + 250])[0]
+                           for i in range(0, grid.size, 250)])
+    cost = np.where(np.isfinite(cost), cost, np.inf)
+    inner = (cost[1:-1] <= cost[:-2]) & (cost[1:-1] <= cost[2:]) & np.isfinite(cost[1:-1])
+    minima = np.sort(cost[1:-1][inner])
+    assert minima.size >= 2 and minima[1] < minima[0] * 1.02     # the case is hard
+    k = int(np.argmin(cost))
+    ref = optimize.minimize_scalar(
+        lambda w: cost_curve(model, 'power', 1.0, [w])[0][0], method='bounded',
+        bounds=(grid[k - 1], grid[k + 1]), options={'xatol': 1e-12 * grid[k]})
+    best = min(float(ref.fun), float(cost[k]))
+    assert res.gait.cost <= best * (1 + 1e-9)
+    assert res.gait.omega == pytest.approx(float(ref.x), rel=1e-4)
 
 
 def _local_optimum(model, pi, speed, x0, harmonics=1):

@@ -38,6 +38,7 @@ combination of the null space of :math:`X - \lambda_oY` that maximizes
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import lapack
 
 OK = 0
 INFEASIBLE = 1
@@ -69,17 +70,19 @@ def _quad(z, M):
 
 
 def _cholesky_split(A, L, ok, idx):
-    """Batched Cholesky of A[idx] into L; bisect the batch around failures (ok = False)."""
+    """Batched Cholesky of A[idx] into L; where it fails, ok = False (one LAPACK call each)."""
     try:
         L[idx] = np.linalg.cholesky(A[idx])
     except np.linalg.LinAlgError:
-        if idx.size == 1:
-            ok[idx] = False
-            L[idx] = np.eye(A.shape[-1])
-            return
-        half = idx.size // 2
-        _cholesky_split(A, L, ok, idx[:half])
-        _cholesky_split(A, L, ok, idx[half:])
+        potrf = lapack.zpotrf if np.iscomplexobj(A) else lapack.dpotrf
+        eye = np.eye(A.shape[-1])
+        for k in idx:
+            c, info = potrf(A[k], lower=1, clean=1)
+            if info == 0:
+                L[k] = c
+            else:
+                ok[k] = False
+                L[k] = eye
 
 
 def _definite_estimate(Xn, Yn, shift, vectors):
@@ -112,7 +115,8 @@ def _definite_estimate(Xn, Yn, shift, vectors):
     return lam, z, mu_max, ok
 
 
-def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True):
+def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True, fallback_shift=None,
+               newton=True):
     """
     Solve Lemma 2 for each pair of a stack of Hermitian pencils.
 
@@ -134,6 +138,15 @@ def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True):
         Verify the Cholesky estimate with one Newton step (one more
         eigendecomposition); without it the estimate's accuracy is that of
         the Cholesky factor (condition number times machine precision).
+    fallback_shift : float or (K,) array, optional
+        A second guess, tried by Cholesky where ``shift`` fails before
+        Newton's method runs there (continuation along a frequency grid
+        passes the neighbours' lambda as ``shift`` and the objective's hint
+        here).
+    newton : bool
+        False leaves the feasible pencils where no shift gave a Cholesky
+        factor unsolved (status FAILED, lam nan) instead of running Newton
+        there.
 
     Returns
     -------
@@ -163,6 +176,13 @@ def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True):
     shift_n = np.zeros(K) if shift is None else np.broadcast_to(
         np.asarray(shift, dtype=float), (K,)) * to_n
     est, z_est, mu_max, pd = _definite_estimate(Xn, Yn, shift_n, vectors or polish)
+    if fallback_shift is not None and not np.all(pd):
+        retry = np.flatnonzero(~pd)
+        fb = np.broadcast_to(np.asarray(fallback_shift, dtype=float), (K,))[retry] * to_n[retry]
+        e2, z2, m2, p2 = _definite_estimate(Xn[retry], Yn[retry], fb, vectors or polish)
+        est[retry], mu_max[retry], pd[retry] = e2, m2, p2
+        if z_est is not None:
+            z_est[retry] = z2
     infeasible_pd = pd & (mu_max <= 1e2 * _EPS * m)
     status[infeasible_pd] = INFEASIBLE
     fast = pd & ~infeasible_pd
@@ -198,7 +218,11 @@ def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True):
     done = status == OK
     rest = np.flatnonzero(~pd & ~done) if not polish else np.flatnonzero(
         ~infeasible_pd & ~done)
-    if rest.size == 0:
+    if rest.size and not newton:
+        # Still classify the infeasible ones (Y has no positive eigenvalue): cheap.
+        top = np.linalg.eigvalsh(Yn[rest])[:, -1]
+        status[rest[top <= 1e2 * _EPS * m]] = INFEASIBLE
+    if rest.size == 0 or not newton:
         return PencilSolution(lam, z_out, status, 1)
     sub = _newton(Xn[rest], Yn[rest], np.where(fast[rest], est[rest], np.nan), max_iter)
     lam_n, z_sub, st_sub, iterations = sub

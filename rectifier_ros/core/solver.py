@@ -44,8 +44,11 @@ Two equivalent parametrizations of the gait are offered (``basis``):
 
 For each frequency the inner maximization is Lemma 2
 (:func:`rectifier_ros.core.pencil.max_lambda`); frequencies are searched on a
-logarithmic grid (batched linear algebra) and the best local minima are
-refined to the root of :math:`d\gamma/d\omega`, computed analytically as
+logarithmic grid (batched linear algebra), densified where the sampled
+curve could still hide a lower value (:meth:`_Search._densify`: a bound from
+the local curvature of :math:`\log\gamma` over :math:`\log\omega`), and the
+sampled local minima that can beat the best sample are refined to the root of
+:math:`d\gamma/d\omega`, computed analytically as
 :math:`\hat u^*(X' - \gamma Y')\hat u` at :math:`\hat u^* Y\hat u = 1`.
 """
 
@@ -67,6 +70,12 @@ from .validation import check_frequency, check_frequency_range, check_speed
 POINTS_PER_DECADE = 8
 #: Relative tolerance on the optimal frequency.
 OMEGA_RTOL = 1e-10
+#: Densification of the grid: how far (relative cost) a minimum hidden between
+#: samples may lie below the best sample, the safety factor on the curvature
+#: estimated from the samples, and a cap on the points added.
+DENSIFY_RTOL = 1e-4
+DENSIFY_SAFETY = 4.0
+DENSIFY_MAX_POINTS = 400
 
 AMPLITUDE_MEASURES = ('shape_norm', 'shape_max', 'actuator_max', 'actuator_norm')
 
@@ -193,20 +202,31 @@ class _Problem:
         Y = TqH @ H @ Tq / self._scale
         return X, Y, Tq, Tu
 
-    def evaluate(self, omega, vectors=True):
+    def evaluate(self, omega, vectors=True, near=None, newton=True):
         """
         Solve Lemma 2 at each frequency: cost (K,), status (K,), theta_hat, u_hat.
 
         With ``vectors=False`` (a frequency grid) only the costs are computed,
         by the Cholesky path without a polishing Newton step; the phasors are
-        then None.
+        then None.  ``near`` (K,) are optimal costs at nearby frequencies
+        (nan where none is known): a point half-way below each is tried as
+        the Cholesky shift first (continuation; see :meth:`grid_costs`).
+        ``newton=False`` leaves the pencils that need Newton's method unsolved
+        (status FAILED, cost inf).
         """
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
         X, Y, Tq, Tu = self.pencils(omega)
-        shift = self._shift
+        shift, fallback = self._shift, None
         if self._hint is not None and omega.size == 1:
             shift = self._hint
-        sol = pencil.max_lambda(X, Y, shift=shift, vectors=vectors, polish=vectors)
+        if near is not None:
+            near = np.asarray(near, dtype=float)
+            ok = np.isfinite(near)
+            if np.any(ok):
+                shift = np.where(ok, near - 0.5 * np.abs(near), self._shift)
+                fallback = self._shift
+        sol = pencil.max_lambda(X, Y, shift=shift, vectors=vectors, polish=vectors,
+                                fallback_shift=fallback, newton=newton)
         if omega.size == 1 and sol.status[0] == pencil.OK:
             # lambda_o moves smoothly with omega and L = [lambda_lo, lambda_o] has width:
             # the point half-way below lambda_o is usually inside L at a nearby frequency,
@@ -221,6 +241,60 @@ class _Problem:
         theta_hat = np.einsum('kij,kj->ki', Tq, z)
         u_hat = np.einsum('kij,kj->ki', Tu, z)
         return cost, sol.status, theta_hat, u_hat
+
+    def grid_costs(self, omega):
+        """
+        Costs and statuses on a sorted frequency grid, by continuation.
+
+        All points first by the Cholesky path at the objective's shift.  Where
+        that shift is not inside L (input power at low frequencies) a point
+        next to a solved one is tried with a shift half-way below its
+        neighbour's cost -- lambda_o moves smoothly with omega, so that shift
+        is usually inside L and costs one Cholesky factorization instead of
+        Newton iterations -- sweeping inward while that succeeds; Newton's
+        method solves what is left.
+        """
+        omega = np.asarray(omega, dtype=float)
+        cost, st, _, _ = self.evaluate(omega, vectors=False, newton=False)
+        pending = np.flatnonzero(st == pencil.FAILED)
+        self.evaluations -= pending.size        # counted when solved below
+        for _ in range(8):
+            if pending.size == 0:
+                break
+            solved = np.flatnonzero(st == pencil.OK)
+            near = np.fmin(self._neighbour_cost(cost, solved, pending, -1),
+                           self._neighbour_cost(cost, solved, pending, +1))
+            take = np.isfinite(near)
+            if not np.any(take):
+                break
+            idx = pending[take]
+            c, s, _, _ = self.evaluate(omega[idx], vectors=False, near=near[take],
+                                       newton=False)
+            cost[idx], st[idx] = c, s
+            unsolved = s == pencil.FAILED
+            self.evaluations -= int(unsolved.sum())
+            pending = np.concatenate((pending[~take], idx[unsolved]))
+            pending.sort()
+            if np.all(unsolved):
+                break
+        if pending.size:
+            c, s, _, _ = self.evaluate(omega[pending], vectors=False)
+            cost[pending], st[pending] = c, s
+        return cost, st
+
+    @staticmethod
+    def _neighbour_cost(cost, solved, idx, step):
+        """Cost of the adjacent solved grid point on one side of each idx (nan if none)."""
+        out = np.full(idx.size, np.nan)
+        if solved.size == 0:
+            return out
+        pos = np.searchsorted(solved, idx)
+        j = pos - 1 if step < 0 else pos
+        has = (j >= 0) & (j < solved.size)
+        nb = solved[np.clip(j, 0, solved.size - 1)]
+        has &= np.abs(nb - idx) <= 1
+        out[has] = cost[nb[has]]
+        return out
 
     def derivative(self, omega, theta_hat, u_hat):
         """Return d gamma / d omega at an optimum (envelope theorem on Lemma 2)."""
@@ -354,7 +428,7 @@ class _Search:
         grids, costs_all, sts = [], [], []
         for _ in range(4):   # auto mode widens a range whose optimum is at an end
             grid = _log_grid(lo, hi, self.ppd)
-            cost, st, _, _ = p.evaluate(grid, vectors=False)
+            cost, st = p.grid_costs(grid)
             grids.append(grid)
             costs_all.append(cost)
             sts.append(st)
@@ -383,10 +457,16 @@ class _Search:
             return (status, self._fail_message(status, grid, st), None, None, None,
                     np.nan, grid, cost, None, None)
 
+        grid, cost, st, lower = self._densify(grid, cost, st)
+        if np.any(st == pencil.UNBOUNDED):
+            return ('unbounded', self._fail_message('unbounded', grid, st), None, None, None,
+                    np.nan, grid, cost, None, None)
         best = None
         minima = _local_minima(cost)
-        # Refine the best grid minimum, and any other within 20 % of it (multimodal curves).
-        keep = [k for k in minima[:3] if cost[k] <= cost[minima[0]] + 0.2 * abs(cost[minima[0]])]
+        # Refine every sampled minimum whose bracket may hold a value below the best
+        # sample (the curvature bound of _densify), best first; at least the best.
+        floor = cost[minima[0]]
+        keep = [k for k in minima if k == minima[0] or lower(k) < floor][:8]
         for k in keep:
             cand = self._refine(grid, cost, k)
             if cand is not None and (best is None or cand[3] < best[3]):
@@ -412,6 +492,84 @@ class _Search:
             return ('boundary', msg, w, th, uh, c, grid, cost, at_edge, trend)
         return ('ok', f'globally optimal frequency {w:.6g} rad/s', w, th, uh, c,
                 grid, cost, None, None)
+
+    def _densify(self, grid, cost, st):
+        r"""
+        Add grid points wherever the sampled curve could hide a lower cost.
+
+        Work with :math:`y = \log\gamma` over :math:`x = \log\omega` (or
+        :math:`\gamma` itself when some cost is not positive).  With a bound
+        :math:`M` on :math:`|y''|` an interval :math:`[x_a, x_b]` of width h
+        holds no value below :math:`\min(y_a, y_b) - M h^2/8`; M is estimated
+        as ``DENSIFY_SAFETY`` times the largest second divided difference of
+        the samples around the interval.  Every interval whose bound is more
+        than ``DENSIFY_RTOL`` below the best sample is halved (one batch per
+        level), until none is or ``DENSIFY_MAX_POINTS`` are added.  This finds
+        narrow minima of multimodal curves that a fixed grid steps over (two
+        minima in one grid interval, a dip near a resonance).
+
+        Returns the augmented ``grid, cost, st`` and ``lower(k)``, the bound
+        on the cost in the two intervals next to sample k.
+        """
+        p = self.problem
+        added = 0
+        while True:
+            finite = np.isfinite(cost)
+            positive = bool(np.all(cost[finite] > 0))
+            with np.errstate(divide='ignore', invalid='ignore'):
+                y = np.log(cost) if positive else cost.astype(float)
+            x = np.log(grid)
+            bound = self._interval_bounds(x, y)
+            best = np.min(y[finite])
+            tol = DENSIFY_RTOL if positive else DENSIFY_RTOL * max(abs(best), 1e-300)
+            h = np.diff(x)
+            split = np.flatnonzero((bound < best - tol) & (h > 4 * OMEGA_RTOL))
+            if split.size == 0 or added >= DENSIFY_MAX_POINTS:
+                break
+            split = split[np.argsort(bound[split])][:DENSIFY_MAX_POINTS - added]
+            mid = np.sqrt(grid[split] * grid[split + 1])
+            ca, cb = cost[split], cost[split + 1]
+            near = np.where(np.isfinite(ca) & np.isfinite(cb), np.fmin(ca, cb), np.nan)
+            c, s, _, _ = p.evaluate(mid, vectors=False, near=near)
+            added += mid.size
+            grid = np.concatenate((grid, mid))
+            cost = np.concatenate((cost, c))
+            st = np.concatenate((st, s))
+            order = np.argsort(grid)
+            grid, cost, st = grid[order], cost[order], st[order]
+            if np.any(s == pencil.UNBOUNDED):
+                break
+
+        def lower(k):
+            near = [bound[i] for i in (k - 1, k) if 0 <= i < bound.size]
+            b = min(near) if near else -np.inf
+            return float(np.exp(b)) if positive else float(b)
+
+        return grid, cost, st, lower
+
+    @staticmethod
+    def _interval_bounds(x, y):
+        """Lower bound of y on each interval [x_i, x_i+1] from the curvature of the samples."""
+        n = x.size
+        bound = np.full(max(n - 1, 0), np.inf)
+        if n < 2:
+            return bound
+        h = np.diff(x)
+        with np.errstate(invalid='ignore'):
+            slope = np.diff(y) / h
+            d2 = np.full(n, np.nan)
+            if n >= 3:
+                d2[1:-1] = 2.0 * np.diff(slope) / (x[2:] - x[:-2])
+        d2 = np.where(np.isfinite(d2), np.abs(d2), np.nan)
+        # Curvature near interval i: the divided differences centred at i-1 .. i+2.
+        pad = np.concatenate(([np.nan], d2, [np.nan]))
+        near = np.stack([pad[j:j + n - 1] for j in range(4)])
+        curv = np.nanmax(np.where(np.isnan(near), -np.inf, near), axis=0)
+        curv = np.where(np.isfinite(curv), curv, 0.0)
+        both = np.isfinite(y[:-1]) & np.isfinite(y[1:])
+        lo = np.minimum(y[:-1], y[1:]) - DENSIFY_SAFETY * curv * h ** 2 / 8.0
+        bound[both] = lo[both]
+        return bound
 
     def _refine(self, grid, cost, k):
         """
