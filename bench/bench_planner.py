@@ -17,8 +17,10 @@ Planner-core benchmark: prints one JSON object (issue 5, section 1).
 
 For each case: median time of one fixed-frequency solve and of the global
 search, frequency evaluations, and, run in the same process, the ratio to a
-straightforward ``scipy.linalg.eig`` loop and to 8-start SLSQP, with the cost
-each reached.  ``--quick`` runs a small smoke version (CI).
+straightforward ``scipy.linalg.eig`` loop and to 8-start SLSQP (``baselines``),
+with the cost each reached, and per SLSQP start its cost, constraint violation
+and whether it converged or stalled (:func:`slsqp_summary`).  ``--quick`` runs
+a small smoke version (CI).
 """
 
 import argparse
@@ -64,17 +66,40 @@ def bench_case(name, model, objective, speed, repeat, baselines=True):
            'frequency_evaluations': res.n_evaluations}
     if baselines:
         obj = make_objective(objective)
-        w_e, c_e, n_e, t_e = eig_loop(model, obj, speed, res.frequency_range)
-        out['eig_loop'] = {'seconds': t_e, 'omega': w_e, 'cost': c_e, 'evaluations': n_e,
-                           'time_ratio': t_e / t_global,
-                           'cost_ratio': c_e / res.gait.cost}
-        c_s, costs, t_s = multistart_slsqp(model, obj, speed, res.gait.omega)
-        stalled = sum(1 for c in costs if not np.isfinite(c) or c > 1.01 * res.gait.cost)
-        out['slsqp_8_starts'] = {'seconds': t_s, 'best_cost': c_s,
-                                 'time_ratio': t_s / t_global,
-                                 'cost_ratio': c_s / res.gait.cost,
-                                 'starts_stalled_above_1pct': stalled}
+        # The eig loop: median of up to 3 runs (1 for n > 36); SLSQP: one run.
+        t_e, e = median_time(lambda: eig_loop(model, obj, speed, res.frequency_range),
+                             3 if model.n <= 36 else 1)
+        out['eig_loop'] = dict(e, seconds=t_e, time_ratio=t_e / t_global,
+                               cost_ratio=e['cost'] / res.gait.cost)
+        s = multistart_slsqp(model, obj, speed, res.gait.omega, res.frequency_range)
+        out['slsqp_8_starts'] = slsqp_summary(s, res.gait.cost, t_global)
     return out
+
+
+def slsqp_summary(run, cost, t_global):
+    """
+    Summarize :func:`baselines.multistart_slsqp` against the global optimum ``cost``.
+
+    A start *reached* the optimum when it meets the speed constraint (relative
+    error <= ``speed_tol``) at a cost within 1 % of ``cost``; every other start
+    *stalled* (stopped above 1 %, or at a point that misses the constraint).
+    ``converged``: SLSQP reported success with the constraint met.
+    """
+    starts = run['starts']
+    tol = run['speed_tol']
+
+    def reached(r):
+        return r['constraint_violation'] <= tol and r['cost'] <= cost + 0.01 * abs(cost)
+
+    n_reached = sum(1 for r in starts if reached(r))
+    return {'seconds': run['seconds'], 'best_cost': run['best_cost'],
+            'time_ratio': run['seconds'] / t_global,
+            'cost_ratio': run['best_cost'] / cost, 'speed_tol': tol,
+            'starts': len(starts), 'converged': sum(1 for r in starts if r['converged']),
+            'starts_feasible_at_start': sum(1 for r in starts if r['start_feasible']),
+            'reached_within_1pct': n_reached,
+            'starts_stalled_above_1pct': len(starts) - n_reached,
+            'per_start': [dict(r, cost_ratio=r['cost'] / cost) for r in starts]}
 
 
 def chain(n):

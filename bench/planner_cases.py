@@ -33,7 +33,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from baselines import _lambda_eig, _pencils_lemma1  # noqa: E402
+from baselines import largest_lambda, Lemma1Pencil  # noqa: E402
 from bench_planner import bench_case, chain, machine  # noqa: E402
 import numpy as np  # noqa: E402
 from rectifier_ros.core.model import BilinearRectifier  # noqa: E402
@@ -82,12 +82,12 @@ def optimum_check(name, model, objective, speed, points=40):
     Check that the global search found the global optimum, against an independent scan.
 
     The reference cost at each of ``points`` log-spaced frequencies of the solver's
-    range is the straightforward Lemma 1 pencil with general ``scipy.linalg.eig``
-    (``baselines``); where that baseline finds nothing (it declares the 144-link chain
-    infeasible everywhere: its test on Y is too strict there), the solver's own
-    fixed-frequency solve (Lemma 2) is the reference, which still checks that the
-    frequency search misses no lower minimum.  The best grid point is refined by
-    bounded Brent (at most 25 evaluations).  OK when nothing beats the solver's
+    range is the straightforward Lemma 1 pencil (shape basis) with general
+    ``scipy.linalg.eig`` (``baselines.largest_lambda``); should that baseline find
+    nothing anywhere, the solver's own fixed-frequency solve (Lemma 2) is the
+    reference, which still checks that the frequency search misses no lower
+    minimum.  The best grid point is refined by bounded Brent (at most 25
+    evaluations).  OK when nothing beats the solver's
     cost by more than 1e-6 (relative).
     """
     t0 = time.perf_counter()
@@ -96,8 +96,10 @@ def optimum_check(name, model, objective, speed, points=40):
         return {'case': name, 'status': res.status}
     obj = make_objective(objective)
 
+    pencil = Lemma1Pencil(model, obj, speed)
+
     def eig_cost(w):
-        return _lambda_eig(*_pencils_lemma1(model, lambda v: obj.pi(model, [v])[0], speed, w))
+        return largest_lambda(*pencil(w))
 
     def lemma2_cost(w):
         r = solve_optimal_gait(model, objective, speed, frequency=w)
