@@ -67,8 +67,12 @@ class Objective(abc.ABC):
         Return :math:`X = \tfrac12 T^* \Pi(j\omega) T` with :math:`T = [T_q; T_u]`.
 
         ``Tq`` (K, n, r) and ``Tu`` (K, l, r) map the unknown to the shape and
-        input phasors; (K, r, r) result.  Subclasses may exploit structure.
+        input phasors; (K, r, r) result.  ``Tq=None`` means the identity
+        (r = n: the unknown is the shape phasor itself).  Subclasses may
+        exploit structure.
         """
+        if Tq is None:
+            Tq = np.broadcast_to(np.eye(model.n, dtype=complex), (Tu.shape[0], model.n, model.n))
         G = np.concatenate((Tq, Tu), axis=1)
         GH = np.conj(np.swapaxes(G, 1, 2))
         return 0.5 * GH @ self.pi(model, omega) @ G
@@ -151,16 +155,18 @@ class PolynomialObjective(Objective):
         # Block-sparse evaluation: no (K, n + l, n + l) stack is formed.
         w = np.atleast_1d(np.asarray(omega, dtype=float))
         n = model.n
-        TqH = np.conj(np.swapaxes(Tq, 1, 2))
+        ident = Tq is None                      # Tq = I (see Objective.quadratic)
+        TqH = None if ident else np.conj(np.swapaxes(Tq, 1, 2))
         TuH = np.conj(np.swapaxes(Tu, 1, 2))
-        out = np.zeros((w.size, Tq.shape[2], Tq.shape[2]), dtype=complex)
+        r = Tu.shape[2]
+        out = np.zeros((w.size, r, r), dtype=complex)
         for k, M in self.coefficients(model).items():
             part = 0
             Mqq, Mqu, Muu = M[:n, :n], M[:n, n:], M[n:, n:]
             if np.any(Mqq):
-                part = part + TqH @ (Mqq @ Tq)
+                part = part + (Mqq if ident else TqH @ (Mqq @ Tq))
             if np.any(Mqu):
-                cross = TqH @ (Mqu @ Tu)
+                cross = Mqu @ Tu if ident else TqH @ (Mqu @ Tu)
                 part = part + cross + np.conj(np.swapaxes(cross, 1, 2))
             if np.any(Muu):
                 part = part + TuH @ (Muu @ Tu)

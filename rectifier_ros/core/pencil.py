@@ -52,12 +52,19 @@ _EPS = np.finfo(float).eps
 
 @dataclass
 class PencilSolution:
-    """Batched result: ``lam`` (K,), ``z`` (K, m) with ``z* Y z = 1``, ``status`` (K,)."""
+    """
+    Batched result: ``lam`` (K,), ``z`` (K, m) with ``z* Y z = 1``, ``status`` (K,).
+
+    ``lower`` (K,) is the lower end of L where the Cholesky path solved the
+    pencil (-inf when L is unbounded below, nan where unknown): the midpoint
+    of L is the safest shift for a nearby pencil.
+    """
 
     lam: np.ndarray
     z: np.ndarray
     status: np.ndarray
     iterations: int
+    lower: np.ndarray = None
 
 
 def _hermitian(M):
@@ -89,12 +96,58 @@ def _definite_estimate(Xn, Yn, shift, vectors):
     """
     Cholesky path: lambda = shift + 1/mu_max(L^-1 Y L^-*) where X - shift Y = L L^*.
 
-    Returns (lam, z, mu_max, ok) for the pencils where X - shift Y is
-    positive definite (``ok``); z is unnormalized.  Since L^-1 Y L^-* is
-    congruent to Y, mu_max <= 0 means Y has no positive eigenvalue.
+    Returns (lam, z, mu_max, ok, lower) for the pencils where X - shift Y
+    is positive definite (``ok``); z is unnormalized.  Since L^-1 Y L^-* is
+    congruent to Y, mu_max <= 0 means Y has no positive eigenvalue; its
+    smallest eigenvalue gives the lower end of L, shift + 1/mu_min (-inf when
+    mu_min >= 0).
     """
-    K = Xn.shape[0]
     Xs = Xn - shift[:, None, None] * Yn
+    if Xn.shape[-1] >= _LOOP_SIZE:
+        mu, z, ok = _definite_loop(Xs, Yn, vectors)
+    else:
+        mu, z, ok = _definite_batched(Xs, Yn, vectors)
+    mu_max = mu[:, -1]
+    lam = shift + 1.0 / np.where(mu_max > 0, mu_max, np.inf)
+    mu_min = mu[:, 0]
+    lower = np.where(mu_min < 0, shift + 1.0 / np.where(mu_min < 0, mu_min, -1.0), -np.inf)
+    return lam, z, mu_max, ok, lower
+
+
+#: From this size on the Cholesky path runs LAPACK per pencil (potrf, hegst: the
+#: reduction L^-1 Y L^-* in one call) instead of batched numpy (inv and two products).
+_LOOP_SIZE = 32
+
+
+def _definite_loop(Xs, Yn, vectors):
+    K, m = Xs.shape[0], Xs.shape[-1]
+    mu = np.zeros((K, m))
+    z = np.zeros((K, m), dtype=complex) if vectors else None
+    ok = np.zeros(K, dtype=bool)
+    for k in range(K):
+        c, info = lapack.zpotrf(Xs[k], lower=1, clean=1)
+        if info != 0:
+            continue
+        d = np.abs(np.diagonal(c))
+        if d.min() <= 1e-7 * max(d.max(), _EPS):
+            continue
+        M, info = lapack.zhegst(Yn[k], c, lower=1)
+        if info != 0:
+            continue
+        if vectors:
+            w, W = np.linalg.eigh(M, UPLO='L')
+            x, info = lapack.ztrtrs(c, W[:, -1], lower=1, trans=2)   # L^* x = w
+            if info != 0:
+                continue
+            z[k] = x
+        else:
+            w = np.linalg.eigvalsh(M, UPLO='L')
+        mu[k], ok[k] = w, True
+    return mu, z, ok
+
+
+def _definite_batched(Xs, Yn, vectors):
+    K = Xs.shape[0]
     ok = np.ones(K, dtype=bool)
     L = np.zeros_like(Xs)
     _cholesky_split(Xs, L, ok, np.arange(K))
@@ -110,9 +163,7 @@ def _definite_estimate(Xn, Yn, shift, vectors):
     else:
         mu = np.linalg.eigvalsh(M)
         z = None
-    mu_max = mu[:, -1]
-    lam = shift + 1.0 / np.where(mu_max > 0, mu_max, np.inf)
-    return lam, z, mu_max, ok
+    return mu, z, ok
 
 
 def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True, fallback_shift=None,
@@ -138,11 +189,11 @@ def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True, fallbac
         Verify the Cholesky estimate with one Newton step (one more
         eigendecomposition); without it the estimate's accuracy is that of
         the Cholesky factor (condition number times machine precision).
-    fallback_shift : float or (K,) array, optional
-        A second guess, tried by Cholesky where ``shift`` fails before
-        Newton's method runs there (continuation along a frequency grid
-        passes the neighbours' lambda as ``shift`` and the objective's hint
-        here).
+    fallback_shift : float, (K,) array or a list of them, optional
+        Further guesses, tried in turn by Cholesky where ``shift`` fails
+        before Newton's method runs there (nan entries skip a pencil).
+        Continuation along a frequency grid passes the middle of the
+        neighbours' L as ``shift`` and points closer to their lambda here.
     newton : bool
         False leaves the feasible pencils where no shift gave a Cholesky
         factor unsolved (status FAILED, lam nan) instead of running Newton
@@ -175,14 +226,23 @@ def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True, fallbac
 
     shift_n = np.zeros(K) if shift is None else np.broadcast_to(
         np.asarray(shift, dtype=float), (K,)) * to_n
-    est, z_est, mu_max, pd = _definite_estimate(Xn, Yn, shift_n, vectors or polish)
-    if fallback_shift is not None and not np.all(pd):
+    est, z_est, mu_max, pd, lower_n = _definite_estimate(Xn, Yn, shift_n, vectors or polish)
+    fallbacks = [] if fallback_shift is None else (
+        list(fallback_shift) if isinstance(fallback_shift, (list, tuple)) else [fallback_shift])
+    for fallback in fallbacks:
+        if np.all(pd):
+            break
         retry = np.flatnonzero(~pd)
-        fb = np.broadcast_to(np.asarray(fallback_shift, dtype=float), (K,))[retry] * to_n[retry]
-        e2, z2, m2, p2 = _definite_estimate(Xn[retry], Yn[retry], fb, vectors or polish)
-        est[retry], mu_max[retry], pd[retry] = e2, m2, p2
+        fb = np.broadcast_to(np.asarray(fallback, dtype=float), (K,))[retry] * to_n[retry]
+        ok_fb = np.isfinite(fb)
+        retry, fb = retry[ok_fb], fb[ok_fb]
+        if retry.size == 0:
+            continue
+        e2, z2, m2, p2, l2 = _definite_estimate(Xn[retry], Yn[retry], fb, vectors or polish)
+        est[retry], mu_max[retry], pd[retry], lower_n[retry] = e2, m2, p2, l2
         if z_est is not None:
             z_est[retry] = z2
+    lower = np.where(pd, lower_n / to_n, np.nan)
     infeasible_pd = pd & (mu_max <= 1e2 * _EPS * m)
     status[infeasible_pd] = INFEASIBLE
     fast = pd & ~infeasible_pd
@@ -223,7 +283,7 @@ def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True, fallbac
         top = np.linalg.eigvalsh(Yn[rest])[:, -1]
         status[rest[top <= 1e2 * _EPS * m]] = INFEASIBLE
     if rest.size == 0 or not newton:
-        return PencilSolution(lam, z_out, status, 1)
+        return PencilSolution(lam, z_out, status, 1, lower)
     sub = _newton(Xn[rest], Yn[rest], np.where(fast[rest], est[rest], np.nan), max_iter)
     lam_n, z_sub, st_sub, iterations = sub
     for j, k in enumerate(rest):
@@ -237,7 +297,7 @@ def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True, fallbac
             continue
         z_out[k] = zk / np.sqrt(q)
         lam[k] = lam_n[j] / to_n[k]
-    return PencilSolution(lam, z_out, status, iterations + 1)
+    return PencilSolution(lam, z_out, status, iterations + 1, lower)
 
 
 def _newton(Xn, Yn, start_hint, max_iter):

@@ -64,6 +64,7 @@ from .errors import (BoundaryOptimumError, GaitProblemError, InfeasibleError,
 from .gait import Gait
 from .model import BilinearRectifier
 from .objectives import blend, make_objective
+from .reflectors import Complement
 from .validation import check_frequency, check_frequency_range, check_speed
 
 #: Grid density of the frequency search (points per decade).
@@ -166,135 +167,163 @@ class _Problem:
         self._skew = model.skew
         self._scale = 2.0 * model.a1 * speed
         self._shift = objective.definite_shift(model, speed)
-        self._hint = None
+        self._seen = (np.empty(0), np.empty(0), np.empty(0))   # solved (omega, lam, lam_lo)
         if basis == 'shape':
             U, _, _ = np.linalg.svd(model.B, full_matrices=True)
-            self._N = U[:, ell:]                # complement of range(B)
-            self._Bpinv = np.linalg.pinv(model.B)
+            N = U[:, ell:]                      # complement of range(B)
+            Bp = np.linalg.pinv(model.B)
+            base = speed * model.Lambda[0] + model.K
+            # B^+ Z(omega) and Z(omega)^* N as polynomials in omega (Z = base + jwD - w^2 J).
+            self._BpZ = (Bp @ base, 1j * (Bp @ model.D), -(Bp @ model.J))
+            self._ZhN = (base.T @ N, -1j * (model.D.T @ N), -(model.J.T @ N))
+            self._r = N.shape[1]
         self._n, self._ell = n, ell
 
     # -- pencils --------------------------------------------------------------
-    def maps(self, omega):
-        """Return (Tq, Tu): theta_hat = Tq z, u_hat = Tu z for the basis unknown z."""
+    def pencils(self, omega):
+        r"""
+        Return X, Y (K, r, r) and the maps (Tq, Tu) of the unknown z.
+
+        ``theta_hat = Tq z``; ``u_hat = Tu z`` in the input basis, but
+        ``u_hat = Tu theta_hat`` in the shape basis, where
+        :math:`T_u = B^+ Z` and :math:`T_q = V` spans
+        :math:`\{\vartheta : N^\top Z\vartheta = 0\}`: V is the orthonormal
+        complement of :math:`Z^* N` as Householder reflectors
+        (:class:`~rectifier_ros.core.reflectors.Complement`), so
+        :math:`X = V^* X_\vartheta V` and :math:`Y = V^* Y_\vartheta V` cost
+        O(n^2) per unactuated degree of freedom, with :math:`X_\vartheta`,
+        :math:`Y_\vartheta` the forms over all shapes
+        :math:`[\vartheta; B^+Z\vartheta]`.
+        """
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
         m = self.model
-        Z = m.impedance(omega, self.speed)
-        K = Z.shape[0]
+        w = omega[:, None, None]
+        H = (1j * w * self._skew - self.speed * self._Q1) / self._scale
         if self.basis == 'input':
+            Z = m.impedance(omega, self.speed)
+            K = Z.shape[0]
             Tq = np.linalg.solve(Z, np.broadcast_to(m.B.astype(complex), (K,) + m.B.shape))
             Tu = np.broadcast_to(np.eye(self._ell, dtype=complex), (K, self._ell, self._ell))
-            return Tq, Tu
-        if self._N.shape[1] == 0:
-            V = np.broadcast_to(np.eye(self._n, dtype=complex), Z.shape)
-        else:
-            C = np.einsum('ji,kjl->kil', self._N, Z)          # N^T Z
-            Q, _ = np.linalg.qr(np.conj(np.swapaxes(C, 1, 2)), mode='complete')
-            V = Q[:, :, self._N.shape[1]:]
-        Tu = self._Bpinv @ (Z @ V)
-        return V, Tu
+            X = self.objective.quadratic(m, omega, Tq, Tu)
+            TqH = np.conj(np.swapaxes(Tq, 1, 2))
+            return X, TqH @ H @ Tq, Tq, Tu
+        c0, c1, c2 = self._BpZ
+        Tu = c0 + w * c1 + w * w * c2                       # B^+ Z, (K, l, n)
+        X = self.objective.quadratic(m, omega, None, Tu)     # over all shapes
+        if self._r == 0:                                     # fully actuated: V = I
+            return X, H, np.broadcast_to(np.eye(self._n, dtype=complex), X.shape), Tu
+        d0, d1, d2 = self._ZhN
+        comp = Complement(d0 + w * d1 + w * w * d2)
+        return comp.sandwich(X), comp.sandwich(H), comp.basis(), Tu
 
-    def pencils(self, omega):
-        """Return X, Y (K, l, l) and the maps of :meth:`maps`."""
-        omega = np.atleast_1d(np.asarray(omega, dtype=float))
-        Tq, Tu = self.maps(omega)
-        X = self.objective.quadratic(self.model, omega, Tq, Tu)
-        H = 1j * omega[:, None, None] * self._skew - self.speed * self._Q1
-        TqH = np.conj(np.swapaxes(Tq, 1, 2))
-        Y = TqH @ H @ Tq / self._scale
-        return X, Y, Tq, Tu
-
-    def evaluate(self, omega, vectors=True, near=None, newton=True):
+    def evaluate(self, omega, vectors=True, newton=True):
         """
         Solve Lemma 2 at each frequency: cost (K,), status (K,), theta_hat, u_hat.
 
         With ``vectors=False`` (a frequency grid) only the costs are computed,
         by the Cholesky path without a polishing Newton step; the phasors are
-        then None.  ``near`` (K,) are optimal costs at nearby frequencies
-        (nan where none is known): a point half-way below each is tried as
-        the Cholesky shift first (continuation; see :meth:`grid_costs`).
-        ``newton=False`` leaves the pencils that need Newton's method unsolved
-        (status FAILED, cost inf).
+        then None.  The Cholesky shifts come from the nearest frequency solved
+        before (:meth:`_shifts`).  ``newton=False`` leaves the pencils that
+        need Newton's method unsolved (status FAILED, cost inf, not counted).
         """
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
         X, Y, Tq, Tu = self.pencils(omega)
-        shift, fallback = self._shift, None
-        if self._hint is not None and omega.size == 1:
-            shift = self._hint
-        if near is not None:
-            near = np.asarray(near, dtype=float)
-            ok = np.isfinite(near)
-            if np.any(ok):
-                shift = np.where(ok, near - 0.5 * np.abs(near), self._shift)
-                fallback = self._shift
+        shift, fallback = self._shifts(omega)
         sol = pencil.max_lambda(X, Y, shift=shift, vectors=vectors, polish=vectors,
                                 fallback_shift=fallback, newton=newton)
-        if omega.size == 1 and sol.status[0] == pencil.OK:
-            # lambda_o moves smoothly with omega and L = [lambda_lo, lambda_o] has width:
-            # the point half-way below lambda_o is usually inside L at a nearby frequency,
-            # making the next solve one Cholesky factorization (checked there).
-            self._hint = float(sol.lam[0] - 0.5 * abs(sol.lam[0]))
-        self.evaluations += omega.size
+        self._remember(omega, sol)
+        self.evaluations += int(np.sum(sol.status != pencil.FAILED)) if not newton \
+            else omega.size
         cost = np.where(sol.status == pencil.OK, sol.lam,
                         np.where(sol.status == pencil.UNBOUNDED, -np.inf, np.inf))
         if not vectors:
             return cost, sol.status, None, None
         z = np.where(np.isfinite(sol.z), sol.z, 0)
         theta_hat = np.einsum('kij,kj->ki', Tq, z)
-        u_hat = np.einsum('kij,kj->ki', Tu, z)
+        u_hat = np.einsum('kij,kj->ki', Tu, theta_hat if self.basis == 'shape' else z)
         return cost, sol.status, theta_hat, u_hat
+
+    # -- continuation of the Cholesky shift -----------------------------------
+    def _remember(self, omega, sol):
+        ok = sol.status == pencil.OK
+        if not np.any(ok):
+            return
+        lower = sol.lower if sol.lower is not None else np.full(omega.size, np.nan)
+        w = np.concatenate((self._seen[0], omega[ok]))
+        order = np.argsort(w)
+        self._seen = (w[order],
+                      np.concatenate((self._seen[1], sol.lam[ok]))[order],
+                      np.concatenate((self._seen[2], lower[ok]))[order])
+
+    def _shifts(self, omega):
+        r"""
+        Cholesky shifts for each frequency: (primary, [fallbacks]).
+
+        L = [lambda_lo, lambda_o] moves smoothly with omega, so the middle of
+        the L of the nearest solved frequency (within a factor 2) is usually
+        inside L here, and one Cholesky factorization solves the pencil
+        instead of Newton iterations (input power, where the objective's
+        shift fails at low frequencies, and L narrows near the optimum to
+        ~20 % of lambda_o).  Where lambda_lo is unknown (a Newton solve)
+        points 50 %, 10 % and 2 % below lambda_o are tried; the objective's
+        shift is the last guess.
+        """
+        default = self._shift
+        w_seen, lam_seen, lo_seen = self._seen
+        if w_seen.size == 0:
+            return default, None
+        x = np.log(omega)
+        xs = np.log(w_seen)
+        pos = np.clip(np.searchsorted(xs, x), 1, max(xs.size - 1, 1))
+        left = np.clip(pos - 1, 0, xs.size - 1)
+        right = np.clip(pos, 0, xs.size - 1)
+        j = np.where(np.abs(xs[left] - x) <= np.abs(xs[right] - x), left, right)
+        near = np.abs(xs[j] - x) <= np.log(2.0)
+        lam, lo = lam_seen[j], lo_seen[j]
+        span = np.abs(lam)
+        mid = np.where(np.isfinite(lo), 0.5 * (lo + lam),
+                       np.where(np.isneginf(lo), lam - span, lam - 0.5 * span))
+        primary = np.where(near, mid, default)
+        fallbacks = [np.where(near, lam - f * span, np.nan) for f in (0.5, 0.1, 0.02)]
+        return primary, fallbacks + [default]
 
     def grid_costs(self, omega):
         """
         Costs and statuses on a sorted frequency grid, by continuation.
 
-        All points first by the Cholesky path at the objective's shift.  Where
-        that shift is not inside L (input power at low frequencies) a point
-        next to a solved one is tried with a shift half-way below its
-        neighbour's cost -- lambda_o moves smoothly with omega, so that shift
-        is usually inside L and costs one Cholesky factorization instead of
-        Newton iterations -- sweeping inward while that succeeds; Newton's
-        method solves what is left.
+        All points first by the Cholesky path (the objective's shift).  Where
+        that shift is not inside L (input power at low frequencies) the
+        points next to a solved one are tried with shifts from their
+        neighbours (:meth:`_shifts`), sweeping inward while that succeeds;
+        Newton's method solves what is left.
         """
         omega = np.asarray(omega, dtype=float)
         cost, st, _, _ = self.evaluate(omega, vectors=False, newton=False)
         pending = np.flatnonzero(st == pencil.FAILED)
-        self.evaluations -= pending.size        # counted when solved below
-        for _ in range(8):
+        last = omega.size - 1
+        while pending.size:
+            # Sweep inward from the solved points while their shifts work ...
+            for _ in range(16):
+                solved = st == pencil.OK
+                nb = (pending > 0) & solved[np.maximum(pending - 1, 0)]
+                nb |= (pending < last) & solved[np.minimum(pending + 1, last)]
+                if not np.any(nb):
+                    break
+                idx = pending[nb]
+                c, s, _, _ = self.evaluate(omega[idx], vectors=False, newton=False)
+                cost[idx], st[idx] = c, s
+                unsolved = s == pencil.FAILED
+                pending = np.sort(np.concatenate((pending[~nb], idx[unsolved])))
+                if np.all(unsolved):
+                    break
             if pending.size == 0:
                 break
-            solved = np.flatnonzero(st == pencil.OK)
-            near = np.fmin(self._neighbour_cost(cost, solved, pending, -1),
-                           self._neighbour_cost(cost, solved, pending, +1))
-            take = np.isfinite(near)
-            if not np.any(take):
-                break
-            idx = pending[take]
-            c, s, _, _ = self.evaluate(omega[idx], vectors=False, near=near[take],
-                                       newton=False)
+            # ... then Newton on every third point left, and sweep again from those.
+            idx = pending[::3] if pending.size > 2 else pending
+            c, s, _, _ = self.evaluate(omega[idx], vectors=False)
             cost[idx], st[idx] = c, s
-            unsolved = s == pencil.FAILED
-            self.evaluations -= int(unsolved.sum())
-            pending = np.concatenate((pending[~take], idx[unsolved]))
-            pending.sort()
-            if np.all(unsolved):
-                break
-        if pending.size:
-            c, s, _, _ = self.evaluate(omega[pending], vectors=False)
-            cost[pending], st[pending] = c, s
+            pending = np.setdiff1d(pending, idx)
         return cost, st
-
-    @staticmethod
-    def _neighbour_cost(cost, solved, idx, step):
-        """Cost of the adjacent solved grid point on one side of each idx (nan if none)."""
-        out = np.full(idx.size, np.nan)
-        if solved.size == 0:
-            return out
-        pos = np.searchsorted(solved, idx)
-        j = pos - 1 if step < 0 else pos
-        has = (j >= 0) & (j < solved.size)
-        nb = solved[np.clip(j, 0, solved.size - 1)]
-        has &= np.abs(nb - idx) <= 1
-        out[has] = cost[nb[has]]
-        return out
 
     def derivative(self, omega, theta_hat, u_hat):
         """Return d gamma / d omega at an optimum (envelope theorem on Lemma 2)."""
@@ -528,9 +557,7 @@ class _Search:
                 break
             split = split[np.argsort(bound[split])][:DENSIFY_MAX_POINTS - added]
             mid = np.sqrt(grid[split] * grid[split + 1])
-            ca, cb = cost[split], cost[split + 1]
-            near = np.where(np.isfinite(ca) & np.isfinite(cb), np.fmin(ca, cb), np.nan)
-            c, s, _, _ = p.evaluate(mid, vectors=False, near=near)
+            c, s, _, _ = p.evaluate(mid, vectors=False)
             added += mid.size
             grid = np.concatenate((grid, mid))
             cost = np.concatenate((cost, c))
