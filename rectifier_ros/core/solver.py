@@ -149,6 +149,10 @@ class GaitResult:
         return out
 
 
+#: Continuation reach: a solved frequency within this (log) distance lends its shift.
+_REACH = np.log(2.0)
+
+
 class _Problem:
     """Pencils X(omega), Y(omega) of one model, objective and speed, batched."""
 
@@ -255,6 +259,17 @@ class _Problem:
                       np.concatenate((self._seen[1], sol.lam[ok]))[order],
                       np.concatenate((self._seen[2], lower[ok]))[order])
 
+    def _near_solved(self, omega):
+        """Return whether a solved frequency lies within the continuation reach of each omega."""
+        w_seen = self._seen[0]
+        if w_seen.size == 0:
+            return np.zeros(omega.size, dtype=bool)
+        x, xs = np.log(omega), np.log(w_seen)
+        pos = np.searchsorted(xs, x)
+        left = np.abs(x - xs[np.clip(pos - 1, 0, xs.size - 1)])
+        right = np.abs(xs[np.clip(pos, 0, xs.size - 1)] - x)
+        return np.minimum(left, right) <= _REACH
+
     def _shifts(self, omega):
         r"""
         Cholesky shifts for each frequency: (primary, [fallbacks]).
@@ -278,7 +293,7 @@ class _Problem:
         left = np.clip(pos - 1, 0, xs.size - 1)
         right = np.clip(pos, 0, xs.size - 1)
         j = np.where(np.abs(xs[left] - x) <= np.abs(xs[right] - x), left, right)
-        near = np.abs(xs[j] - x) <= np.log(2.0)
+        near = np.abs(xs[j] - x) <= _REACH
         lam, lo = lam_seen[j], lo_seen[j]
         span = np.abs(lam)
         mid = np.where(np.isfinite(lo), 0.5 * (lo + lam),
@@ -300,13 +315,10 @@ class _Problem:
         omega = np.asarray(omega, dtype=float)
         cost, st, _, _ = self.evaluate(omega, vectors=False, newton=False)
         pending = np.flatnonzero(st == pencil.FAILED)
-        last = omega.size - 1
         while pending.size:
             # Sweep inward from the solved points while their shifts work ...
             for _ in range(16):
-                solved = st == pencil.OK
-                nb = (pending > 0) & solved[np.maximum(pending - 1, 0)]
-                nb |= (pending < last) & solved[np.minimum(pending + 1, last)]
+                nb = self._near_solved(omega[pending])
                 if not np.any(nb):
                     break
                 idx = pending[nb]
