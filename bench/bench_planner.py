@@ -73,6 +73,12 @@ def bench_case(name, model, objective, speed, repeat, baselines=True):
                                cost_ratio=e['cost'] / res.gait.cost)
         s = multistart_slsqp(model, obj, speed, res.gait.omega, res.frequency_range)
         out['slsqp_8_starts'] = slsqp_summary(s, res.gait.cost, t_global)
+        for r in out['slsqp_8_starts']['per_start']:
+            # Best cost at the frequency where the start stopped: near 1 = a local
+            # minimum in omega; far below the start's own cost_ratio = stalled in u.
+            at = solve_optimal_gait(model, objective, speed, frequency=r['omega'])
+            r['omega_optimum_ratio'] = (at.gait.cost / res.gait.cost
+                                        if at.gait is not None else None)
     return out
 
 
