@@ -145,7 +145,7 @@ def test_global_search_beats_dense_brute_force(seed, objective):
 
 
 def _random_rectifier(n, seed):
-    """The benchmark's random rectifiers (bench/planner_cases.py), whose curves are multimodal."""
+    """Return a benchmark random rectifier (bench/planner_cases.py): multimodal curves."""
     sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
                                     'bench'))
     try:
@@ -382,6 +382,67 @@ def test_pencil_matches_brute_force_on_random_hermitian_pairs():
             assert np.linalg.eigvalsh(X - sol.lam[0] * Y)[0] > -1e-9
         elif sol.status[0] == pencil.UNBOUNDED:
             assert feasible.size == 0
+
+
+def _pencil_reference(X, Y):
+    """L = [lo, hi] from the real generalized eigenvalues that keep X - lam Y PSD (or None)."""
+    from scipy import linalg
+    lam = linalg.eigvals(X, Y)
+    lam = np.sort(lam[np.isfinite(lam) & (np.abs(lam.imag) < 1e-8)].real)
+    tol = 1e-9 * np.linalg.norm(X)
+    inside = [v for v in lam if np.linalg.eigvalsh(X - v * Y)[0] >= -tol]
+    return (inside[0], inside[-1]) if inside else None
+
+
+@pytest.mark.parametrize('m', [6, 40])
+def test_pencil_paths_agree_with_the_generalized_eigenvalues(m):
+    """
+    Newton, the Cholesky path and its cost-only variant give the same lambda_o.
+
+    m = 40 runs the per-pencil LAPACK paths (potrf + hegst, MRRR subsets),
+    m = 6 the batched ones.  The reference is the straightforward one: the
+    real generalized eigenvalues that keep X - lam Y semidefinite (1e-9).
+    """
+    rng = np.random.default_rng(11)
+    checked = 0
+    for _ in range(12):
+        a = rng.normal(size=(m, m)) + 1j * rng.normal(size=(m, m))
+        b = rng.normal(size=(m, m)) + 1j * rng.normal(size=(m, m))
+        Y = (b + b.conj().T) / np.sqrt(m) + 0.5 * np.eye(m)
+        # -1 is inside L; X is indefinite, so shift 0 fails and Newton runs.
+        X = a @ a.conj().T / m + 0.05 * np.eye(m) - Y
+        ref = _pencil_reference(X, Y)
+        if ref is None or ref[0] == ref[1]:
+            continue
+        lo, hi = ref
+        newton = pencil.max_lambda(X, Y)
+        chol = pencil.max_lambda(X, Y, shift=hi - 0.25 * (hi - lo))
+        grid = pencil.max_lambda(X, Y, shift=hi - 0.25 * (hi - lo), vectors=False, polish=False)
+        for sol in (newton, chol, grid):
+            assert sol.status[0] == pencil.OK
+            assert sol.lam[0] == pytest.approx(hi, rel=1e-8, abs=1e-10)
+        for sol in (newton, chol):
+            z = sol.z[0]
+            assert np.real(np.vdot(z, Y @ z)) == pytest.approx(1.0, rel=1e-9)
+            assert np.real(np.vdot(z, X @ z)) == pytest.approx(hi, rel=1e-7, abs=1e-10)
+        assert grid.lower[0] == pytest.approx(lo, rel=1e-7, abs=1e-10)
+        checked += 1
+    assert checked >= 6
+
+
+def test_pencil_repeated_eigenvalue_on_the_large_path():
+    """A doubly repeated lambda_o at m = 40: the eigenvector maximizing z* Y z is returned."""
+    m = 40
+    X = np.eye(m)
+    Y = np.diag(np.r_[1.0, 1.0, -np.linspace(0.5, 2.0, m - 2)])
+    rng = np.random.default_rng(3)
+    U, _ = np.linalg.qr(rng.normal(size=(m, m)) + 1j * rng.normal(size=(m, m)))
+    X, Y = U @ X @ U.conj().T, U @ Y @ U.conj().T
+    for sol in (pencil.max_lambda(X, Y), pencil.max_lambda(X, Y, shift=0.5)):
+        assert sol.status[0] == pencil.OK
+        assert sol.lam[0] == pytest.approx(1.0, rel=1e-10)
+        z = sol.z[0]
+        assert np.real(np.vdot(z, Y @ z)) == pytest.approx(1.0, rel=1e-9)
 
 
 def test_pencil_repeated_eigenvalue_and_semidefinite_x():

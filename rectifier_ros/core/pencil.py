@@ -38,6 +38,7 @@ combination of the null space of :math:`X - \lambda_oY` that maximizes
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import linalg
 from scipy.linalg import lapack
 
 OK = 0
@@ -100,7 +101,7 @@ def _definite_estimate(Xn, Yn, shift, vectors):
     is positive definite (``ok``); z is unnormalized.  Since L^-1 Y L^-* is
     congruent to Y, mu_max <= 0 means Y has no positive eigenvalue; its
     smallest eigenvalue gives the lower end of L, shift + 1/mu_min (-inf when
-    mu_min >= 0).
+    mu_min >= 0; nan where only the top eigenpair was computed).
     """
     Xs = Xn - shift[:, None, None] * Yn
     if Xn.shape[-1] >= _LOOP_SIZE:
@@ -111,6 +112,7 @@ def _definite_estimate(Xn, Yn, shift, vectors):
     lam = shift + 1.0 / np.where(mu_max > 0, mu_max, np.inf)
     mu_min = mu[:, 0]
     lower = np.where(mu_min < 0, shift + 1.0 / np.where(mu_min < 0, mu_min, -1.0), -np.inf)
+    lower[np.isnan(mu_min)] = np.nan
     return lam, z, mu_max, ok, lower
 
 
@@ -121,7 +123,7 @@ _LOOP_SIZE = 32
 
 def _definite_loop(Xs, Yn, vectors):
     K, m = Xs.shape[0], Xs.shape[-1]
-    mu = np.zeros((K, m))
+    mu = np.zeros((K, 2))                      # (mu_min, mu_max)
     z = np.zeros((K, m), dtype=complex) if vectors else None
     ok = np.zeros(K, dtype=bool)
     for k in range(K):
@@ -135,15 +137,33 @@ def _definite_loop(Xs, Yn, vectors):
         if info != 0:
             continue
         if vectors:
-            w, W = np.linalg.eigh(M, UPLO='L')
-            x, info = lapack.ztrtrs(c, W[:, -1], lower=1, trans=2)   # L^* x = w
+            # Only the top pair (MRRR subset: a third of a full eigh); lambda_lo unknown.
+            w, W = linalg.eigh(M, lower=True, subset_by_index=[m - 1, m - 1], driver='evr',
+                               check_finite=False)
+            x, info = lapack.ztrtrs(c, W[:, 0], lower=1, trans=2)   # L^* x = w
             if info != 0:
                 continue
             z[k] = x
+            mu[k] = (np.nan, w[0])
         else:
             w = np.linalg.eigvalsh(M, UPLO='L')
-        mu[k], ok[k] = w, True
+            mu[k] = (w[0], w[-1])
+        ok[k] = True
     return mu, z, ok
+
+
+def _lowest_pairs(A):
+    """Return the two lowest eigenvalues (K, 2) and their vectors (K, m, 2) of Hermitian A."""
+    K, m = A.shape[0], A.shape[-1]
+    if m < _LOOP_SIZE or m < 3:
+        w, v = np.linalg.eigh(A)
+        return w[:, :2], v[:, :, :2]
+    w = np.empty((K, 2))
+    v = np.empty((K, m, 2), dtype=complex)
+    for k in range(K):
+        w[k], v[k] = linalg.eigh(A[k], subset_by_index=[0, 1], driver='evr',
+                                 check_finite=False)
+    return w, v
 
 
 def _definite_batched(Xs, Yn, vectors):
@@ -257,7 +277,7 @@ def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True, fallbac
     if polish and np.any(fast):
         # One Newton step verifies the Cholesky estimate (f ~ 0 there) and polishes it.
         idx = np.flatnonzero(fast)
-        w, v = np.linalg.eigh(Xn[idx] - est[idx, None, None] * Yn[idx])
+        w, v = _lowest_pairs(Xn[idx] - est[idx, None, None] * Yn[idx])
         f = w[:, 0]
         zv = v[:, :, 0]
         slope = _quad(zv, Yn[idx])
@@ -304,7 +324,14 @@ def _newton(Xn, Yn, start_hint, max_iter):
     """Newton's method on f(lambda) = lambda_min(X - lambda Y) (see the module docstring)."""
     K, m = Xn.shape[0], Xn.shape[-1]
     status = np.full(K, FAILED)
-    wy, vy = np.linalg.eigh(Yn)
+    if m >= _LOOP_SIZE:       # only the top pair of Y is used
+        wy = np.zeros((K, 1))
+        vy = np.zeros((K, m, 1), dtype=complex)
+        for k in range(K):
+            wy[k], vy[k] = linalg.eigh(Yn[k], subset_by_index=[m - 1, m - 1], driver='evr',
+                                       check_finite=False)
+    else:
+        wy, vy = np.linalg.eigh(Yn)
     feasible = wy[:, -1] > 1e2 * _EPS * m
     status[~feasible] = INFEASIBLE
     # Rayleigh upper bound: the top eigenvector of Y is feasible after scaling.
@@ -322,7 +349,7 @@ def _newton(Xn, Yn, start_hint, max_iter):
         if active.size == 0:
             break
         lam_a = lam_n[active]
-        w, v = np.linalg.eigh(Xn[active] - lam_a[:, None, None] * Yn[active])
+        w, v = _lowest_pairs(Xn[active] - lam_a[:, None, None] * Yn[active])
         f = w[:, 0]
         z = v[:, :, 0]
         slope = _quad(z, Yn[active])  # = -f'(lambda)
@@ -358,6 +385,9 @@ def _newton(Xn, Yn, start_hint, max_iter):
     z_out = np.full((K, m), np.nan, dtype=complex)
     for k, (w, v) in converged_z.items():
         tol_rep = 1e-9 * (1.0 + abs(lam_n[k]))
+        if w.size < m and w[-1] <= w[0] + tol_rep:
+            # Maybe repeated beyond the pairs computed: the whole spectrum decides.
+            w, v = np.linalg.eigh(Xn[k] - lam_n[k] * Yn[k])
         cluster = np.flatnonzero(w <= w[0] + tol_rep)
         if cluster.size == 1:
             z_out[k] = v[:, 0]
