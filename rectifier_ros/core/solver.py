@@ -259,16 +259,17 @@ class _Problem:
                       np.concatenate((self._seen[1], sol.lam[ok]))[order],
                       np.concatenate((self._seen[2], lower[ok]))[order])
 
-    def _near_solved(self, omega):
-        """Return whether a solved frequency lies within the continuation reach of each omega."""
-        w_seen = self._seen[0]
-        if w_seen.size == 0:
-            return np.zeros(omega.size, dtype=bool)
-        x, xs = np.log(omega), np.log(w_seen)
+    def _nearest_seen(self, omega):
+        """Index of the nearest solved frequency (log distance) and whether it is within reach."""
+        xs = np.log(self._seen[0])
+        if xs.size == 0:
+            return np.zeros(omega.size, dtype=int), np.zeros(omega.size, dtype=bool)
+        x = np.log(omega)
         pos = np.searchsorted(xs, x)
-        left = np.abs(x - xs[np.clip(pos - 1, 0, xs.size - 1)])
-        right = np.abs(xs[np.clip(pos, 0, xs.size - 1)] - x)
-        return np.minimum(left, right) <= _REACH
+        left = np.clip(pos - 1, 0, xs.size - 1)
+        right = np.clip(pos, 0, xs.size - 1)
+        j = np.where(np.abs(xs[left] - x) <= np.abs(xs[right] - x), left, right)
+        return j, np.abs(xs[j] - x) <= _REACH
 
     def _shifts(self, omega):
         r"""
@@ -284,17 +285,10 @@ class _Problem:
         shift is the last guess.
         """
         default = self._shift
-        w_seen, lam_seen, lo_seen = self._seen
-        if w_seen.size == 0:
+        if self._seen[0].size == 0:
             return default, None
-        x = np.log(omega)
-        xs = np.log(w_seen)
-        pos = np.clip(np.searchsorted(xs, x), 1, max(xs.size - 1, 1))
-        left = np.clip(pos - 1, 0, xs.size - 1)
-        right = np.clip(pos, 0, xs.size - 1)
-        j = np.where(np.abs(xs[left] - x) <= np.abs(xs[right] - x), left, right)
-        near = np.abs(xs[j] - x) <= _REACH
-        lam, lo = lam_seen[j], lo_seen[j]
+        j, near = self._nearest_seen(omega)
+        lam, lo = self._seen[1][j], self._seen[2][j]
         span = np.abs(lam)
         mid = np.where(np.isfinite(lo), 0.5 * (lo + lam),
                        np.where(np.isneginf(lo), lam - span, lam - 0.5 * span))
@@ -318,7 +312,7 @@ class _Problem:
         while pending.size:
             # Sweep inward from the solved points while their shifts work ...
             for _ in range(16):
-                nb = self._near_solved(omega[pending])
+                nb = self._nearest_seen(omega[pending])[1]
                 if not np.any(nb):
                     break
                 idx = pending[nb]
