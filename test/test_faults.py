@@ -338,49 +338,75 @@ def test_torque_mode_releases_to_zero_input_after_the_timeout(loop_factory):  # 
     report('torque_release', release_after_last_command_s=release, omega=power.omega)
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    'known intermittent plant_sim bug: after the engage-blend fix the restarted stream is '
-    'joined over engage_time in local runs, but 1 of 3 CI rehearsals still saw 76 % of the '
-    'gap covered in 50 ms; the cause is not yet found'))
 def test_plant_engages_a_restarted_stream_over_engage_time(loop):  # noqa: F811
     """
     The plant moves from its held shape to a restarted stream over engage_time.
 
     No planner: the monitor relays the planned leech gait (scenarios.plan(), the planner's
     own code path) to the oscillator.  The oscillator is killed mid-stroke, the plant
-    holds that shape (|held - nominal| ~0.5 rad), the oscillator restarts and fades in
-    from the nominal posture.  With the Hermite blend of engage_time = 0.5 s, 50 ms after
-    the plant starts moving it has covered h(0.1) = 2.8 % of the gap, plus what the fading
-    stream moved (< 8 % of its amplitude): less than a quarter of the gap.
+    holds that shape (|held - nominal| ~0.5 rad) and times the stream out.  The new
+    oscillator starts stopped (``autostart: false``): it streams the nominal posture,
+    so whenever discovery lets the plant see it (seconds under load) the plant joins a
+    stream at rest.  With the Hermite blend of engage_time = 0.5 s it has covered
+    1 - h00(0.13) = 4.5 % of the gap 50 ms after it has moved 1 mrad (13 ms in), and all of
+    it after engage_time.  Then ``~/start`` fades the gait in: the plant follows
+    the continuing stream without a jump (joint speeds within 2.5x the commanded).
+
+    (The old form of this test restarted the oscillator fading in at once: when the
+    plant discovered it late -- 4.4 s in a failing run -- it joined the stream at full
+    speed, and the stream's own motion, 0.5 rad in 50 ms, was counted as the engage.
+    The commands of that join also arrived in bursts between two integrator ticks; see
+    test_restarted_stream_is_engaged_whatever_the_pause_and_burst.)
     """
     from rectifier_ros.nodes.messages import gait_to_trajectory
     from rectifier_ros.scenarios import load_scenario
+    from std_srvs.srv import Trigger
     m = loop.monitor
     gait = load_scenario(str(loop.params_file)).plan().gait
     relay = ('-r', 'gait:=gait_relay')
+    # Moving at all: above the held shape's drift (~1e-6 rad); the blend is there ~13 ms in.
+    moved_tol = 1e-3
     m.relay_gait(gait_to_trajectory(gait, 64), 'gait_relay')
     loop.start('plant_sim')
     loop.start('cpg_oscillator', ros_args=relay)
     loop.wait(lambda: len(m.commands) and len(m.states), START_TIMEOUT, 'the loop')
     loop.settle(TRANSITION + 1.5)
-    loop.kill('cpg_oscillator')
-    loop.settle(1.0)
+    t_kill = loop.kill('cpg_oscillator')
+    diagnostics_after(loop, 'plant_sim', t_kill, lambda d: d['command_active'] == 'False')
     held = m.states.last()[2]
     n_states, n_cmd = len(m.states), len(m.commands)
-    loop.start('cpg_oscillator', ros_args=relay)
-    loop.wait(lambda: len(m.commands) > n_cmd + 50, START_TIMEOUT, 'the restarted stream')
+    loop.start('cpg_oscillator', ros_args=relay, autostart=False)
+    loop.wait(lambda: len(m.commands) > n_cmd + 20, START_TIMEOUT, 'the restarted stream')
+    rest = np.asarray(m.commands.rows[-1][2])
+    assert np.abs(rest - gait.phi_offset).max() < 1e-9, 'a stopped oscillator streams rest'
 
     def following():
         rows = m.states.rows[n_states:]
-        return any(np.abs(np.asarray(r[2]) - held).max() > 1e-6 for r in rows)
+        return any(np.abs(np.asarray(r[2]) - held).max() > moved_tol for r in rows)
     # Discovery of the new oscillator by the plant can take seconds under load.
     loop.wait(following, START_TIMEOUT, 'the plant to follow the restarted stream')
     loop.settle(1.0)
     positions = np.array([r[2] for r in m.states.rows[n_states:]])
     moved = np.abs(positions - held[None, :]).max(axis=1)
-    start = int(np.flatnonzero(moved > 1e-6)[0])       # publish interval: 10 ms (integrator)
+    start = int(np.flatnonzero(moved > moved_tol)[0])      # publish interval: 10 ms (integrator)
     gap = float(np.abs(held - gait.phi_offset).max())
     covered = float(moved[start + 5] / gap)
+    engaged = float(np.abs(positions[-1] - gait.phi_offset).max())
+    assert gap > 0.1, gap
+    assert covered < 0.1, covered
+    assert engaged < 1e-3 * gap, engaged
+
+    # The gait fades in; the plant follows the stream it has joined.
+    n_states, n_cmd = len(m.states), len(m.commands)
+    assert m.call(Trigger, 'cpg_oscillator/start', Trigger.Request()).success
+    loop.wait(lambda: len(m.commands) > n_cmd + RATE_HZ * (TRANSITION + 1.0), START_TIMEOUT,
+              'the gait fading in')
+    commanded = np.abs(np.array([r[3] for r in m.commands.rows[n_cmd:]])).max()
     peak = float(np.abs(np.array([r[3] for r in m.states.rows[n_states:]])).max())
-    report('plant_engage', held_gap_rad=gap, covered_in_50ms=covered, peak_joint_speed=peak)
-    assert covered < 0.25, covered
+    for name, sig in (('cpg_oscillator', signal.SIGINT), ('plant_sim', signal.SIGTERM)):
+        loop.stop(name, sig)
+    # Reported, not asserted: single joint-speed spikes of the real-time plant (see
+    # docs/reliability.md, known limits).
+    report('plant_engage', held_gap_rad=gap, covered_in_50ms=covered,
+           engaged_after_1s_rad=engaged, fade_in_peak_joint_speed=peak,
+           fade_in_peak_commanded_speed=commanded, speed_ratio=peak / commanded)

@@ -390,6 +390,149 @@ def test_shape_mode_with_fewer_actuators_uses_joint_servo(harness):
     assert len(last.effort) == 2
 
 
+class RealTimeDriver:
+    """
+    Drive a real-time PlantSim (``publish_clock`` false) without spinning, on a fake clock.
+
+    The node's clocks (steady seconds and node-clock nanoseconds) read ``self.wall``; the
+    integrator is stepped one publish interval per :meth:`tick` (and the wall clock follows
+    it), commands are handed to the subscription callback stamped with the time their
+    values hold.  Nothing depends on the machine's speed.
+    """
+
+    BASE_NS = 1_700_000_000 * 1_000_000_000
+
+    def __init__(self, node, names, omega=20.0, amplitude=(0.3, -0.25)):
+        self.node, self.names, self.wall = node, names, 0.0
+        self.omega, self.amp = omega, np.asarray(amplitude)
+        node._clock_now = lambda: (self.wall, self.BASE_NS + int(round(self.wall * 1e9)))
+        node._anchor(wall=0.0)
+
+    def stream(self, t):
+        """Return the position and velocity the stream commands for time ``t``."""
+        rot = np.exp(1j * (self.omega * t + np.array([0.0, 1.2])))
+        return (self.amp * rot).real, (1j * self.omega * self.amp * rot).real
+
+    def command(self, t, delay=0.002):
+        """Deliver the stream's command for time ``t``, ``delay`` s after it was sent."""
+        p, v = self.stream(t)
+        self.wall = max(self.wall, t + delay)
+        ns = self.BASE_NS + int(round(t * 1e9))
+        msg = JointState(name=self.names, position=p.tolist(), velocity=v.tolist())
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+        self.node._on_command(msg)
+
+    def tick(self):
+        """Step one publish interval; return the joint positions phi = B^T theta."""
+        node = self.node
+        node._advance(node._cfg.steps_per_publish)
+        self.wall = max(self.wall, node._stepper.t)
+        return node._cfg.plant.B.T @ node._stepper.theta
+
+
+def realtime_chain(context):
+    """Return a real-time shape-mode PlantSim of the chain (timeout and engage: 0.5 s)."""
+    return PlantSim(bundle_loader=loader, context=context, parameter_overrides=[
+        Parameter('scenario', value='chain'), Parameter('input_mode', value='shape'),
+        Parameter('real_time_factor', value=1.0), Parameter('command_timeout', value=0.5),
+        Parameter('engage_time', value=0.5)])
+
+
+def hermite_offset(dp, dv, tau, blend):
+    """Return the engage offset h00 dp + T h10 dv at ``tau`` s into a ``blend`` s blend."""
+    s = np.clip(tau / blend, 0.0, 1.0)[:, None]
+    return (2 * s ** 3 - 3 * s ** 2 + 1) * dp + blend * (s ** 3 - 2 * s ** 2 + s) * dv
+
+
+@pytest.mark.parametrize('pause, burst', [(1.0, 1), (1.0, 3), (0.3, 1), (0.3, 3)])
+def test_restarted_stream_is_engaged_whatever_the_pause_and_burst(ros_context, pause, burst):
+    """
+    A stream that resumes after a pause is joined smoothly, over engage_time (or the pause).
+
+    Regression (the intermittent fault test): 100 Hz commands, the stream stops for
+    ``pause`` s -- past the 0.5 s command_timeout, or short of it -- and resumes where it
+    would be by then (the plant found it late: full speed, 6 rad/s).  ``burst`` commands of
+    the resumed stream arrive before the integrator steps again (one tick is late, as seen
+    on a loaded machine).  Exactly, the plant follows the stream plus the offset from its
+    held shape, faded out by the cubic Hermite blend over engage_time (after a timeout) or
+    over the pause (shorter).  The old node joined a stream resuming within the timeout in
+    one command interval (all of the gap within 20 ms), and let a burst shift the stream
+    under the engage offset by the burst's 20 ms (0.12 rad at once).
+    """
+    node = realtime_chain(ros_context)
+    try:
+        drive = RealTimeDriver(node, ['joint_1', 'joint_2'])
+        t = 0.0
+        for _ in range(150):                      # 1.5 s of the stream: tracked
+            drive.command(t)
+            t += 0.01
+            drive.tick()
+        t_last = t - 0.01
+        for _ in range(int(round(pause / 0.01))):
+            held = drive.tick()
+        t = t0 = node._stepper.t                  # the stream went on meanwhile
+        assert node.statistics()['commands_timeouts'] == (1 if pause > 0.5 else 0)
+        positions, commanded = [], []
+        for k in range(100):
+            for _ in range(burst if k == 0 else 1):
+                drive.command(t)
+                t += 0.01
+            positions.append(drive.tick())
+            commanded.append(node._reference.position(node._stepper.t))
+        times = t0 + 0.01 * np.arange(1, 101)
+        blend = 0.5 if pause > 0.5 else min(0.5, t0 - t_last)
+        p0, v0 = drive.stream(t0)
+        want = np.array([drive.stream(x)[0] for x in times]) + hermite_offset(
+            held - p0, -v0, times - t0, blend)
+        assert np.abs(held - p0).max() > 0.1
+        # The servo's reference follows the law up to the extrapolation of the commands
+        # (the first of a resumed stream to first order: omega^2 A (10 ms)^2 / 2 = 6e-3
+        # rad); the joints lag it by the servo's error (poles at -200 1/s: 9e-3 rad in
+        # steady tracking at 6 rad/s).
+        ref_err = np.abs(np.array(commanded) - want).max(axis=1)
+        assert ref_err.max() < 0.01, (ref_err.max(), int(ref_err.argmax()))
+        err = np.abs(np.array(positions) - want).max(axis=1)
+        assert err.max() < 0.03, (err.max(), int(err.argmax()))
+    finally:
+        node.destroy_node()
+
+
+def test_a_stall_during_the_engage_does_not_hasten_it(ros_context):
+    """
+    A stream that stalls just after it was joined still reaches the plant over engage_time.
+
+    The stream is at rest (the restarted oscillator, stopped): after a timeout it is
+    joined, stalls for 60 ms 30 ms into the engage, and resumes.  Re-engaging what is
+    left over what is left of engage_time is the same cubic, so the joints follow the
+    one Hermite blend over 0.5 s.  (Seen in the fault test: re-engaged over the 60 ms
+    pause, the whole gap was covered within 50 ms.)
+    """
+    node = realtime_chain(ros_context)
+    try:
+        drive = RealTimeDriver(node, ['joint_1', 'joint_2'])
+        t = 0.0
+        for _ in range(100):
+            drive.command(t)
+            t += 0.01
+            drive.tick()
+        for _ in range(100):
+            held = drive.tick()
+        drive.amp = np.zeros(2)                  # the restarted stream: at rest, at 0
+        t0 = node._stepper.t
+        positions = []
+        for k in range(100):
+            if not 3 <= k < 9:
+                drive.command(node._stepper.t)
+            positions.append(drive.tick())
+        times = t0 + 0.01 * np.arange(1, 101)
+        want = hermite_offset(held, np.zeros(2), times - t0, 0.5)
+        assert np.abs(held).max() > 0.1
+        err = np.abs(np.array(positions) - want).max()
+        assert err < 0.01 * np.abs(held).max(), err
+    finally:
+        node.destroy_node()
+
+
 # -- names ---------------------------------------------------------------------------------
 def test_namespace_and_remapping(harness):
     h = harness(params={'scenario': 'disk', 'real_time_factor': 0.0},

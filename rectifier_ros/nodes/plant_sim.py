@@ -26,13 +26,21 @@ Input modes:
 
 * ``torque``: ``effort`` is the actuator input u, held between commands.
 * ``shape``: ``position`` (+ ``velocity``; differentiated from successive
-  commands when absent) is the commanded phi, valid at the command's stamp
-  when the node owns /clock (else at its arrival) and extrapolated to the
-  integration steps (second order when velocities are sent: the
-  acceleration is differenced from successive velocities) over the delivery
-  delay plus two command intervals, then held.  Each new command is blended
-  in (position and velocity continuous) over one command interval, a stream
-  that starts over ``engage_time``.  When the actuators cover the
+  commands when absent) is the commanded phi, valid at the command's stamp:
+  in the integrator's time when the node owns /clock, else (real time) the
+  stamp's node-clock time mapped to the integrator time the pacing is due
+  at then, so that commands which arrive between two stepping ticks keep
+  their spacing (a stamp more than 1 s off, or at real_time_factor 0: the
+  arrival).  It is extrapolated to the integration steps (second order when
+  velocities are sent: the acceleration is differenced from successive
+  velocities) over the delivery delay plus two command intervals, then
+  held.  Each new command is blended in (position and velocity continuous)
+  over one command interval.  A stream that starts (after start-up,
+  ``~/reset`` or a timeout) is joined over ``engage_time``, one that resumes
+  after the plant held its shape (a pause longer than the extrapolation)
+  over the pause, at most ``engage_time``: an offset from the current
+  reference that decays on its own while the stream beneath it moves on.
+  When the actuators cover the
   shape (``l == n``, B invertible) the shape is prescribed exactly,
   theta = B^-T phi, and only (w, v) is integrated.  Otherwise phi does not
   determine theta (a link chain's global orientation is unactuated), so the
@@ -76,6 +84,12 @@ DROP_REASONS = ('no_names', 'wrong_joint_count', 'unknown_joint', 'duplicate_joi
 TICK_BUDGET = 0.02
 #: Falling behind real_time_factor by more than this (simulated s) re-anchors the pacing.
 MAX_LAG = 0.25
+#: A command stamp further than this (s of integrator time) from the integrator's time is
+#: taken as valid at its arrival (another clock, or a stale stamp).
+MAX_STAMP_SKEW = 1.0
+#: A command is placed at most this far (s) ahead of the integrator (when it waits for its
+#: next tick, or lags); it is extrapolated back to the integrator's time from there.
+MAX_AHEAD = 0.03
 
 
 def load_bundle(scenario):
@@ -121,6 +135,8 @@ class PlantSim(Node):
         self._timer = None
         self._clock_pub = None
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
+        #: ``() -> (perf_counter s, node clock ns)``: the clocks read to place a command.
+        self._clock_now = self._read_clocks
         self._counts = dict.fromkeys(('received', 'accepted', 'timeouts', 'overruns',
                                       'divergences', 'resets'), 0)
         self._dropped = dict.fromkeys(DROP_REASONS, 0)
@@ -282,8 +298,36 @@ class PlantSim(Node):
             self._timer = self.create_timer(period, self._on_tick, clock=self._wall)
         self._anchor()
 
-    def _anchor(self):
-        self._pace = (time.perf_counter(), self._stepper.t)
+    def _anchor(self, wall=None):
+        self._pace = (time.perf_counter() if wall is None else wall, self._stepper.t)
+
+    def _read_clocks(self):
+        return time.perf_counter(), self.get_clock().now().nanoseconds
+
+    def _command_time(self, stamp_msg, t):
+        """
+        Return the integrator time a command stamped ``stamp_msg`` is valid at.
+
+        With /clock owned by the node the stamp is integrator time.  In real time
+        the command's age on the node clock is taken back from the integrator time
+        the pacing is due at now (ahead of ``t`` by up to a tick when the
+        integrator waits for its next tick), so that commands which arrive
+        between two ticks keep their spacing.  ``t`` (the arrival) when the stamp
+        is zero, more than MAX_STAMP_SKEW off, or at real_time_factor 0.
+        """
+        cfg = self._cfg
+        stamp_ns = stamp_msg.sec * 1_000_000_000 + stamp_msg.nanosec
+        if stamp_ns <= 0:
+            return t
+        if cfg.publish_clock:
+            t_c = stamp_ns * 1e-9
+        elif cfg.rtf > 0:
+            wall, now_ns = self._clock_now()
+            due = self._pace[1] + cfg.rtf * (wall - self._pace[0])
+            t_c = due - cfg.rtf * (now_ns - stamp_ns) * 1e-9
+        else:
+            return t
+        return t_c if abs(t_c - t) <= MAX_STAMP_SKEW else t
 
     # -- commands -----------------------------------------------------------------
     def _clear_commands(self):
@@ -342,46 +386,56 @@ class PlantSim(Node):
         if needed not in fields:
             return self._drop('missing_field', f'{cfg.mode} mode needs {needed}')
         t = self._stepper.t
-        t_c = t
-        sec = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        if cfg.publish_clock and sec > 0 and abs(sec - t) <= 1.0:
-            t_c = sec          # stamped in the integrator's time (it owns /clock)
+        t_c = self._command_time(msg.header.stamp, t)
         self._counts['accepted'] += 1
         if cfg.mode == 'torque':
-            self._u_cmd, self._t_cmd = fields['effort'], t_c
+            self._u_cmd, self._t_cmd = fields['effort'], min(t_c, t)
             return None
         phi = fields['position']
+        last = self._last_phi
         interval = None
-        if self._last_phi is not None and t_c > self._last_phi[1]:
-            interval = t_c - self._last_phi[1]
-        recent = interval is not None and interval <= max(cfg.timeout, cfg.dt)
+        if last is not None and t_c > last[1]:
+            interval = t_c - last[1]
+        # A stream that starts, or resumes after the plant held its shape (this command
+        # comes after the previous one's extrapolation ran out), is engaged; nothing is
+        # differenced across the pause.
+        starting = self._t_cmd is None or self._stream is None
+        resumed = not starting and interval is not None and interval > last[3]
+        recent = interval is not None and not resumed and interval <= max(cfg.timeout, cfg.dt)
         phi_ddot = None
         if 'velocity' in fields:
             phi_dot = fields['velocity']
-            if recent and self._last_phi[2] is not None:
-                phi_ddot = (phi_dot - self._last_phi[2]) / interval
+            if recent and last[2] is not None:
+                phi_ddot = (phi_dot - last[2]) / interval
         elif recent:
-            phi_dot = (phi - self._last_phi[0]) / interval
+            phi_dot = (phi - last[0]) / interval
         else:
             phi_dot = np.zeros(ell)
         # Extrapolate at the commanded velocity across the delivery delay plus two
-        # command intervals (a late or lost command), never beyond the timeout.
-        spacing = interval if interval is not None else cfg.steps_per_publish * cfg.dt
-        hold = min(cfg.timeout, max(t - t_c, 0.0) + 2.0 * spacing)
+        # command intervals (a late or lost command), or two publish intervals (the
+        # integrator steps that far before it takes the next command in), never beyond
+        # the timeout.
+        tick = cfg.steps_per_publish * cfg.dt
+        spacing = interval if interval is not None else tick
+        hold = min(cfg.timeout, max(t - t_c, 0.0) + 2.0 * max(spacing, tick))
         u_ff = fields.get('effort') if (cfg.feedforward and not cfg.exact) else None
-        engaging = self._t_cmd is None
-        self._last_phi = (phi, t_c, fields.get('velocity'))
-        self._t_cmd = t_c
-        fresh = HeldReference(phi, phi_dot, t_c, hold, u_ff, phi_ddot)
+        self._last_phi = (phi, t_c, fields.get('velocity'), hold)
+        self._t_cmd = min(t_c, t)
+        fresh = self._held_at(t, phi, phi_dot, min(t_c, t + MAX_AHEAD), hold, u_ff,
+                              phi_ddot)
         # Successive commands blend into each other over one command interval; a stream
-        # that starts is joined over engage_time by an offset from the current reference
-        # that decays on its own while the stream beneath it moves on.  Position and
-        # velocity stay continuous and the velocity is the rate of the path followed.
-        if engaging or self._stream is None:
+        # that starts is joined over engage_time (one that resumes: over its pause, at
+        # most engage_time) by an offset from the current reference that decays on its
+        # own while the stream beneath it moves on.  Position and velocity stay
+        # continuous and the velocity is the rate of the path followed.
+        if starting or resumed:
+            blend = cfg.engage_time if starting else min(cfg.engage_time, interval)
+            if self._engage is not None:      # never faster than the engage under way
+                blend = max(blend, self._engage[0] + self._engage[3] - t)
             self._stream = fresh
             self._engage = (t, self._reference.position(t) - fresh.position(t),
                             self._reference.velocity(t) - fresh.velocity(t),
-                            max(cfg.engage_time, cfg.dt))
+                            max(blend, cfg.dt))
         else:
             self._stream = BlendedReference(fresh, self._stream, t, max(spacing, cfg.dt))
         self._reference = self._stream
@@ -395,6 +449,22 @@ class PlantSim(Node):
             cfg.servo.reference = self._reference
         return None
 
+    @staticmethod
+    def _held_at(t, phi, phi_dot, t_c, hold, u_ff, phi_ddot):
+        """
+        Return the HeldReference of a command valid at ``t_c``, expanded about ``t``.
+
+        A command ahead of the integrator (``t_c > t``: the integrator waits for its
+        next tick) is re-expanded about ``t``, the same quadratic, so that it is
+        extrapolated back to the integrator's time instead of held until ``t_c``.
+        """
+        ahead = t_c - t
+        if ahead <= 0:
+            return HeldReference(phi, phi_dot, t_c, hold, u_ff, phi_ddot)
+        acc = np.zeros_like(phi) if phi_ddot is None else phi_ddot
+        return HeldReference(phi - ahead * (phi_dot - 0.5 * ahead * acc),
+                             phi_dot - ahead * acc, t, hold + ahead, u_ff, phi_ddot)
+
     # -- stepping -----------------------------------------------------------------
     def _expire_command(self):
         cfg = self._cfg
@@ -407,6 +477,7 @@ class PlantSim(Node):
             self._reference = self._reference.stopped(self._stepper.t)
             self._stream = None
             self._engage = None
+            self._last_phi = None
             if cfg.servo is not None:
                 cfg.servo.reference = self._reference
             what = 'holding the shape'
@@ -457,7 +528,7 @@ class PlantSim(Node):
             target = self._pace[1] + cfg.rtf * (start - self._pace[0])
             if target - sim0 > MAX_LAG:
                 self._counts['overruns'] += 1
-                self._pace = (start, sim0)
+                self._anchor(start)
                 target = sim0 + cfg.steps_per_publish * cfg.dt
         while True:
             k = cfg.steps_per_publish - stepper.steps % cfg.steps_per_publish
