@@ -136,12 +136,20 @@ def start_loop(loop, plant=None, oscillator=None, planner=None):  # noqa: F811
     return gait_of(m.gaits[-1][1])
 
 
-def diagnostics_after(loop, node, since, predicate=lambda d: True, timeout=10.0):  # noqa: F811
-    """Wait for a /diagnostics status of ``node`` received after ``since`` that matches."""
+def diagnostics_after(loop, node, since, predicate=lambda d: True, timeout=30.0):  # noqa: F811
+    """
+    Wait for a /diagnostics status of ``node`` received after ``since`` that matches.
+
+    (1 Hz statuses; 30 s because a CI rehearsal once saw none that matched within 10 s
+    on a loaded machine -- the failure now shows the last status received.)
+    """
     def find():
         d = loop.monitor.last_diagnostics(node, since)
         return d if d is not None and predicate(d) else None
-    return loop.wait(find, timeout, f'/diagnostics of {node}')
+    try:
+        return loop.wait(find, timeout, f'/diagnostics of {node}')
+    except pytest.fail.Exception as exc:
+        pytest.fail(f'{exc}; last status of {node}: {loop.monitor.last_diagnostics(node)}')
 
 
 def test_planner_killed_stream_continues_then_restart_is_picked_up(loop):  # noqa: F811
