@@ -28,6 +28,7 @@ import math
 from pathlib import Path
 import time
 
+from builtin_interfaces.msg import Time
 from conftest import spin_until
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist
@@ -37,12 +38,14 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
+from rclpy.serialization import deserialize_message
 from rectifier_ros.core.errors import RectifierValueError
 from rectifier_ros.models import registry, smr
-from rectifier_ros.nodes.gait_planner import GaitPlanner, NODE_PARAMETERS, STATUSES
+from rectifier_ros.nodes.gait_planner import GaitPlanner, NODE_PARAMETERS, PlanOutcome, STATUSES
+from rectifier_ros.nodes.messages import gait_to_trajectory, gait_to_trajectory_cdr
 from rectifier_ros.nodes.messages import MAX_JOINTS, MAX_POINTS
 from rectifier_ros.nodes.ros_util import LATCHED_QOS, parameter_values
-from rectifier_ros.scenarios import PLANNING_PARAMETERS, read_parameters
+from rectifier_ros.scenarios import load_scenario, PLANNING_PARAMETERS, read_parameters
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
@@ -287,6 +290,40 @@ def test_plan_service_response_and_gait_message_match_closed_form(planner):
     eff = np.array([pt.effort for pt in msg.points])
     assert np.all(np.isfinite(eff)) and np.ptp(eff) > 0
     assert msg.header.stamp.sec > 0      # stamped from the node clock (wall time here)
+
+
+@pytest.mark.parametrize('path', [SMR, LEECH], ids=['smr', 'leech'])
+def test_published_gait_is_exactly_the_gait_message(planner, path):
+    """The planner publishes pre-serialized CDR: what arrives is gait_to_trajectory's message."""
+    h = planner(params_file=path, cli=NO_START)
+    gaits = h.subscribe()
+    ok, p = h.call_plan()
+    assert ok and h.spin_until(lambda: gaits, 10.0)
+    received = gaits[-1]
+    assert received.header.stamp.sec > 0
+    expected = gait_to_trajectory(h.node.gait, p['samples_per_cycle'],
+                                  stamp=received.header.stamp)
+    assert received == expected
+
+
+@pytest.mark.parametrize('scenario', ['smr', 'leech'])
+@pytest.mark.parametrize('samples', [3, 4, 5, 64, MAX_POINTS])
+def test_serialized_gait_equals_the_message(scenario, samples):
+    gait = load_scenario(scenario).plan().gait
+    for stamp in (None, Time(sec=12, nanosec=5)):
+        msg = gait_to_trajectory(gait, samples, stamp=stamp)
+        assert deserialize_message(gait_to_trajectory_cdr(gait, samples, stamp=stamp),
+                                   JointTrajectory) == msg
+
+
+def test_plan_outcome_json_fast_path_and_fallback_agree():
+    plain = {'b': 1.5, 'a': [1, 2.0, 'x', None, True], 'c': {'d': np.float64(0.25)}}
+    assert PlanOutcome(True, 'ok', plain).to_json() == \
+        '{"a": [1, 2.0, "x", null, true], "b": 1.5, "c": {"d": 0.25}}'
+    odd = {'n': np.int64(3), 'nan': float('nan'), 'inf': np.float64(np.inf), 't': (1, 2),
+           'flag': np.bool_(True)}
+    assert json.loads(PlanOutcome(False, 'failed', odd).to_json()) == \
+        {'n': 3, 'nan': None, 'inf': None, 't': [1, 2], 'flag': 'True'}
 
 
 def test_failures_report_status_and_keep_last_good_gait_latched(planner):

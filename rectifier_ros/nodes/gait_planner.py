@@ -18,7 +18,7 @@ The ``gait_planner`` node: globally optimal gaits (Theorem 1, eq. 3.8) for ROS 2
 A thin adapter: parameters -> :class:`~rectifier_ros.scenarios.Scenario` (model
 built by :mod:`rectifier_ros.models.registry`) -> ``Scenario.plan()``
 (:func:`~rectifier_ros.core.solver.solve_optimal_gait`) -> ``gait`` message
-(:func:`~rectifier_ros.nodes.messages.gait_to_trajectory`).  No numerics here.
+(:func:`~rectifier_ros.nodes.messages.gait_to_trajectory_cdr`).  No numerics here.
 
 Parameters and their precedence (highest first):
 
@@ -58,7 +58,9 @@ Solving blocks the executor for one solve (measured on this project's 2-core
 machine: SMR ~6 ms, leech ~20 ms, a batoid wing at a fixed frequency ~0.1 s,
 with a frequency search ~3 s).  The solve itself runs in a daemon thread that
 the callback waits for, so that SIGINT / SIGTERM end the wait at once; the
-executor still runs nothing else meanwhile.  Rate limiting, the 1 Hz
+executor still runs nothing else meanwhile.  An ``ok`` service answer is sent
+after the gait is published (serialized directly to CDR); the diagnostics and
+the result's log line follow after the reply.  Rate limiting, the 1 Hz
 diagnostics timer excepted, uses wall time (steady clock), also under
 ``use_sim_time``.
 """
@@ -81,7 +83,7 @@ from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from .messages import check_names, gait_to_trajectory, MAX_JOINTS, MAX_POINTS
+from .messages import check_names, gait_to_trajectory_cdr, MAX_JOINTS, MAX_POINTS
 from .ros_util import add_validator, declare, diagnostic_array, LATCHED_QOS
 from .ros_util import parameter_values, run_node
 from ..core.errors import InvalidArgumentError, RectifierValueError
@@ -140,7 +142,10 @@ class PlanOutcome:
 
     def to_json(self):
         """Strict JSON text of the payload (non-finite numbers become null)."""
-        return json.dumps(_jsonable(self.payload), allow_nan=False, sort_keys=True)
+        try:        # the common case: plain (or float-subclass) values, all finite
+            return json.dumps(self.payload, allow_nan=False, sort_keys=True)
+        except (TypeError, ValueError):
+            return json.dumps(_jsonable(self.payload), allow_nan=False, sort_keys=True)
 
 
 @dataclass(frozen=True, eq=False)
@@ -223,6 +228,9 @@ class GaitPlanner(Node):
         self.create_service(Trigger, '~/plan_gait', self._on_plan_gait)
         self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, 10)
         self._replan_guard = self.create_guard_condition(self._on_replan_guard)
+        self._deferred = []
+        self._diagnostics_due = False
+        self._deferred_guard = self.create_guard_condition(self._on_deferred_guard)
         self.create_timer(DIAGNOSTICS_PERIOD, self._on_diagnostics_timer)
         add_validator(self, self._validate)
         self.add_post_set_parameters_callback(self._on_parameters_set)
@@ -419,10 +427,10 @@ class GaitPlanner(Node):
                        latched_gait=self._gait is not None)
         return PlanOutcome(False, status, payload)
 
-    def _amplitude_refusal(self, gait, values):
+    def _amplitude_refusal(self, measures, values):
         measure = values['max_shape_amplitude_measure']
         bound = values['max_shape_amplitude']
-        value = amplitude_measures(gait)[measure]
+        value = measures[measure]
         if value <= bound or values['allow_large_amplitude']:
             return None
         return (f'refused: {measure} amplitude {value:.6g} exceeds max_shape_amplitude = '
@@ -444,8 +452,13 @@ class GaitPlanner(Node):
     def _solve(self, trigger):
         config = self._config
         values = config.values
-        self.get_logger().info(f'planning ({trigger}): {config.scenario.family}, objective '
-                               f'{values["objective"]}, speed {values["speed"]:g}')
+        # rclpy's logger costs ~0.5 ms a line (it inspects the caller's source, and
+        # publishes on /rosout): a service call, whose caller gets the whole result, logs
+        # at debug level; automatic plans (start, parameters, cmd_vel) at info.
+        log = self.get_logger()
+        info = log.debug if trigger == 'service' else log.info
+        info(f'planning ({trigger}): {config.scenario.family}, objective '
+             f'{values["objective"]}, speed {values["speed"]:g}')
         try:
             result = self._run_solver(config.scenario)
         except RectifierValueError as exc:
@@ -466,18 +479,18 @@ class GaitPlanner(Node):
             'bound': values['max_shape_amplitude'],
             'allow_large_amplitude': values['allow_large_amplitude']}
         summary['max_actuator_amplitude'] = measures['actuator_max']
-        refusal = self._amplitude_refusal(gait, values)
+        refusal = self._amplitude_refusal(measures, values)
         if refusal:
             return self._failure('amplitude', refusal, trigger, summary)
-        msg = gait_to_trajectory(gait, values['samples_per_cycle'],
-                                 stamp=self.get_clock().now().to_msg())
-        self._gait_pub.publish(msg)
+        # Published (pre-serialized) before the reply: an 'ok' answer means it is latched.
+        self._gait_pub.publish(gait_to_trajectory_cdr(
+            gait, values['samples_per_cycle'], stamp=self.get_clock().now().to_msg()))
         self._gait = gait
         summary.update(status='ok', trigger=trigger, published=True,
                        samples_per_cycle=values['samples_per_cycle'])
-        self.get_logger().info(
-            f'gait published: omega {gait.omega:.6g} rad/s, predicted speed {gait.speed:.6g} '
-            f'm/s, cost {gait.cost:.6g}, solve {result.solve_time:.3g} s')
+        text = (f'gait published ({trigger}): omega {gait.omega:.6g} rad/s, predicted speed '
+                f'{gait.speed:.6g} m/s, cost {gait.cost:.6g}, solve {result.solve_time:.3g} s')
+        self._after_callback(lambda: info(text))
         return PlanOutcome(True, 'ok', summary)
 
     def _run_solver(self, scenario):
@@ -533,6 +546,28 @@ class GaitPlanner(Node):
             self.get_logger().warning(
                 f'plan {outcome.status} ({outcome.payload.get("trigger")}): '
                 f'{outcome.payload.get("reason")}')
+        if not self._diagnostics_due:
+            self._diagnostics_due = True
+            self._after_callback(self._flush_diagnostics)
+
+    def _after_callback(self, fn):
+        """
+        Run ``fn`` in the executor after the current callback (never raises).
+
+        What a service client need not wait for (diagnostics, the result's log
+        line) runs after the reply is sent: the guard condition's callback
+        comes in a later executor iteration than the service callback.
+        """
+        self._deferred.append(fn)
+        self._deferred_guard.trigger()
+
+    def _on_deferred_guard(self):
+        work, self._deferred = self._deferred, []
+        for fn in work:
+            self._guarded(fn, 'deferred work')
+
+    def _flush_diagnostics(self):
+        self._diagnostics_due = False
         self._publish_diagnostics()
 
     def _on_plan_gait(self, request, response):
@@ -640,7 +675,13 @@ class GaitPlanner(Node):
 
 
 def main(args=None):
-    """Run the gait_planner node (console script ``gait_planner``)."""
+    """
+    Run the gait_planner node (console script ``gait_planner``).
+
+    rclpy's SingleThreadedExecutor: the EventsExecutor of rclpy 7.1.6 (the
+    oscillator's choice) raises "Guard conditions not supported", and the
+    planner's re-planning and post-reply work run on guard conditions.
+    """
     limit_blas_threads(1)
     return run_node(GaitPlanner, args)
 
