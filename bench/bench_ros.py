@@ -16,9 +16,13 @@
 ROS benchmarks (issue 5, sections 2, 3 and 5, and the soak): nodes as processes.
 
 * **service**: round-trip latency of ``~/plan_gait`` (std_srvs/Trigger) of a
-  ``gait_planner`` on the leech, from the probe process (future + event, no
-  polling): p50 / p99 over ``calls`` calls, the solver's own time from the
-  reply's JSON, back-to-back throughput (sequential, and 8 calls in flight).
+  ``gait_planner`` on the leech, from a node that only calls it
+  (:class:`rosprobe.Caller`, EventsExecutor; future + event, no polling):
+  p50 / p99 over ``calls`` calls, the solver's own time from the reply's
+  JSON and the per-call difference (ROS + node overhead), back-to-back
+  throughput (sequential, and 8 calls in flight).  ``service_compare`` runs
+  several planners (other source trees, other executors) with interleaved
+  calls, and ``python bench/bench_ros.py`` does that from the command line.
 * **stream**: ``gait_planner`` + ``cpg_oscillator`` + ``plant_sim`` (leech,
   :data:`LOOP_PLANT`: nonlinear, torque input, real time) in one namespace;
   for each executor of the oscillator (``--executor=events`` and ``single``)
@@ -55,43 +59,135 @@ def _float(values, key):
 
 
 # -- service ---------------------------------------------------------------------------------
-def service(group, probe, calls):
-    """Round-trip latency and throughput of ``~/plan_gait``."""
-    ns = '/bench_service'
-    planner = group.start('gait_planner', {'scenario': 'leech', 'plan_on_start': False}, ns)
-    out = {'scenario': 'leech', 'calls': calls}
+def _solve_time(resp):
     try:
-        client = probe.trigger_client(f'{ns}/gait_planner/plan_gait')
-        if not probe.wait_for_service(client, 60.0):
-            return {'error': 'plan_gait not available within 60 s',
-                    'output': planner.output(800)}
-        for _ in range(3):                     # warm-up: imports, first solve
-            probe.call(client, 60.0)
+        return float(json.loads(resp.message)['solve_time'])
+    except (KeyError, TypeError, ValueError):
+        return None
+
+
+def _call_figures(latencies, solves):
+    """Latency, node-internal solve time and their per-call difference (the ROS overhead)."""
+    pairs = [(lat, sol) for lat, sol in zip(latencies, solves) if sol is not None]
+    out = {'latency_ms': distribution(latencies, 1e3),
+           'solve_time_ms': distribution([sol for _, sol in pairs], 1e3),
+           'overhead_ms': distribution([lat - sol for lat, sol in pairs], 1e3)}
+    if pairs:
+        out['overhead_ms_p50'] = round(1e3 * (statistics.median(latencies)
+                                              - statistics.median(sol for _, sol in pairs)), 4)
+    return out
+
+
+def _start_planner(group, ns, args=(), root=None):
+    kw = {} if root is None else {'root': root}
+    return group.start('gait_planner', {'scenario': 'leech', 'plan_on_start': False}, ns,
+                       args=args, **kw)
+
+
+def _planner_client(caller, planner, ns):
+    """Return a warmed-up client of the planner in ``ns`` (and None), or (None, an error)."""
+    client = caller.trigger_client(f'{ns}/gait_planner/plan_gait')
+    if not caller.wait_for_service(client, 60.0):
+        return None, {'error': f'{ns}: plan_gait not available within 60 s',
+                      'output': planner.output(800)}
+    for _ in range(3):                     # warm-up: imports, first solve
+        caller.call(client, 60.0)
+    return client, None
+
+
+def _caller(probe, client):
+    """Return the caller of the service and whether it is new (a :class:`rosprobe.Caller`)."""
+    if client == 'probe':
+        return probe, False
+    from rosprobe import Caller
+    return Caller(executor=client), True
+
+
+def service(group, probe, calls, args=(), client='events'):
+    """
+    Round-trip latency and throughput of ``~/plan_gait``.
+
+    ``client``: ``'events'`` or ``'single'`` for a :class:`rosprobe.Caller`
+    under that executor (a process whose node only calls the service),
+    ``'probe'`` for the shared probe (also subscribed to /diagnostics).
+    """
+    ns = '/bench_service'
+    planner = _start_planner(group, ns, args)
+    out = {'scenario': 'leech', 'calls': calls, 'planner_args': list(args), 'client': client}
+    caller, own = _caller(probe, client)
+    try:
+        srv, error = _planner_client(caller, planner, ns)
+        if error:
+            return error
         latencies, solves, failures = [], [], 0
         cpu0, t0 = planner.cpu_seconds(), time.perf_counter()
         for _ in range(calls):
-            seconds, resp = probe.call(client, 60.0)
+            seconds, resp = caller.call(srv, 60.0)
             if resp is None or not resp.success:
                 failures += 1
                 continue
             latencies.append(seconds)
-            try:
-                solves.append(float(json.loads(resp.message)['solve_time']))
-            except (KeyError, TypeError, ValueError):
-                pass
+            solves.append(_solve_time(resp))
         elapsed = time.perf_counter() - t0
         out['cpu_share_planner'] = (planner.cpu_seconds() - cpu0) / elapsed
         out['failures'] = failures
-        out['latency_ms'] = distribution(latencies, 1e3)
-        out['solve_time_ms'] = distribution(solves, 1e3)
-        if latencies and solves:
-            out['overhead_ms_p50'] = round(1e3 * (statistics.median(latencies)
-                                                  - statistics.median(solves)), 4)
+        out.update(_call_figures(latencies, solves))
         out['throughput_sequential_per_s'] = len(latencies) / elapsed
-        out['throughput_pipelined_per_s'] = _pipelined(probe, client, max(8, calls // 4))
+        out['throughput_pipelined_per_s'] = _pipelined(caller, srv, max(8, calls // 4))
     finally:
         planner.stop()
+        if own:
+            caller.close()
     out['peak_rss_mb'] = planner.peak_rss
+    return out
+
+
+def service_compare(group, probe, calls, variants, client='events'):
+    """
+    Measure the round trip of several planners, calls interleaved (ABAB...), in one run.
+
+    ``variants`` maps a name to ``{'root': source tree, 'args': node arguments}``
+    (both optional), e.g. the committed code checked out elsewhere against the
+    working tree, or two executors.  Interleaving makes load drifts on a shared
+    machine hit every variant alike; the figures per variant are those of
+    :func:`service`'s latency part, plus the median ratio to the first variant.
+    ``client`` as in :func:`service`.
+    """
+    started = {}
+    out = {'scenario': 'leech', 'calls': calls, 'client': client,
+           'load_1min_start': os.getloadavg()[0], 'variants': {}}
+    caller, own = _caller(probe, client)
+    try:
+        for k, (name, spec) in enumerate(variants.items()):
+            ns = f'/bench_service_{k}'
+            planner = _start_planner(group, ns, spec.get('args', ()), spec.get('root'))
+            srv, error = _planner_client(caller, planner, ns)
+            if error:
+                out['variants'][name] = error
+                continue
+            started[name] = (planner, srv, [], [])
+        for _ in range(calls):
+            for planner, srv, latencies, solves in started.values():
+                seconds, resp = caller.call(srv, 60.0)
+                if resp is not None and resp.success:
+                    latencies.append(seconds)
+                    solves.append(_solve_time(resp))
+    finally:
+        for planner, *_ in started.values():
+            planner.stop()
+        if own:
+            caller.close()
+    out['load_1min_end'] = os.getloadavg()[0]
+    first = None
+    for name, (planner, _, latencies, solves) in started.items():
+        res = {**variants[name], 'answered': len(latencies), **_call_figures(latencies, solves),
+               'peak_rss_mb': planner.peak_rss}
+        if first is None:
+            first = res
+        elif res['latency_ms'] and first['latency_ms']:
+            res['latency_p50_ratio_to_first'] = round(
+                res['latency_ms']['p50'] / first['latency_ms']['p50'], 4)
+        out['variants'][name] = res
     return out
 
 
@@ -316,3 +412,37 @@ def soak(group, probe, seconds, rate, executor, window_s=10.0, plant_params=None
                                          / max(minutes, 1e-9)}
     out['peak_rss_mb'] = {name: p.peak_rss for name, p in procs.items()}
     return out
+
+
+def main(argv=None):
+    """Compare planners' round trips: ``--variant NAME=ROOT[,NODE_ARG...]`` (repeatable)."""
+    import argparse
+    import sys
+    from rosproc import check_local_dds, ProcessGroup, ROOT
+    from rosprobe import Probe
+    parser = argparse.ArgumentParser(description=main.__doc__)
+    parser.add_argument('--calls', type=int, default=100, help='calls per variant')
+    parser.add_argument('--variant', action='append', default=[],
+                        help='NAME=ROOT[,ARG...]: source tree (empty = this one), node args')
+    parser.add_argument('--client', default='events', choices=('events', 'single', 'probe'),
+                        help='executor of the calling node (probe: the shared probe)')
+    opts = parser.parse_args(argv)
+    variants = {}
+    for text in opts.variant or ['current=']:
+        name, _, rest = text.partition('=')
+        root, *args = rest.split(',')
+        variants[name] = {'root': os.path.abspath(root) if root else ROOT, 'args': args}
+    check_local_dds()
+    probe = Probe()
+    try:
+        with ProcessGroup() as group:
+            out = service_compare(group, probe, opts.calls, variants, opts.client)
+    finally:
+        probe.close()
+    json.dump(out, sys.stdout, indent=1)
+    print()
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -13,12 +13,15 @@
 # limitations under the License.
 
 """
-The benchmarks' ROS client: service calls, stream recording, diagnostics, parameters.
+The benchmarks' ROS clients: service calls, stream recording, diagnostics, parameters.
 
 One :class:`Probe` owns an rclpy context, a node and a SingleThreadedExecutor
 spinning in a background thread.  Waiting is event driven (a future's done
 callback sets a ``threading.Event``), never a polling sleep; recording
-callbacks only append to preallocated arrays.  A JointState stream is
+callbacks only append to preallocated arrays.  A :class:`Caller` is the same
+with nothing but service clients on its node, by default under the
+EventsExecutor: what a plain service client process has (the round trip of
+``~/plan_gait`` is measured with it).  A JointState stream is
 subscribed raw: the header stamp is read from the CDR bytes (little-endian
 encapsulation, then ``int32 sec, uint32 nanosec``), so the probe does not pay
 for deserializing 17-joint messages at 1 kHz.
@@ -32,6 +35,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
@@ -82,23 +86,28 @@ class StreamRecorder:
         return self.recv[:n].copy(), self.stamp[:n].copy()
 
 
-class Probe:
-    """A client node in its own context, spun by a background thread."""
+EXECUTORS = {'single': SingleThreadedExecutor, 'events': EventsExecutor}
 
-    def __init__(self, name='bench_probe'):
+
+class _Spinner:
+    """A node in its own context, spun by a background thread (``start()``)."""
+
+    def __init__(self, name, executor='single'):
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
         self.node = Node(name, context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor_name = executor
+        self.executor = EXECUTORS[executor](context=self.context)
         self.executor.add_node(self.node)
-        self.diagnostics = {}
-        self._param_clients = {}
-        self._diag_event = threading.Event()
-        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 50)
         self._thread = threading.Thread(target=self._spin, daemon=True)
+
+    def start(self):
+        """Start the spin thread."""
         self._thread.start()
 
     def _spin(self):
+        # spin_once in a loop: the EventsExecutor's spin() of rclpy 7.1.6 does not
+        # return on shutdown.
         try:
             while self.context.ok():
                 self.executor.spin_once(timeout_sec=0.1)
@@ -124,6 +133,50 @@ class Probe:
             return None
         return future.result()
 
+    # -- services -----------------------------------------------------------------------
+    def trigger_client(self, service):
+        """Return a std_srvs/Trigger client of ``service``."""
+        return self.node.create_client(Trigger, service)
+
+    def wait_for_service(self, client, timeout):
+        """Wait for a service server (rclpy's wait, event based)."""
+        return client.wait_for_service(timeout_sec=timeout)
+
+    def call(self, client, timeout=30.0):
+        """One Trigger call; return ``(seconds, response)`` (response None on timeout)."""
+        t0 = time.perf_counter()
+        response = self.wait_future(client.call_async(Trigger.Request()), timeout)
+        return time.perf_counter() - t0, response
+
+
+class Caller(_Spinner):
+    """
+    Service clients only, ``executor`` ``'events'`` (default) or ``'single'``.
+
+    The probe's /diagnostics subscription and recorders share its one spin
+    thread with the responses (a planner's diagnostics arrive next to its
+    answer); rclpy's SingleThreadedExecutor also runs a future's done
+    callback as a task one executor iteration later, ~0.3 ms on this machine.
+    """
+
+    def __init__(self, name='bench_caller', executor='events'):
+        """Create the node and start spinning."""
+        super().__init__(name, executor)
+        self.start()
+
+
+class Probe(_Spinner):
+    """A client node in its own context, spun by a background thread."""
+
+    def __init__(self, name='bench_probe'):
+        """Create the node, subscribe /diagnostics and start spinning."""
+        super().__init__(name, 'single')
+        self.diagnostics = {}
+        self._param_clients = {}
+        self._diag_event = threading.Event()
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 50)
+        self.start()
+
     # -- diagnostics --------------------------------------------------------------------
     def _on_diag(self, msg):
         now = time.monotonic()
@@ -145,21 +198,7 @@ class Probe:
             self._diag_event.clear()
             self._diag_event.wait(min(left, 0.5))
 
-    # -- services and parameters ---------------------------------------------------------------
-    def trigger_client(self, service):
-        """Return a std_srvs/Trigger client of ``service``."""
-        return self.node.create_client(Trigger, service)
-
-    def wait_for_service(self, client, timeout):
-        """Wait for a service server (rclpy's wait, event based)."""
-        return client.wait_for_service(timeout_sec=timeout)
-
-    def call(self, client, timeout=30.0):
-        """One Trigger call; return ``(seconds, response)`` (response None on timeout)."""
-        t0 = time.perf_counter()
-        response = self.wait_future(client.call_async(Trigger.Request()), timeout)
-        return time.perf_counter() - t0, response
-
+    # -- parameters ---------------------------------------------------------------------------
     def set_parameters(self, node_name, values, timeout=10.0):
         """Set parameters of a remote node; return True if all were accepted."""
         client = self._param_clients.get(node_name)

@@ -79,7 +79,7 @@ def peak_rss_mb(pid):
 class NodeProcess:
     """One node process; see :class:`ProcessGroup`."""
 
-    def __init__(self, node, params=None, namespace='/', args=(), env=None):
+    def __init__(self, node, params=None, namespace='/', args=(), env=None, root=ROOT):
         self.node = node
         cmd = [sys.executable, '-m', f'rectifier_ros.nodes.{node}', *args, '--ros-args',
                '-r', f'__ns:={namespace}']
@@ -87,12 +87,12 @@ class NodeProcess:
             cmd += ['-p', param_arg(key, value)]
         full_env = dict(os.environ)
         full_env['PYTHONPATH'] = os.pathsep.join(
-            [ROOT] + [p for p in full_env.get('PYTHONPATH', '').split(os.pathsep) if p])
+            [root] + [p for p in full_env.get('PYTHONPATH', '').split(os.pathsep) if p])
         full_env.update(env or {})
         self.log = tempfile.TemporaryFile(mode='w+')
         self.started = time.monotonic()
         self.proc = subprocess.Popen(cmd, env=full_env, stdout=self.log, stderr=subprocess.STDOUT,
-                                     stdin=subprocess.DEVNULL, start_new_session=True, cwd=ROOT)
+                                     stdin=subprocess.DEVNULL, start_new_session=True, cwd=root)
         self.ps = psutil.Process(self.proc.pid)
         self.peak_rss = None
         self.returncode = None
@@ -150,9 +150,14 @@ class ProcessGroup:
         self.procs = []
         atexit.register(self.stop_all)
 
-    def start(self, node, params=None, namespace='/', args=(), env=None):
-        """Start a node process and return its :class:`NodeProcess`."""
-        p = NodeProcess(node, params, namespace, args, env)
+    def start(self, node, params=None, namespace='/', args=(), env=None, root=ROOT):
+        """
+        Start a node process and return its :class:`NodeProcess`.
+
+        ``root`` is the source tree it runs from (another checkout, for a
+        before/after comparison in one session).
+        """
+        p = NodeProcess(node, params, namespace, args, env, root)
         self.procs.append(p)
         return p
 
