@@ -481,8 +481,8 @@ class _Search:
         grid = np.concatenate(grids)
         cost = np.concatenate(costs_all)
         st = np.concatenate(sts)
-        order = np.argsort(grid)
-        grid, cost, st = grid[order], cost[order], st[order]
+        grid, first = np.unique(grid, return_index=True)   # sorted; widened ranges overlap
+        cost, st = cost[first], st[first]
         self.range = (float(grid[0]), float(grid[-1]))
         if np.any(st == pencil.UNBOUNDED):
             return ('unbounded', self._fail_message('unbounded', grid, st), None, None, None,
@@ -588,7 +588,7 @@ class _Search:
         if n < 2:
             return bound
         h = np.diff(x)
-        with np.errstate(invalid='ignore'):
+        with np.errstate(divide='ignore', invalid='ignore'):
             slope = np.diff(y) / h
             d2 = np.full(n, np.nan)
             if n >= 3:
