@@ -26,6 +26,7 @@ proof gives alpha^2 = a_c / s, which the solver reproduces.)
 import json
 import math
 from pathlib import Path
+import threading
 import time
 
 from builtin_interfaces.msg import Time
@@ -41,7 +42,8 @@ from rclpy.parameter_client import AsyncParameterClient
 from rclpy.serialization import deserialize_message
 from rectifier_ros.core.errors import RectifierValueError
 from rectifier_ros.models import registry, smr
-from rectifier_ros.nodes.gait_planner import GaitPlanner, NODE_PARAMETERS, PlanOutcome, STATUSES
+from rectifier_ros.nodes.gait_planner import _SolverThread, GaitPlanner, NODE_PARAMETERS
+from rectifier_ros.nodes.gait_planner import PlanOutcome, STATUSES
 from rectifier_ros.nodes.messages import gait_to_trajectory, gait_to_trajectory_cdr
 from rectifier_ros.nodes.messages import MAX_JOINTS, MAX_POINTS
 from rectifier_ros.nodes.ros_util import LATCHED_QOS, parameter_values
@@ -324,6 +326,25 @@ def test_plan_outcome_json_fast_path_and_fallback_agree():
            'flag': np.bool_(True)}
     assert json.loads(PlanOutcome(False, 'failed', odd).to_json()) == \
         {'n': 3, 'nan': None, 'inf': None, 't': [1, 2], 'flag': 'True'}
+
+
+def test_solver_thread_runs_jobs_in_order_and_ends_when_stopped():
+    worker = _SolverThread()
+    seen, done = [], threading.Event()
+    for k in range(3):
+        worker.submit(lambda k=k: seen.append((k, threading.current_thread())))
+    worker.submit(done.set)
+    assert done.wait(10.0)
+    first = seen[0][1]
+    assert [k for k, _ in seen] == [0, 1, 2] and all(t is first for _, t in seen)
+    assert first is not threading.current_thread() and first.daemon
+    worker.stop()
+    first.join(10.0)
+    assert not first.is_alive()
+    again = threading.Event()
+    worker.submit(again.set)                  # a later job starts a new thread
+    assert again.wait(10.0)
+    worker.stop()
 
 
 def test_failures_report_status_and_keep_last_good_gait_latched(planner):

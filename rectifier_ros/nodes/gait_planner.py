@@ -68,6 +68,7 @@ diagnostics timer excepted, uses wall time (steady clock), also under
 from dataclasses import dataclass, replace as dc_replace
 import json
 import math
+import queue
 import sys
 import threading
 import time
@@ -158,6 +159,39 @@ class _Shutdown(Exception):
     """The context was shut down while a solve was running."""
 
 
+class _SolverThread:
+    """
+    One daemon thread that runs the solves handed to it, one at a time.
+
+    Started on the first job and kept: a new thread per solve cost ~0.15 ms
+    more (start handshake) on this project's 2-core machine.
+    """
+
+    def __init__(self):
+        self._jobs = queue.SimpleQueue()
+        self._thread = None
+
+    def submit(self, job):
+        """Run ``job()`` in the thread (after any job still running)."""
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._loop, args=(self._jobs,),
+                                            name='gait_planner_solve', daemon=True)
+            self._thread.start()
+        self._jobs.put(job)
+
+    @staticmethod
+    def _loop(jobs):
+        for job in iter(jobs.get, None):
+            job()
+
+    def stop(self):
+        """Let the thread end after its current job (a later submit starts a new one)."""
+        if self._thread is not None:
+            self._jobs.put(None)
+            self._jobs = queue.SimpleQueue()
+            self._thread = None
+
+
 def _jsonable(obj):
     if isinstance(obj, dict):
         return {str(k): _jsonable(v) for k, v in obj.items()}
@@ -200,6 +234,7 @@ class GaitPlanner(Node):
     """
 
     def __init__(self, **kwargs):
+        self._solver = _SolverThread()
         self._counts = dict.fromkeys(
             ('plan_attempts', 'plans_served', 'plan_failures', 'rejected_parameter_sets',
              'cmd_vel_received', 'cmd_vel_ignored_deadband', 'cmd_vel_ignored_nonfinite',
@@ -401,6 +436,11 @@ class GaitPlanner(Node):
         self._counts['rejected_parameter_sets'] += int(not result.successful)
         return result
 
+    def destroy_node(self):
+        """Destroy the node (rclpy semantics); the solver thread ends after its solve."""
+        self._solver.stop()
+        return super().destroy_node()
+
     # -- planning ---------------------------------------------------------------------
     def _guarded(self, fn, what):
         try:
@@ -495,7 +535,7 @@ class GaitPlanner(Node):
 
     def _run_solver(self, scenario):
         """
-        Run ``scenario.plan()`` in a daemon thread and wait for it.
+        Run ``scenario.plan()`` in the solver thread and wait for it.
 
         The executor callback still waits for the whole solve; the thread
         only lets a shutdown (SIGINT / SIGTERM) end the wait at once instead
@@ -512,7 +552,7 @@ class GaitPlanner(Node):
             finally:
                 done.set()
 
-        threading.Thread(target=work, name='gait_planner_solve', daemon=True).start()
+        self._solver.submit(work)
         while not done.wait(SHUTDOWN_POLL):
             if not self.context.ok():
                 raise _Shutdown()
