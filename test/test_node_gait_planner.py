@@ -29,7 +29,6 @@ from pathlib import Path
 import threading
 import time
 
-from builtin_interfaces.msg import Time
 from conftest import spin_until
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist
@@ -39,15 +38,14 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
-from rclpy.serialization import deserialize_message
 from rectifier_ros.core.errors import RectifierValueError
 from rectifier_ros.models import registry, smr
 from rectifier_ros.nodes.gait_planner import _SolverThread, GaitPlanner, NODE_PARAMETERS
 from rectifier_ros.nodes.gait_planner import PlanOutcome, STATUSES
-from rectifier_ros.nodes.messages import gait_to_trajectory, gait_to_trajectory_cdr
+from rectifier_ros.nodes.messages import gait_to_trajectory
 from rectifier_ros.nodes.messages import MAX_JOINTS, MAX_POINTS
 from rectifier_ros.nodes.ros_util import LATCHED_QOS, parameter_values
-from rectifier_ros.scenarios import load_scenario, PLANNING_PARAMETERS, read_parameters
+from rectifier_ros.scenarios import PLANNING_PARAMETERS, read_parameters
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
@@ -296,7 +294,7 @@ def test_plan_service_response_and_gait_message_match_closed_form(planner):
 
 @pytest.mark.parametrize('path', [SMR, LEECH], ids=['smr', 'leech'])
 def test_published_gait_is_exactly_the_gait_message(planner, path):
-    """The planner publishes pre-serialized CDR: what arrives is gait_to_trajectory's message."""
+    """What arrives on ``gait`` is exactly gait_to_trajectory's message of the planned gait."""
     h = planner(params_file=path, cli=NO_START)
     gaits = h.subscribe()
     ok, p = h.call_plan()
@@ -306,16 +304,6 @@ def test_published_gait_is_exactly_the_gait_message(planner, path):
     expected = gait_to_trajectory(h.node.gait, p['samples_per_cycle'],
                                   stamp=received.header.stamp)
     assert received == expected
-
-
-@pytest.mark.parametrize('scenario', ['smr', 'leech'])
-@pytest.mark.parametrize('samples', [3, 4, 5, 64, MAX_POINTS])
-def test_serialized_gait_equals_the_message(scenario, samples):
-    gait = load_scenario(scenario).plan().gait
-    for stamp in (None, Time(sec=12, nanosec=5)):
-        msg = gait_to_trajectory(gait, samples, stamp=stamp)
-        assert deserialize_message(gait_to_trajectory_cdr(gait, samples, stamp=stamp),
-                                   JointTrajectory) == msg
 
 
 def test_plan_outcome_json_fast_path_and_fallback_agree():

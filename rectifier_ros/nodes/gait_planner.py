@@ -18,7 +18,7 @@ The ``gait_planner`` node: globally optimal gaits (Theorem 1, eq. 3.8) for ROS 2
 A thin adapter: parameters -> :class:`~rectifier_ros.scenarios.Scenario` (model
 built by :mod:`rectifier_ros.models.registry`) -> ``Scenario.plan()``
 (:func:`~rectifier_ros.core.solver.solve_optimal_gait`) -> ``gait`` message
-(:func:`~rectifier_ros.nodes.messages.gait_to_trajectory_cdr`).  No numerics here.
+(:func:`~rectifier_ros.nodes.messages.gait_to_trajectory`).  No numerics here.
 
 Parameters and their precedence (highest first):
 
@@ -59,7 +59,7 @@ machine: SMR ~6 ms, leech ~20 ms, a batoid wing at a fixed frequency ~0.1 s,
 with a frequency search ~3 s).  The solve itself runs in a daemon thread that
 the callback waits for, so that SIGINT / SIGTERM end the wait at once; the
 executor still runs nothing else meanwhile.  An ``ok`` service answer is sent
-after the gait is published (serialized directly to CDR); the diagnostics and
+after the gait is published; the diagnostics and
 the result's log line follow after the reply.  Rate limiting, the 1 Hz
 diagnostics timer excepted, uses wall time (steady clock), also under
 ``use_sim_time``.
@@ -84,7 +84,7 @@ from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from .messages import check_names, gait_to_trajectory_cdr, MAX_JOINTS, MAX_POINTS
+from .messages import check_names, gait_to_trajectory, MAX_JOINTS, MAX_POINTS
 from .ros_util import add_validator, declare, diagnostic_array, LATCHED_QOS
 from .ros_util import parameter_values, run_node
 from ..core.errors import InvalidArgumentError, RectifierValueError
@@ -522,8 +522,8 @@ class GaitPlanner(Node):
         refusal = self._amplitude_refusal(measures, values)
         if refusal:
             return self._failure('amplitude', refusal, trigger, summary)
-        # Published (pre-serialized) before the reply: an 'ok' answer means it is latched.
-        self._gait_pub.publish(gait_to_trajectory_cdr(
+        # Published before the reply: an 'ok' answer means it is latched.
+        self._gait_pub.publish(gait_to_trajectory(
             gait, values['samples_per_cycle'], stamp=self.get_clock().now().to_msg()))
         self._gait = gait
         summary.update(status='ok', trigger=trigger, published=True,

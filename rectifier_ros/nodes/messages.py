@@ -31,7 +31,6 @@ no Python lists per tick.
 
 from array import array
 from dataclasses import dataclass
-import struct
 
 from builtin_interfaces.msg import Duration, Time
 import numpy as np
@@ -111,94 +110,6 @@ def gait_to_trajectory(gait, samples_per_cycle, stamp=None):
             effort=eff[lo:hi], time_from_start=Duration(sec=sec, nanosec=nanosec)))
     msg.points = points
     return msg
-
-
-_U32 = struct.Struct('<I')
-_TIME = struct.Struct('<iI')
-#: Encapsulation header of little-endian plain CDR (what rmw_fastrtps_cpp writes).
-_CDR_LE = b'\x00\x01\x00\x00'
-
-
-class _CdrWriter:
-    """
-    Little-endian CDR (XCDR1) of ROS 2 messages, as far as the gait message needs it.
-
-    Alignment counts from the end of the 4-byte encapsulation header; a
-    primitive is aligned to its size, a sequence is its ``uint32`` length
-    followed by the elements (no alignment when it is empty).
-    """
-
-    def __init__(self):
-        self.parts = [_CDR_LE]
-        self.pos = 0
-
-    def put(self, data, align):
-        pad = -self.pos % align
-        if pad:
-            self.parts.append(bytes(pad))
-        self.parts.append(data)
-        self.pos += pad + len(data)
-
-    def u32(self, value):
-        self.put(_U32.pack(value), 4)
-
-    def time(self, sec, nanosec):
-        self.put(_TIME.pack(sec, nanosec), 4)
-
-    def string(self, text):
-        data = text.encode('utf-8') + b'\x00'
-        self.u32(len(data))
-        self.put(data, 1)
-
-    def doubles(self, data, count):
-        """Write a ``float64[]`` of ``count`` values, ``data`` their little-endian bytes."""
-        self.u32(count)
-        if count:
-            self.put(data, 8)
-
-    def getvalue(self):
-        return b''.join(self.parts)
-
-
-def gait_to_trajectory_cdr(gait, samples_per_cycle, stamp=None):
-    """
-    Return the message of :func:`gait_to_trajectory` already serialized (CDR bytes).
-
-    ``Publisher.publish`` sends ``bytes`` as they are; for the planner's
-    64 x 17-joint gait this is ~5x cheaper than building the Python message
-    and letting rclpy convert it.  ``rclpy.serialization.deserialize_message``
-    of the result equals :func:`gait_to_trajectory` (tested).
-    """
-    ns, fields = _gait_samples(gait, samples_per_cycle)
-    out = _CdrWriter()
-    if stamp is None:
-        out.time(0, 0)
-    else:
-        out.time(stamp.sec, stamp.nanosec)
-    out.string('')                                    # header.frame_id
-    names = list(gait.joint_names)
-    out.u32(len(names))
-    for name in names:
-        out.string(name)
-    out.u32(len(ns))
-    n_joints = fields[0].shape[1]
-    width = 8 * n_joints
-    pos, vel, acc, eff = (f.astype('<f8', copy=False).tobytes() for f in fields)
-    # A point that starts 8-byte aligned (all but perhaps the first) is laid out as
-    # [length, 4 pad bytes, values] x 4, then the Duration: joined here in one go.
-    lead = _U32.pack(n_joints) + bytes(4)
-    step = 4 * (8 + width) + 8
-    for k, t_ns in enumerate(ns):
-        lo, hi = k * width, (k + 1) * width
-        if out.pos % 8 or not n_joints:
-            for data in (pos, vel, acc, eff):
-                out.doubles(data[lo:hi], n_joints)
-            out.time(*divmod(t_ns, NS))
-        else:
-            out.parts += (lead, pos[lo:hi], lead, vel[lo:hi], lead, acc[lo:hi], lead,
-                          eff[lo:hi], _TIME.pack(*divmod(t_ns, NS)))
-            out.pos += step
-    return out.getvalue()
 
 
 @dataclass(frozen=True, eq=False)
