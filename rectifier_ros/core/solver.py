@@ -52,7 +52,9 @@ sampled local minima that can beat the best sample are refined to the root of
 :math:`\hat u^*(X' - \gamma Y')\hat u` at :math:`\hat u^* Y\hat u = 1`.
 """
 
+import bisect
 from dataclasses import dataclass, field
+import math
 import time
 
 import numpy as np
@@ -171,7 +173,7 @@ class _Problem:
         self._skew = model.skew
         self._scale = 2.0 * model.a1 * speed
         self._shift = objective.definite_shift(model, speed)
-        self._seen = (np.empty(0), np.empty(0), np.empty(0))   # solved (omega, lam, lam_lo)
+        self._seen = ([], [], [])       # solved (log omega, lam, lam_lo), sorted
         if basis == 'shape':
             U, _, _ = np.linalg.svd(model.B, full_matrices=True)
             N = U[:, ell:]                      # complement of range(B)
@@ -249,27 +251,30 @@ class _Problem:
 
     # -- continuation of the Cholesky shift -----------------------------------
     def _remember(self, omega, sol):
-        ok = sol.status == pencil.OK
-        if not np.any(ok):
-            return
+        # Sorted Python lists: a few points per call, where numpy's per-call cost dominates.
+        xs, lams, los = self._seen
         lower = sol.lower if sol.lower is not None else np.full(omega.size, np.nan)
-        w = np.concatenate((self._seen[0], omega[ok]))
-        order = np.argsort(w)
-        self._seen = (w[order],
-                      np.concatenate((self._seen[1], sol.lam[ok]))[order],
-                      np.concatenate((self._seen[2], lower[ok]))[order])
+        for k in np.flatnonzero(sol.status == pencil.OK):
+            x = math.log(omega[k])
+            i = bisect.bisect(xs, x)
+            xs.insert(i, x)
+            lams.insert(i, float(sol.lam[k]))
+            los.insert(i, float(lower[k]))
 
     def _nearest_seen(self, omega):
         """Index of the nearest solved frequency (log distance) and whether it is within reach."""
-        xs = np.log(self._seen[0])
-        if xs.size == 0:
-            return np.zeros(omega.size, dtype=int), np.zeros(omega.size, dtype=bool)
-        x = np.log(omega)
-        pos = np.searchsorted(xs, x)
-        left = np.clip(pos - 1, 0, xs.size - 1)
-        right = np.clip(pos, 0, xs.size - 1)
-        j = np.where(np.abs(xs[left] - x) <= np.abs(xs[right] - x), left, right)
-        return j, np.abs(xs[j] - x) <= _REACH
+        xs = self._seen[0]
+        j = np.zeros(omega.size, dtype=int)
+        near = np.zeros(omega.size, dtype=bool)
+        if not xs:
+            return j, near
+        last = len(xs) - 1
+        for k, w in enumerate(omega):
+            x = math.log(w)
+            i = bisect.bisect(xs, x)
+            i = i if i <= last and (i == 0 or xs[i] - x < x - xs[i - 1]) else i - 1
+            j[k], near[k] = i, abs(xs[i] - x) <= _REACH
+        return j, near
 
     def _shifts(self, omega):
         r"""
@@ -285,10 +290,10 @@ class _Problem:
         shift is the last guess.
         """
         default = self._shift
-        if self._seen[0].size == 0:
+        if not self._seen[0]:
             return default, None
         j, near = self._nearest_seen(omega)
-        lam, lo = self._seen[1][j], self._seen[2][j]
+        lam, lo = np.asarray(self._seen[1])[j], np.asarray(self._seen[2])[j]
         span = np.abs(lam)
         mid = np.where(np.isfinite(lo), 0.5 * (lo + lam),
                        np.where(np.isneginf(lo), lam - span, lam - 0.5 * span))
