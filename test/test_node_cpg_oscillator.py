@@ -36,10 +36,10 @@ from rclpy.parameter import Parameter
 from rectifier_ros.core.cpg import CPG, GaitTarget
 from rectifier_ros.core.gait import Gait
 from rectifier_ros.core.harmonic import fit_harmonic, fit_trajectory
-from rectifier_ros.nodes.cpg_oscillator import CpgOscillator, executor_factory
+from rectifier_ros.nodes.cpg_oscillator import CpgOscillator
 from rectifier_ros.nodes.messages import duration_msg, gait_to_trajectory, time_msg
 from rectifier_ros.nodes.messages import trajectory_arrays
-from rectifier_ros.nodes.ros_util import CLOCK_QOS, LATCHED_QOS
+from rectifier_ros.nodes.ros_util import CLOCK_QOS, executor_factory, LATCHED_QOS
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray

@@ -38,19 +38,14 @@ continues.  Optional sensory feedback from ``joint_states`` (entrainment).
 
 import functools
 import math
-import signal
-import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
-from rclpy.utilities import remove_ros_args
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
@@ -58,8 +53,8 @@ from trajectory_msgs.msg import JointTrajectory
 
 from .messages import (check_names, joint_state_positions, JointStateWriter, MAX_GAIT_BYTES,
                        MultiArrayWriter, trajectory_arrays, window_to_trajectory)
-from .ros_util import (add_validator, declare, diagnostic_array, LATCHED_QOS, run_node,
-                       STREAM_QOS, STREAM_SUB_QOS)
+from .ros_util import (add_validator, declare, diagnostic_array, executor_from_argv,
+                       LATCHED_QOS, run_node, STREAM_QOS, STREAM_SUB_QOS)
 from ..core.cpg import CPG, GaitTarget, JointLimits, settling_rate
 from ..core.errors import InvalidArgumentError
 from ..core.harmonic import fit_trajectory
@@ -648,39 +643,6 @@ class CpgOscillator(Node):
         return self._hold
 
 
-class PollingEventsExecutor:
-    """
-    ``rclpy.experimental.EventsExecutor`` whose ``spin()`` returns on shutdown.
-
-    In rclpy 7.1.6 ``EventsExecutor.spin()`` keeps blocking after SIGINT /
-    SIGTERM shut the context down (measured: the process never exits), while
-    ``spin_once`` in a loop sees the shutdown; so ``spin`` loops here.
-    """
-
-    def __init__(self, context=None):
-        """Wrap a new EventsExecutor on ``context`` (default context if None)."""
-        from rclpy.experimental import EventsExecutor
-        self._executor = EventsExecutor(context=context)
-        self._context = context if context is not None else rclpy.get_default_context()
-
-    def spin(self):
-        """Spin until the context is shut down."""
-        while self._context.ok():
-            self._executor.spin_once(timeout_sec=0.1)
-
-    def __getattr__(self, name):
-        return getattr(self._executor, name)
-
-
-def executor_factory(name='single'):
-    """Return a factory of the executor named ``'single'`` or ``'events'``."""
-    if name == 'events':
-        return PollingEventsExecutor
-    if name == 'single':
-        return SingleThreadedExecutor
-    raise InvalidArgumentError(f'unknown executor {name!r}; expected single or events')
-
-
 def main(args=None):
     """
     Run the node (``ros2 run rectifier_ros cpg_oscillator [--executor=events|single]``).
@@ -692,20 +654,8 @@ def main(args=None):
     at 500 Hz both held 470-499 Hz, the EventsExecutor at 14-21 % CPU against
     34-43 %.
     """
-    argv = remove_ros_args(sys.argv if args is None else args)
-    name = 'events'
-    for arg in argv[1:]:
-        if arg.startswith('--executor='):
-            name = arg.split('=', 1)[1]
-
-    def make_node():
-        # SIGINT shuts the context down instead of raising KeyboardInterrupt,
-        # which could land inside a callback at any bytecode; the spin loop
-        # then ends through the shutdown (run_node's clean path).
-        signal.signal(signal.SIGINT, lambda signum, frame: rclpy.try_shutdown())
-        return CpgOscillator()
-
-    return run_node(make_node, args=args, executor_factory=executor_factory(name))
+    return run_node(CpgOscillator, args=args, executor_factory=executor_from_argv(args),
+                    sigint_shutdown=True)
 
 
 if __name__ == '__main__':

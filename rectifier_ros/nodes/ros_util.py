@@ -31,6 +31,7 @@ Small helpers shared by the rclpy nodes of rectifier_ros.
 """
 
 import math
+import signal
 import sys
 
 from builtin_interfaces.msg import Time
@@ -41,8 +42,9 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.utilities import remove_ros_args
 
-from ..core.errors import RectifierValueError
+from ..core.errors import InvalidArgumentError, RectifierValueError
 
 #: Reliable + transient local, depth 1: a latched topic (the gait).  Publisher
 #: and subscriber must both use it, or a late subscriber gets nothing.
@@ -199,7 +201,52 @@ def diagnostic_array(node, name, level, message, values, stamp_msg=None):
     return msg
 
 
-def run_node(node_factory, args=None, executor_factory=SingleThreadedExecutor):
+class PollingEventsExecutor:
+    """
+    ``rclpy.experimental.EventsExecutor`` whose ``spin()`` returns on shutdown.
+
+    In rclpy 7.1.6 ``EventsExecutor.spin()`` keeps blocking after SIGINT /
+    SIGTERM shut the context down (measured: the process never exits), while
+    ``spin_once`` in a loop sees the shutdown; so ``spin`` loops here.  (Its
+    rclpy 7.1.6 version supports no guard conditions: nodes that use them,
+    like ``gait_planner``, stay on the SingleThreadedExecutor.)
+    """
+
+    def __init__(self, context=None):
+        """Wrap a new EventsExecutor on ``context`` (default context if None)."""
+        from rclpy.experimental import EventsExecutor
+        self._executor = EventsExecutor(context=context)
+        self._context = context if context is not None else rclpy.get_default_context()
+
+    def spin(self):
+        """Spin until the context is shut down."""
+        while self._context.ok():
+            self._executor.spin_once(timeout_sec=0.1)
+
+    def __getattr__(self, name):
+        return getattr(self._executor, name)
+
+
+def executor_factory(name='single'):
+    """Return a factory of the executor named ``'single'`` or ``'events'``."""
+    if name == 'events':
+        return PollingEventsExecutor
+    if name == 'single':
+        return SingleThreadedExecutor
+    raise InvalidArgumentError(f'unknown executor {name!r}; expected single or events')
+
+
+def executor_from_argv(args=None, default='events'):
+    """Return the executor factory chosen by ``--executor=events|single`` on the command line."""
+    name = default
+    for arg in remove_ros_args(sys.argv if args is None else args)[1:]:
+        if arg.startswith('--executor='):
+            name = arg.split('=', 1)[1]
+    return executor_factory(name)
+
+
+def run_node(node_factory, args=None, executor_factory=SingleThreadedExecutor,
+             sigint_shutdown=False):
     """
     Run one node until shutdown; return the process exit status.
 
@@ -209,9 +256,14 @@ def run_node(node_factory, args=None, executor_factory=SingleThreadedExecutor):
     into a context shutdown), then ``destroy_node`` and ``try_shutdown``.
     A configuration error while constructing the node (a ``ValueError``
     subclass from :mod:`rectifier_ros.core.errors`) is printed without a
-    traceback and gives exit status 2.
+    traceback and gives exit status 2.  ``sigint_shutdown``: SIGINT shuts the
+    context down instead of raising KeyboardInterrupt, which could land
+    inside a callback at any bytecode; the spin loop then ends through the
+    shutdown (the clean path; the EventsExecutor needs it).
     """
     rclpy.init(args=args)
+    if sigint_shutdown:
+        signal.signal(signal.SIGINT, lambda signum, frame: rclpy.try_shutdown())
     node = None
     executor = None
     status = 0
