@@ -59,8 +59,8 @@ machine: SMR ~6 ms, leech ~20 ms, a batoid wing at a fixed frequency ~0.1 s,
 with a frequency search ~3 s).  The solve itself runs in a daemon thread that
 the callback waits for, so that SIGINT / SIGTERM end the wait at once; the
 executor still runs nothing else meanwhile.  An ``ok`` service answer is sent
-after the gait is published; the diagnostics and
-the result's log line follow after the reply.  Rate limiting, the 1 Hz
+after the gait is published; the diagnostics and the result's log line follow
+after the reply.  Rate limiting, the 1 Hz
 diagnostics timer excepted, uses wall time (steady clock), also under
 ``use_sim_time``.
 """
