@@ -21,8 +21,10 @@ frequencies, the best refined by bounded Brent -- and a *miss* is a scan cost
 below the search's by more than 1e-7 (relative).  Models: the test suite's
 small random rectifiers (n = 6 fully actuated, n = 10 with 4 actuators; power,
 torque, shape rate) and the benchmark's random rectifiers of n = 12 ... 144
-(input power, multimodal curves).  Prints one JSON object; ``--quick`` runs a
-handful (~1 minute), the full set takes ~15 minutes on 2 cores.
+(input power, multimodal curves); the full set adds every shipped scenario
+(leech, bow, SMR: power, torque, shape rate; the batoids, n = 153-215: power
+and curvature rate on a 300-point scan).  Prints one JSON object; ``--quick``
+runs 21 models (~10 s), the full set takes ~10 minutes on 2 cores.
 """
 
 import argparse
@@ -40,6 +42,7 @@ import numpy as np  # noqa: E402
 from planner_cases import random_rectifier  # noqa: E402
 from rectifier_ros.core.solver import cost_curve, solve_optimal_gait  # noqa: E402
 from rectifier_ros.core.threads import limit_blas_threads  # noqa: E402
+from rectifier_ros.scenarios import available_scenarios, load_scenario  # noqa: E402
 from scipy import optimize  # noqa: E402
 
 
@@ -61,6 +64,14 @@ def cases(quick):
         for seed in range(count):
             yield f'random_rectifier({n}, {seed})/power', random_rectifier(n, seed), 'power', \
                 1.0, points
+    if not quick:
+        for name in available_scenarios():
+            sc = load_scenario(name)
+            objectives = ('power', 'torque', 'shape_rate') if sc.model.n <= 100 else \
+                ('power', 'curvature_rate')
+            for obj in objectives:
+                yield f'{name}/{obj}', sc.model, obj, sc.planning['speed'], \
+                    1500 if sc.model.n <= 100 else 300
 
 
 def check(model, objective, speed, points):
