@@ -497,6 +497,52 @@ def test_restarted_stream_is_engaged_whatever_the_pause_and_burst(ros_context, p
         node.destroy_node()
 
 
+@pytest.mark.parametrize('velocity', [True, False], ids=['position+velocity', 'position'])
+def test_commands_at_nearly_the_same_time_are_not_differenced(ros_context, velocity):
+    """
+    Two commands whose integrator times nearly coincide give no runaway reference.
+
+    A loaded CI run: one overrun (the pacing re-anchored to the starved integrator), and
+    the bilinear leech's state became non-finite 3.4 s later.  A re-anchor between two
+    commands can map the second to just after the first; differencing their velocities
+    (or positions) over that interval gave accelerations of ~1e6 rad/s^2, extrapolated
+    into the servo's reference.  Here the pacing is shifted so that the next command lands
+    1e-6 s after the previous one: the reference must stay within the stream's range.
+    """
+    node = realtime_chain(ros_context)
+    try:
+        drive = RealTimeDriver(node, ['joint_1', 'joint_2'])
+        if not velocity:
+            def command(t, delay=0.002):
+                p, _ = drive.stream(t)
+                drive.wall = max(drive.wall, t + delay)
+                ns = drive.BASE_NS + int(round(t * 1e9))
+                msg = JointState(name=drive.names, position=p.tolist())
+                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+                node._on_command(msg)
+            drive.command = command
+        t = 0.0
+        for _ in range(100):
+            drive.command(t)
+            t += 0.01
+            drive.tick()
+        t_prev = node._last_phi[1]
+        # The next command (stamped t, delivered 2 ms later) maps to t_prev + 1e-6.
+        node._pace = (t + 0.002, t_prev + 1e-6 + 0.002)
+        drive.command(t)
+        reach = [float(np.abs(node._reference.position(node._stepper.t + dt)).max())
+                 for dt in np.linspace(0.0, 0.03, 7)]
+        assert max(reach) < 1.5 * 0.3, reach
+        for _ in range(50):
+            t += 0.01
+            drive.command(t)
+            drive.tick()
+        assert np.all(np.isfinite(node._stepper.theta))
+        assert np.abs(node._cfg.plant.B.T @ node._stepper.theta).max() < 1.0
+    finally:
+        node.destroy_node()
+
+
 def test_a_stall_during_the_engage_does_not_hasten_it(ros_context):
     """
     A stream that stalls just after it was joined still reaches the plant over engage_time.

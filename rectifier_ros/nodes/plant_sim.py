@@ -401,7 +401,11 @@ class PlantSim(Node):
         # differenced across the pause.
         starting = self._t_cmd is None or self._stream is None
         resumed = not starting and interval is not None and interval > last[3]
-        recent = interval is not None and not resumed and interval <= max(cfg.timeout, cfg.dt)
+        # Differences only over at least one integrator step: two commands whose times
+        # nearly coincide (an overrun re-anchored the pacing between them) would give
+        # velocities and accelerations of noise / 1e-6 s.
+        recent = (interval is not None and not resumed
+                  and cfg.dt <= interval <= max(cfg.timeout, cfg.dt))
         phi_ddot = None
         if 'velocity' in fields:
             phi_dot = fields['velocity']
@@ -529,6 +533,8 @@ class PlantSim(Node):
             if target - sim0 > MAX_LAG:
                 self._counts['overruns'] += 1
                 self._anchor(start)
+                # Command times before and after the re-anchor are not comparable.
+                self._last_phi = None
                 target = sim0 + cfg.steps_per_publish * cfg.dt
         while True:
             k = cfg.steps_per_publish - stepper.steps % cfg.steps_per_publish
