@@ -22,7 +22,7 @@ docstring for the equations), built by :mod:`rectifier_ros.core.cbuild`.
 
 import ctypes
 
-from .cbuild import Binding, load
+from .cbuild import Binding, load, rk4_source
 from .plant import as_f64
 
 SOURCE = r"""
@@ -90,59 +90,11 @@ void bl_rhs(const bil_t *b, const double *x, const double *u, double *out, doubl
         out[v0 + a] = -e / b->m;
     }
 }
-
-int64_t bl_rk4(const bil_t *b, double *x, double h, const double *U, int64_t rows,
-               const double *G, int64_t g_rows, int64_t g_cols, int64_t count, double *u_out)
-{
-    const int64_t n = b->n, p = b->p, l = b->l, size = 2 * n + 2 * p;
-    const int held = rows == 1, feedback = g_rows > 0;
-    const int64_t scratch = p * n + n + p * p + n;
-    double *buf = malloc(sizeof(double) * (scratch + 5 * size + l));
-    if (!buf)
-        return -1;
-    double *S = buf, *K = buf + scratch, *xs = K + 4 * size, *us = xs + size;
-    int64_t done = count;
-    for (int64_t step = 0; step < count; ++step) {
-        for (int stage = 0; stage < 4; ++stage) {
-            if (stage == 0) {
-                for (int64_t i = 0; i < size; ++i)
-                    xs[i] = x[i];
-            } else {
-                const double a = stage == 3 ? h : 0.5 * h;
-                const double *k = K + (stage - 1) * size;
-                for (int64_t i = 0; i < size; ++i)
-                    xs[i] = x[i] + a * k[i];
-            }
-            const int64_t row = held ? 0 : 2 * step + (stage == 0 ? 0 : (stage == 3 ? 2 : 1));
-            for (int64_t j = 0; j < l; ++j) {
-                double e = U[row * l + j];
-                if (feedback)
-                    for (int64_t i = 0; i < g_cols; ++i)
-                        e -= G[j * g_cols + i] * xs[i];
-                us[j] = e;
-            }
-            bl_rhs(b, xs, us, K + stage * size, S);
-        }
-        int finite = 1;
-        for (int64_t i = 0; i < size; ++i) {
-            xs[i] = x[i] + (h / 6.0) * (K[i] + 2.0 * (K[size + i] + K[2 * size + i])
-                                        + K[3 * size + i]);
-            if (!isfinite(xs[i]))
-                finite = 0;
-        }
-        if (!finite) {
-            done = step;
-            break;
-        }
-        for (int64_t i = 0; i < size; ++i)
-            x[i] = xs[i];
-        for (int64_t j = 0; j < l; ++j)
-            u_out[j] = us[j];
-    }
-    free(buf);
-    return done;
-}
-"""
+""" + rk4_source(
+    'bl_rk4', 'bil_t', 'b',
+    'const int64_t n = b->n, p = b->p, l = b->l, size = 2 * n + 2 * p;\n'
+    '    const int64_t scratch = p * n + n + p * p + n;',
+    'bl_rhs')
 
 _FIELDS = ('Jinv', 'B', 'D', 'K', 'Lam', 'A0', 'Q0', 'Q1', 'Q2', 'eta')
 

@@ -35,6 +35,7 @@ import hashlib
 import os
 import platform
 import shutil
+import string
 import subprocess
 import tempfile
 
@@ -150,6 +151,74 @@ def _build(cc, flags, source, path, directory):
                 os.remove(leftover)
             except OSError:
                 pass
+
+
+_RK4 = string.Template(r"""
+/* Up to count RK4 steps in place (contract of the Python rk4_run); returns steps. */
+int64_t ${name}(const ${model_t} *${arg}, double *x, double h, const double *U, int64_t rows,
+               const double *G, int64_t g_rows, int64_t g_cols, int64_t count, double *u_out)
+{
+    ${sizes}
+    const int held = rows == 1, feedback = g_rows > 0;
+    double *buf = malloc(sizeof(double) * (scratch + 5 * size + l));
+    if (!buf)
+        return -1;
+    double *W = buf, *K = buf + scratch, *xs = K + 4 * size, *us = xs + size;
+    int64_t done = count;
+    for (int64_t step = 0; step < count; ++step) {
+        for (int stage = 0; stage < 4; ++stage) {
+            if (stage == 0) {
+                for (int64_t i = 0; i < size; ++i)
+                    xs[i] = x[i];
+            } else {
+                const double a = stage == 3 ? h : 0.5 * h;
+                const double *k = K + (stage - 1) * size;
+                for (int64_t i = 0; i < size; ++i)
+                    xs[i] = x[i] + a * k[i];
+            }
+            const int64_t row = held ? 0 : 2 * step + (stage == 0 ? 0 : (stage == 3 ? 2 : 1));
+            for (int64_t j = 0; j < l; ++j) {
+                double e = U[row * l + j];
+                if (feedback)
+                    for (int64_t i = 0; i < g_cols; ++i)
+                        e -= G[j * g_cols + i] * xs[i];
+                us[j] = e;
+            }
+            ${rhs}(${arg}, xs, us, K + stage * size, W);
+        }
+        int finite = 1;
+        for (int64_t i = 0; i < size; ++i) {
+            xs[i] = x[i] + (h / 6.0) * (K[i] + 2.0 * (K[size + i] + K[2 * size + i])
+                                        + K[3 * size + i]);
+            if (!isfinite(xs[i]))
+                finite = 0;
+        }
+        if (!finite) {
+            done = step;
+            break;
+        }
+        for (int64_t i = 0; i < size; ++i)
+            x[i] = xs[i];
+        for (int64_t j = 0; j < l; ++j)
+            u_out[j] = us[j];
+    }
+    free(buf);
+    return done;
+}
+""")
+
+
+def rk4_source(name, model_t, arg, sizes, rhs):
+    """
+    Return the C source of a fused RK4 driver ``name`` around ``rhs`` (classic RK4).
+
+    ``sizes`` declares ``n``, ``l``, ``size`` (state length) and ``scratch``
+    (doubles of work space for ``rhs(arg, x, u, out, work)``); the input rows
+    are held (one row) or given at the stage times (2 count + 1 rows), minus
+    the feedback ``G x`` when ``g_rows`` > 0.  It stops before a step whose
+    result is not finite.
+    """
+    return _RK4.substitute(name=name, model_t=model_t, arg=arg, sizes=sizes, rhs=rhs)
 
 
 class Binding:

@@ -27,7 +27,7 @@ import ctypes
 
 import numpy as np
 
-from ..core.cbuild import Binding, load
+from ..core.cbuild import Binding, load, rk4_source
 from ..core.plant import as_f64
 
 SOURCE = r"""
@@ -227,59 +227,11 @@ int lc_rhs(const chain_t *c, const double *x, const double *u, double *out, doub
     out[2 * n + 3] = -fy / c->m;
     return 1;
 }
-
-/* Up to count RK4 steps in place (contract of link_chain_kernel.rk4_run); returns steps. */
-int64_t lc_rk4(const chain_t *c, double *x, double h, const double *U, int64_t rows,
-               const double *G, int64_t g_rows, int64_t g_cols, int64_t count, double *u_out)
-{
-    const int64_t n = c->n, size = 2 * n + 4, l = c->l;
-    const int held = rows == 1, feedback = g_rows > 0;
-    double *buf = malloc(sizeof(double) * (WORK_ROWS * n + 5 * size + l));
-    if (!buf)
-        return -1;
-    double *W = buf, *K = buf + WORK_ROWS * n, *xs = K + 4 * size, *us = xs + size;
-    int64_t done = count;
-    for (int64_t step = 0; step < count; ++step) {
-        for (int stage = 0; stage < 4; ++stage) {
-            if (stage == 0) {
-                for (int64_t i = 0; i < size; ++i)
-                    xs[i] = x[i];
-            } else {
-                const double a = stage == 3 ? h : 0.5 * h;
-                const double *k = K + (stage - 1) * size;
-                for (int64_t i = 0; i < size; ++i)
-                    xs[i] = x[i] + a * k[i];
-            }
-            const int64_t row = held ? 0 : 2 * step + (stage == 0 ? 0 : (stage == 3 ? 2 : 1));
-            for (int64_t j = 0; j < l; ++j) {
-                double e = U[row * l + j];
-                if (feedback)
-                    for (int64_t i = 0; i < g_cols; ++i)
-                        e -= G[j * g_cols + i] * xs[i];
-                us[j] = e;
-            }
-            lc_rhs(c, xs, us, K + stage * size, W);
-        }
-        int finite = 1;
-        for (int64_t i = 0; i < size; ++i) {
-            xs[i] = x[i] + (h / 6.0) * (K[i] + 2.0 * (K[size + i] + K[2 * size + i])
-                                        + K[3 * size + i]);
-            if (!isfinite(xs[i]))
-                finite = 0;
-        }
-        if (!finite) {
-            done = step;
-            break;
-        }
-        for (int64_t i = 0; i < size; ++i)
-            x[i] = xs[i];
-        for (int64_t j = 0; j < l; ++j)
-            u_out[j] = us[j];
-    }
-    free(buf);
-    return done;
-}
-"""
+""" + rk4_source(
+    'lc_rk4', 'chain_t', 'c',
+    'const int64_t n = c->n, size = 2 * n + 4, l = c->l;\n'
+    '    const int64_t scratch = WORK_ROWS * n;',
+    'lc_rhs')
 
 
 class _Chain(ctypes.Structure):
