@@ -20,6 +20,7 @@ from pathlib import Path
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -47,15 +48,28 @@ def test_bilinear_closed_loop_reaches_planned_speed(processes, tmp_path):
     The heading is unactuated and unstable at this speed (+11.7 1/s), so the
     lateral drift depends on timing jitter: measured 0.0001-0.012 m/s across
     processes on the wall clock, hence a 15 % bound on it.
+
+    Across processes on the wall clock a descheduled node stops the stream:
+    the plant holds its shape and re-engages, which costs about twice the
+    stall in motion (measured: the oscillator stopped for 0.15 s by SIGSTOP
+    cost 0.30 s of travel).  The demo reports the time the streams stood
+    still in the window, and the bound widens by 2.5x that fraction (a CI
+    run on a loaded machine once came in 6 % short over 8 periods).
     """
-    args = ['--dynamics', 'bilinear', '--periods', '8', '--out', str(tmp_path)]
+    periods = 12 if processes else 8
+    args = ['--dynamics', 'bilinear', '--periods', str(periods), '--out', str(tmp_path)]
     if processes:
         args.append('--processes')
     out = run_demo(*args)
     assert out['processes'] is processes
     assert out['scenario'] == 'leech' and out['objective'] == 'power'
     assert out['frequency'] == pytest.approx(22.0, abs=0.05)
-    assert out['speed_achieved'] == pytest.approx(out['speed_target'], rel=0.05), out
+    window = out['window'][1] - out['window'][0]
+    assert window == pytest.approx(periods * out['period'])
+    rel = 0.05 + (2.5 * out['stalled_time'] / window if processes else 0.0)
+    report = {k: out[k] for k in ('speed_achieved', 'speed_target', 'lateral_speed_achieved',
+                                  'stalled_time', 'stream_gap_max', 'window')}
+    assert out['speed_achieved'] == pytest.approx(out['speed_target'], rel=rel), report
     if not processes:
         # On the simulated clock the run is repeatable; across processes the unstable
         # heading turns by an amount that depends on timing jitter (0.0001-0.026 m/s
@@ -63,6 +77,20 @@ def test_bilinear_closed_loop_reaches_planned_speed(processes, tmp_path):
         assert abs(out['lateral_speed_achieved']) < 0.15 * abs(out['speed_target']), out
     for path in out['figures']:
         assert Path(path).is_file() and Path(path).stat().st_size > 10_000
+
+
+def test_stalled_time_counts_gaps_of_the_window_only():
+    from rectifier_ros.nodes.demo import stalled_time
+    stamps = np.arange(0.0, 2.0, 0.005)
+    arrival = stamps + 0.001
+    arrival[200:] += 0.2                 # a 0.2 s stall at t = 1 s
+    times = np.column_stack((stamps, arrival))
+    lost, longest = stalled_time(times, 0.5, 1.5, 0.005)
+    assert lost == pytest.approx(0.2 + 0.005 - 0.015)
+    assert longest == pytest.approx(0.205)
+    assert stalled_time(times, 0.0, 0.9, 0.005) == (pytest.approx(0.0), pytest.approx(0.005))
+    # No message in the window: all of it stood still.
+    assert stalled_time(times, 5.0, 6.0, 0.005) == (1.0, 1.0)
 
 
 def test_nonlinear_closed_loop_in_expected_band(tmp_path):

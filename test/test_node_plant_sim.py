@@ -31,7 +31,7 @@ from rclpy.parameter import Parameter
 from rectifier_ros.core.errors import InvalidArgumentError
 from rectifier_ros.core.model import BilinearRectifier
 from rectifier_ros.models.registry import ModelBundle
-from rectifier_ros.nodes.plant_sim import PlantSim
+from rectifier_ros.nodes.plant_sim import MAX_LAG, PlantSim
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -668,3 +668,26 @@ def test_shipped_leech_scenario_nonlinear_with_servo(ros_context, spin_until):
         executor.shutdown()
         node.destroy_node()
         probe.destroy_node()
+
+
+def test_states_published_late_carry_the_time_they_describe(ros_context):
+    """
+    In real time a state is stamped with the node time the pacing maps it to.
+
+    A plant process descheduled for 0.1 s catches up in a burst of publishes;
+    stamped at sending, that burst would bunch ~0.1 s of motion at one time and
+    every speed measured across it would come out short.
+    """
+    node = realtime_chain(ros_context)
+    try:
+        drive = RealTimeDriver(node, ['joint_1', 'joint_2'])
+        node._advance(200)                           # integrator at 0.2 s
+        for wall in (0.2, 0.3, 0.2 + MAX_LAG - 1e-3):
+            drive.wall = wall                        # on time, then 0.1 s / ~MAX_LAG behind
+            ns = node._stamp().sec * 1_000_000_000 + node._stamp().nanosec
+            assert (ns - drive.BASE_NS) * 1e-9 == pytest.approx(0.2, abs=1e-9), wall
+        drive.wall = 0.19                            # never stamped ahead of the clock
+        ns = node._stamp().sec * 1_000_000_000 + node._stamp().nanosec
+        assert (ns - drive.BASE_NS) * 1e-9 == pytest.approx(0.19, abs=1e-9)
+    finally:
+        node.destroy_node()

@@ -33,6 +33,7 @@ import json
 import math
 import os
 from pathlib import Path
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -60,6 +61,9 @@ class Monitor(Node):
         from nav_msgs.msg import Odometry
         from sensor_msgs.msg import JointState
         self.samples = []
+        #: (stamp, arrival) of every command and odometry message, node-clock seconds.
+        self.command_times = []
+        self.odom_times = []
         self.gait_msgs = 0
         self.first_command = None
         self.create_subscription(Odometry, 'odom', self._on_odom, STREAM_SUB_QOS)
@@ -67,14 +71,20 @@ class Monitor(Node):
         self.create_subscription(JointTrajectory, 'gait', self._on_gait, LATCHED_QOS)
         self.plan_client = self.create_client(Trigger, 'gait_planner/plan_gait')
 
+    def _arrival(self):
+        return 1e-9 * self.get_clock().now().nanoseconds
+
     def _on_odom(self, msg):
         t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
         p, v = msg.pose.pose.position, msg.twist.twist.linear
         self.samples.append((t, p.x, p.y, v.x, v.y))
+        self.odom_times.append((t, self._arrival()))
 
     def _on_command(self, msg):
+        t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
         if self.first_command is None:
-            self.first_command = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+            self.first_command = t
+        self.command_times.append((t, self._arrival()))
 
     def _on_gait(self, msg):
         self.gait_msgs += 1
@@ -93,6 +103,25 @@ def average_speed(samples, t_start, t_end):
     y = np.interp([t_start, t_end], t, arr[:, 2])
     dt = t_end - t_start
     return (x[1] - x[0]) / dt, (y[1] - y[0]) / dt
+
+
+def stalled_time(times, t_start, t_end, interval, slack=3.0):
+    """
+    Return the time a stream stood still between two stamps, and its longest gap.
+
+    ``times`` are (stamp, arrival) pairs in arrival order.  Over the messages
+    stamped in ``[t_start, t_end]``, every gap between two arrivals longer than
+    ``slack`` times the nominal ``interval`` counts with its excess.  A stalled node
+    (oscillator or plant descheduled, or DDS delivery held up) shows as such a
+    gap whichever clock its stamps follow: a plant catching up publishes late.
+    """
+    arr = np.asarray(times, dtype=float).reshape(-1, 2)
+    inside = arr[(arr[:, 0] >= t_start) & (arr[:, 0] <= t_end), 1]
+    if inside.size < 2:
+        return float(t_end - t_start), float(t_end - t_start)
+    gaps = np.diff(inside)
+    return (float(np.sum(np.maximum(gaps - slack * interval, 0.0))),
+            float(np.max(gaps, initial=0.0)))
 
 
 def node_parameters(args, scenario_path):
@@ -221,6 +250,18 @@ def run(args):
             executor.spin_once(timeout_sec=0.05)
         vx, vy = average_speed(monitor.samples, settle, t_end)
         duration = t_end - monitor.samples[0][0]
+        interval = 1.0 / args.rate
+        stalls = {name: stalled_time(times, settle, t_end, interval)
+                  for name, times in (('commands', monitor.command_times),
+                                      ('odom', monitor.odom_times))}
+    except BaseException:
+        if procs:
+            print(f'rectifier_demo: node logs kept in {Path(procs[0].log_path).parent}',
+                  file=sys.stderr)
+        raise
+    else:
+        if procs:
+            shutil.rmtree(Path(procs[0].log_path).parent, ignore_errors=True)
     finally:
         executor.shutdown()
         for node in nodes:
@@ -242,6 +283,12 @@ def run(args):
         'speed_bilinear_simulation': float(bilinear.average_velocity()[0]),
         'dynamics': args.dynamics, 'periods_measured': args.periods,
         'simulated_time': duration, 'wall_time': wall, 'processes': bool(args.processes),
+        # Time the command / odometry streams stood still in the measured window (gaps
+        # over three intervals, at the monitor), and the longest gap: on the wall clock a
+        # stalled process costs motion (the plant holds its shape until commands resume).
+        'stalled_time': max(v[0] for v in stalls.values()),
+        'stream_gap_max': {k: v[1] for k, v in stalls.items()},
+        'window': [settle, t_end],
         'clock': 'wall' if args.processes else 'simulated (plant /clock)',
         'plan': summary, 'figures': [],
     }
@@ -317,6 +364,9 @@ def main(argv=None):
               f"  {out['speed_achieved']:+.4f} m/s ({100 * err:+.1f} % vs target)")
         print(f"  {out['simulated_time']:.2f} s of motion ({out['clock']} clock) in "
               f"{out['wall_time']:.1f} s wall")
+        if out['processes'] and out['stalled_time'] > 0:
+            print(f"  streams stood still for {out['stalled_time']:.3f} s of the window "
+                  '(a stalled process; the plant holds its shape meanwhile)')
         for path in out['figures']:
             print(f'  figure: {path}')
     return 0

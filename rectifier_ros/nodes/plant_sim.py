@@ -68,6 +68,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
+from .messages import time_msg
 from .ros_util import add_validator, CLOCK_QOS, declare, diagnostic_array, parameter_values
 from .ros_util import executor_from_argv, run_node, stamp, STREAM_QOS, STREAM_SUB_QOS
 from ..core.errors import InvalidArgumentError
@@ -141,6 +142,7 @@ class PlantSim(Node):
                                       'divergences', 'resets'), 0)
         self._dropped = dict.fromkeys(DROP_REASONS, 0)
         self._fault = ''
+        self._time_lost = 0.0     # simulated s skipped by re-anchoring after overruns
         self._commit(self._configure(parameter_values(self)))
         self._js_pub = self.create_publisher(JointState, 'joint_states', STREAM_QOS)
         self._odom_pub = self.create_publisher(Odometry, 'odom', STREAM_QOS)
@@ -519,6 +521,8 @@ class PlantSim(Node):
             self.get_logger().error(f'{exc}; stepping stopped until ~/reset or a new '
                                     'step_size')
         except Exception as exc:  # noqa: B902 - never let a callback raise
+            if not self.context.ok():
+                return                # shut down (SIGINT) while this tick published
             self._fault = f'tick: {exc!r}'
             self.get_logger().error(self._fault, throttle_duration_sec=1.0)
 
@@ -532,6 +536,7 @@ class PlantSim(Node):
             target = self._pace[1] + cfg.rtf * (start - self._pace[0])
             if target - sim0 > MAX_LAG:
                 self._counts['overruns'] += 1
+                self._time_lost += target - sim0
                 self._anchor(start)
                 # Command times before and after the re-anchor are not comparable.
                 self._last_phi = None
@@ -548,9 +553,24 @@ class PlantSim(Node):
 
     # -- output -------------------------------------------------------------------
     def _stamp(self):
-        if self._cfg.publish_clock:
+        """
+        Return the stamp of the current state: the time it is valid at.
+
+        With /clock owned by the node that is the integrator time.  In real time
+        it is the node-clock time the pacing maps the integrator time to, so a
+        state published late (the integrator catching up after the process was
+        descheduled, in a burst of publishes) carries the time it describes,
+        not the time it was sent; the inverse of :meth:`_command_time`.
+        """
+        cfg = self._cfg
+        if cfg.publish_clock:
             return stamp(self._stepper.t)
-        return self.get_clock().now().to_msg()
+        wall, now_ns = self._clock_now()
+        if cfg.rtf <= 0:
+            return time_msg(now_ns)
+        due = self._pace[1] + cfg.rtf * (wall - self._pace[0])
+        behind = min(max((due - self._stepper.t) / cfg.rtf, 0.0), MAX_LAG / cfg.rtf)
+        return time_msg(now_ns - int(round(behind * 1e9)))
 
     def _publish(self):
         cfg, stepper, plant = self._cfg, self._stepper, self._cfg.plant
@@ -630,6 +650,7 @@ class PlantSim(Node):
             'step_size': cfg.dt, 'step_limit': cfg.step_limit,
             'real_time_factor_achieved': (sim - sim0) / elapsed if elapsed > 0 else 0.0,
             'real_time_factor_capacity': (sim - sim0) / spent if spent > 0 else 0.0,
+            'time_lost_to_overruns': self._time_lost,
             'command_active': self._t_cmd is not None,
             'fault': self._fault,
         }
@@ -650,7 +671,8 @@ class PlantSim(Node):
             self._diag_pub.publish(diagnostic_array(self, 'plant_sim', level, message, stats,
                                                     self._stamp()))
         except Exception as exc:  # noqa: B902 - never let a callback raise
-            self.get_logger().error(f'diagnostics: {exc!r}', throttle_duration_sec=5.0)
+            if self.context.ok():
+                self.get_logger().error(f'diagnostics: {exc!r}', throttle_duration_sec=5.0)
 
 
 def main(args=None):
