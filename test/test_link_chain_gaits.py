@@ -68,6 +68,35 @@ def test_leech_straight_optimal_frequencies(leech, objective, omega_ref):
         assert 200.0 < np.degrees(g.phase_lag) < 300.0
 
 
+@pytest.mark.parametrize('objective', ['power', 'torque', 'shape_rate'])
+def test_leech_search_takes_few_batched_calls(leech, objective, monkeypatch):
+    """
+    The leech's global search is bound by numpy's per-call overhead (17 x 17 pencils).
+
+    So the search batches: one grid call, the continuation sweep of the points
+    whose shift failed in one call per round, each densification level in one
+    call cutting an interval into as many pieces as its bound needs, the vertex
+    and both secant starts in one call.  Measured: power 7 calls, torque and
+    shape rate 6 (15 / 11 / 12 before).  The bound guards the design, not a
+    wall-clock time; the optimum checked is the same to 1e-9.
+    """
+    from rectifier_ros.core import solver
+    calls = []
+    evaluate = solver._Problem.evaluate
+
+    def counted(self, omega, *args, **kwargs):
+        calls.append(np.atleast_1d(omega).size)
+        return evaluate(self, omega, *args, **kwargs)
+
+    monkeypatch.setattr(solver._Problem, 'evaluate', counted)
+    res = leech.plan(objective=objective)
+    assert res.status == 'ok', res.message
+    omega_ref = {'power': 22.018221473, 'torque': 78.090442983, 'shape_rate': 16.005512802}
+    assert res.gait.omega == pytest.approx(omega_ref[objective], rel=1e-9)
+    assert len(calls) <= 8, calls
+    assert sum(calls) <= 100, calls
+
+
 def test_leech_straight_simulations(leech):
     # The bilinear simulation (shape imposed, second equation of (2.6)) reaches the target
     # within 2% for power and torque.  For the shape-rate gait the averaging behind (3.3)

@@ -79,6 +79,12 @@ OMEGA_RTOL = 1e-10
 DENSIFY_RTOL = 1e-4
 DENSIFY_SAFETY = 4.0
 DENSIFY_MAX_POINTS = 400
+#: Most pieces an interval is cut into per densification level: pencils up to
+#: DENSIFY_SMALL wide cost little per frequency next to numpy's per-call
+#: overhead, so they are cut to the width the bound asks for (fewer levels);
+#: larger ones are halved (fewer points).
+DENSIFY_MAX_SPLIT = 8
+DENSIFY_SMALL = 40
 
 AMPLITUDE_MEASURES = ('shape_norm', 'shape_max', 'actuator_max', 'actuator_norm')
 
@@ -185,6 +191,13 @@ class _Problem:
             self._r = N.shape[1]
         self._n, self._ell = n, ell
 
+    @property
+    def size(self):
+        """Order of the pencils X, Y: shapes minus unactuated directions, or inputs."""
+        if self.basis == 'input':
+            return self._ell
+        return self._n - self._r
+
     # -- pencils --------------------------------------------------------------
     def pencils(self, omega):
         r"""
@@ -222,7 +235,7 @@ class _Problem:
         comp = Complement(d0 + w * d1 + w * w * d2)
         return comp.sandwich(X), comp.sandwich(H), comp.basis(), Tu
 
-    def evaluate(self, omega, vectors=True, newton=True):
+    def evaluate(self, omega, vectors=True, newton=True, reach=_REACH):
         """
         Solve Lemma 2 at each frequency: cost (K,), status (K,), theta_hat, u_hat.
 
@@ -231,10 +244,11 @@ class _Problem:
         then None.  The Cholesky shifts come from the nearest frequency solved
         before (:meth:`_shifts`).  ``newton=False`` leaves the pencils that
         need Newton's method unsolved (status FAILED, cost inf, not counted).
+        Shifts come from solved frequencies within ``reach`` (log distance).
         """
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
         X, Y, Tq, Tu = self.pencils(omega)
-        shift, fallback = self._shifts(omega)
+        shift, fallback = self._shifts(omega, reach)
         sol = pencil.max_lambda(X, Y, shift=shift, vectors=vectors, polish=vectors,
                                 fallback_shift=fallback, newton=newton)
         self._remember(omega, sol)
@@ -261,7 +275,7 @@ class _Problem:
             lams.insert(i, float(sol.lam[k]))
             los.insert(i, float(lower[k]))
 
-    def _nearest_seen(self, omega):
+    def _nearest_seen(self, omega, reach=_REACH):
         """Index of the nearest solved frequency (log distance) and whether it is within reach."""
         xs = self._seen[0]
         j = np.zeros(omega.size, dtype=int)
@@ -273,10 +287,10 @@ class _Problem:
             x = math.log(w)
             i = bisect.bisect(xs, x)
             i = i if i <= last and (i == 0 or xs[i] - x < x - xs[i - 1]) else i - 1
-            j[k], near[k] = i, abs(xs[i] - x) <= _REACH
+            j[k], near[k] = i, abs(xs[i] - x) <= reach
         return j, near
 
-    def _shifts(self, omega):
+    def _shifts(self, omega, reach=_REACH):
         r"""
         Cholesky shifts for each frequency: (primary, [fallbacks]).
 
@@ -292,7 +306,7 @@ class _Problem:
         default = self._shift
         if not self._seen[0]:
             return default, None
-        j, near = self._nearest_seen(omega)
+        j, near = self._nearest_seen(omega, reach)
         lam, lo = np.asarray(self._seen[1])[j], np.asarray(self._seen[2])[j]
         span = np.abs(lam)
         mid = np.where(np.isfinite(lo), 0.5 * (lo + lam),
@@ -315,17 +329,21 @@ class _Problem:
         cost, st, _, _ = self.evaluate(omega, vectors=False, newton=False)
         pending = np.flatnonzero(st == pencil.FAILED)
         while pending.size:
-            # Sweep inward from the solved points while their shifts work ...
+            # Sweep inward from the solved points while their shifts work: every point
+            # left tries the shifts of its nearest solved one (a shift that is not
+            # inside L only fails the Cholesky factorization, it never gives a wrong
+            # lambda), so a batch often clears a run of points at once ...
             for _ in range(16):
-                nb = self._nearest_seen(omega[pending])[1]
-                if not np.any(nb):
+                if not self._seen[0]:
                     break
-                idx = pending[nb]
-                c, s, _, _ = self.evaluate(omega[idx], vectors=False, newton=False)
-                cost[idx], st[idx] = c, s
+                c, s, _, _ = self.evaluate(omega[pending], vectors=False, newton=False,
+                                           reach=np.inf)
+                cost[pending], st[pending] = c, s
                 unsolved = s == pencil.FAILED
-                pending = np.sort(np.concatenate((pending[~nb], idx[unsolved])))
                 if np.all(unsolved):
+                    break
+                pending = pending[unsolved]
+                if pending.size == 0:
                     break
             if pending.size == 0:
                 break
@@ -546,28 +564,46 @@ class _Search:
         than ``DENSIFY_RTOL`` below the best sample is halved (one batch per
         level), until none is or ``DENSIFY_MAX_POINTS`` are added.  This finds
         narrow minima of multimodal curves that a fixed grid steps over (two
-        minima in one grid interval, a dip near a resonance).
+        minima in one grid interval, a dip near a resonance).  For small
+        pencils an interval is cut at once into the number of pieces the
+        bound asks for, :math:`\lceil h\sqrt{S c/(8(\min(y_a, y_b) -
+        y_{best} + tol))}\rceil` (at most ``DENSIFY_MAX_SPLIT``): the same
+        stopping rule in fewer batches.
 
         Returns the augmented ``grid, cost, st`` and ``lower(k)``, the bound
         on the cost in the two intervals next to sample k.
         """
         p = self.problem
         added = 0
+        max_split = DENSIFY_MAX_SPLIT if p.size <= DENSIFY_SMALL else 2
         while True:
             finite = np.isfinite(cost)
             positive = bool(np.all(cost[finite] > 0))
             with np.errstate(divide='ignore', invalid='ignore'):
                 y = np.log(cost) if positive else cost.astype(float)
             x = np.log(grid)
-            bound = self._interval_bounds(x, y)
+            bound, ymin = self._interval_bounds(x, y)
             best = np.min(y[finite])
             tol = DENSIFY_RTOL if positive else DENSIFY_RTOL * max(abs(best), 1e-300)
             h = np.diff(x)
             split = np.flatnonzero((bound < best - tol) & (h > 4 * OMEGA_RTOL))
             if split.size == 0 or added >= DENSIFY_MAX_POINTS:
                 break
-            split = split[np.argsort(bound[split])][:DENSIFY_MAX_POINTS - added]
-            mid = np.sqrt(grid[split] * grid[split + 1])
+            split = split[np.argsort(bound[split])]
+            # Pieces per interval: the width at which the bound would clear best - tol.
+            with np.errstate(divide='ignore', invalid='ignore'):
+                need = np.sqrt((ymin[split] - bound[split]) / (ymin[split] - best + tol))
+            pieces = np.clip(np.ceil(np.nan_to_num(need, nan=2.0, posinf=max_split)),
+                             2, max_split).astype(int)
+            room = DENSIFY_MAX_POINTS - added
+            mids = []
+            for i, m in zip(split, pieces):
+                if room <= 0:
+                    break
+                m = min(int(m), room + 1)
+                mids.append(np.exp(x[i] + h[i] * np.arange(1, m) / m))
+                room -= m - 1
+            mid = np.concatenate(mids)
             c, s, _, _ = p.evaluate(mid, vectors=False)
             added += mid.size
             grid = np.concatenate((grid, mid))
@@ -587,11 +623,15 @@ class _Search:
 
     @staticmethod
     def _interval_bounds(x, y):
-        """Lower bound of y on each interval [x_i, x_i+1] from the curvature of the samples."""
+        """
+        Lower bound of y on each interval [x_i, x_i+1] from the curvature of the samples.
+
+        Returns the bounds and the smaller endpoint value of each interval.
+        """
         n = x.size
         bound = np.full(max(n - 1, 0), np.inf)
         if n < 2:
-            return bound
+            return bound, bound.copy()
         h = np.diff(x)
         with np.errstate(divide='ignore', invalid='ignore'):
             slope = np.diff(y) / h
@@ -605,9 +645,10 @@ class _Search:
         curv = np.nanmax(np.where(np.isnan(near), -np.inf, near), axis=0)
         curv = np.where(np.isfinite(curv), curv, 0.0)
         both = np.isfinite(y[:-1]) & np.isfinite(y[1:])
-        lo = np.minimum(y[:-1], y[1:]) - DENSIFY_SAFETY * curv * h ** 2 / 8.0
+        ymin = np.minimum(y[:-1], y[1:])
+        lo = ymin - DENSIFY_SAFETY * curv * h ** 2 / 8.0
         bound[both] = lo[both]
-        return bound
+        return bound, np.where(both, ymin, np.inf)
 
     def _refine(self, grid, cost, k):
         """
@@ -623,13 +664,18 @@ class _Search:
         b = float(grid[min(k + 1, grid.size - 1)])
         cache = {}
 
+        def solve_many(ws):
+            todo = [w for w in dict.fromkeys(ws) if w not in cache]
+            if todo:                             # one batched call for the new points
+                c, st, th, uh = p.evaluate(todo)
+                for i, w in enumerate(todo):
+                    ci = float(c[i])
+                    g = p.derivative(w, th[i], uh[i]) if np.isfinite(ci) else np.nan
+                    cache[w] = (ci, th[i], uh[i], g)
+            return [cache[w] for w in ws]
+
         def solve(w):
-            if w not in cache:
-                c, st, th, uh = p.evaluate([w])
-                c = float(c[0])
-                g = p.derivative(w, th[0], uh[0]) if np.isfinite(c) else np.nan
-                cache[w] = (c, th[0], uh[0], g)
-            return cache[w]
+            return solve_many([w])[0]
 
         def slope(w):
             return solve(w)[3]
@@ -650,23 +696,24 @@ class _Search:
                 x0 = -cb / (2 * ca)
         lo, hi = x[0], x[2]
         w_star = None
-        g0 = slope(float(np.exp(x0)))
+        # The vertex and a point 1e-4 to either side in one call; the secant starts from
+        # the vertex and the side its slope points to.
+        sides = [x0 - 1e-4 if lo < x0 - 1e-4 else 0.5 * (x0 + lo),
+                 x0 + 1e-4 if x0 + 1e-4 < hi else 0.5 * (x0 + hi)]
+        g0, g_lo, g_hi = (r[3] for r in solve_many([float(np.exp(v)) for v in [x0] + sides]))
         if np.isfinite(g0):
-            x1 = x0 + (1e-4 if g0 < 0 else -1e-4)
-            if not lo < x1 < hi:
-                x1 = 0.5 * (x0 + (hi if g0 < 0 else lo))
-            g1 = slope(float(np.exp(x1)))
+            x1, g1 = (sides[1], g_hi) if g0 < 0 else (sides[0], g_lo)
             for _ in range(40):
                 if not np.isfinite(g1) or g1 == g0:
                     break
                 x2 = x1 - g1 * (x1 - x0) / (g1 - g0)
+                if abs(x2 - x1) <= OMEGA_RTOL:       # the next step is below tolerance
+                    w_star = float(np.exp(x1))
+                    break
                 if not lo < x2 < hi:
                     break
                 x0, g0, x1 = x1, g1, x2
                 g1 = slope(float(np.exp(x1)))
-                if abs(x1 - x0) <= OMEGA_RTOL:
-                    w_star = float(np.exp(x1))
-                    break
         if w_star is None:
             ga, gb = slope(a), slope(b)
             if np.isfinite(ga) and np.isfinite(gb) and ga < 0 < gb:
