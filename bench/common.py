@@ -42,6 +42,33 @@ def machine():
     return info
 
 
+def speed_probe(repeat=7):
+    """
+    Time a fixed workload (ms, median of ``repeat``): the VM's speed drifts ~2x in a day.
+
+    ``eig``: a batched Hermitian eigenproblem of the leech's size (41 complex 17 x 17
+    matrices, the planner's grid pass); ``python``: an interpreter loop (per-call
+    overhead).  Taken at the start and the end of a run, it says how a run's absolute
+    figures compare with another's.
+    """
+    rng = np.random.default_rng(0)
+    a = rng.standard_normal((41, 17, 17)) + 1j * rng.standard_normal((41, 17, 17))
+    a = a + np.conj(np.swapaxes(a, 1, 2))
+
+    def eig():
+        for _ in range(20):
+            np.linalg.eigvalsh(a)
+
+    def python():
+        total = 0
+        for i in range(200_000):
+            total += i % 7
+        return total
+
+    return {name: round(1e3 * median_of(fn, repeat)[0], 3)
+            for name, fn in (('eig', eig), ('python', python))}
+
+
 def _cpu_model():
     try:
         with open('/proc/cpuinfo') as f:

@@ -163,6 +163,10 @@ def render(report):
             f'{m.get("numba")}; load average {m.get("load_average")} at the start, '
             f'{report.get("machine_end", {}).get("load_average")} at the end; {m.get("time")}; '
             f'suite {report.get("elapsed_s")} s{" (quick)" if report.get("quick") else ""}.')
+    probes = (m.get('speed_probe_ms'), report.get('machine_end', {}).get('speed_probe_ms'))
+    if probes[0]:
+        head += (f' Speed probe (ms; batched 17x17 eigvalsh / Python loop): {probes[0]} at '
+                 f'the start, {probes[1]} at the end.')
     parts = [head, '### Targets', targets(report)]
     sections = report.get('sections', {})
     for name, fn in (('planner', planner), ('service', service), ('stream', stream),

@@ -48,7 +48,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import bench_plant  # noqa: E402
 import bench_ros  # noqa: E402
-from common import machine  # noqa: E402
+from common import machine, speed_probe  # noqa: E402
 from rosproc import check_local_dds, peak_rss_mb, ProcessGroup, ROOT  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -129,6 +129,7 @@ def main(argv=None):
     started = time.monotonic()
     report = {'suite': 'rectifier_ros benchmarks (issue 5)', 'quick': args.quick,
               'machine': machine(), 'sections': {}}
+    report['machine']['speed_probe_ms'] = speed_probe()
     results = report['sections']
     args.results = results
     failed = []
@@ -152,7 +153,8 @@ def main(argv=None):
     finally:
         probe.close()
     from targets import evaluate, summary_lines
-    report['machine_end'] = {'load_average': [round(x, 2) for x in os.getloadavg()]}
+    report['machine_end'] = {'load_average': [round(x, 2) for x in os.getloadavg()],
+                             'speed_probe_ms': speed_probe()}
     report['elapsed_s'] = round(time.monotonic() - started, 2)
     report['targets'] = evaluate(results)
     report['failed_sections'] = failed

@@ -102,3 +102,18 @@ def spin_until(executor, predicate, timeout, period=0.02):
 def spin_until_fixture():
     """Return :func:`spin_until`, for tests that prefer a fixture to an import."""
     return spin_until
+
+
+@pytest.fixture
+def planner_process():
+    """Start gait planner processes (``make(*ros_args)``); kill what still runs afterwards."""
+    from faults_util import PlannerProcess
+    made = []
+
+    def make(*ros_args):
+        made.append(PlannerProcess(*ros_args))
+        return made[-1]
+
+    yield make
+    for p in made:
+        p.close()

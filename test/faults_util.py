@@ -139,6 +139,17 @@ class NodeProcess:
         """Everything the process wrote so far (stderr, then stdout)."""
         return ''.join(self.err) + ''.join(self.out)
 
+    def wait_for_line(self, text, timeout, poll=0.02):
+        """Wait until a line containing ``text`` appears; False on timeout or exit."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if any(text in line for line in self.err + self.out):
+                return True
+            if not self.alive:
+                return False
+            time.sleep(poll)
+        return False
+
     def kill(self):
         """SIGKILL the process and reap it (no cleanup runs in the node)."""
         if self.alive:
@@ -170,6 +181,15 @@ class NodeProcess:
             pass
         for t in self._readers:
             t.join(timeout=2.0)
+
+
+class PlannerProcess(NodeProcess):
+    """A gait planner process in a namespace of its own, started with ``ros_args`` only."""
+
+    def __init__(self, *ros_args):
+        """Start ``python -m rectifier_ros.nodes.gait_planner --ros-args ... *ros_args``."""
+        self.namespace = f'/gp_proc_{os.getpid()}_{next(_COUNTER)}'
+        super().__init__('gait_planner', self.namespace, params_file=None, ros_args=ros_args)
 
 
 class Stream:

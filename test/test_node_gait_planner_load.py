@@ -26,11 +26,10 @@ import signal
 
 from conftest import spin_until
 import psutil
-import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from std_srvs.srv import Trigger
-from test_node_gait_planner_process import PlannerProcess, ROOT, START_TIMEOUT
+from test_node_gait_planner_process import ROOT, START_TIMEOUT
 
 CLIENTS = 4
 CALLS = 1000
@@ -38,19 +37,6 @@ WARM_UP = 100
 #: Requests each client keeps in flight (they queue in the planner's service).
 IN_FLIGHT = 2
 RSS_GROWTH_LIMIT = 5 * 1024 * 1024
-
-
-@pytest.fixture
-def planner_process():
-    made = []
-
-    def make(*ros_args):
-        made.append(PlannerProcess(*ros_args))
-        return made[-1]
-
-    yield make
-    for p in made:
-        p.close()
 
 
 def test_thousand_plan_calls_from_four_clients(ros_context, planner_process):

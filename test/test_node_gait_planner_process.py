@@ -21,15 +21,10 @@ also while a slow plan is being computed (a 250-link chain: its frequency search
 several seconds, so the signal deterministically arrives mid-solve).
 """
 
-import itertools
 import json
-import os
 from pathlib import Path
 import signal
 import subprocess
-import sys
-import threading
-import time
 
 from conftest import spin_until
 import pytest
@@ -40,84 +35,8 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 ROOT = Path(__file__).resolve().parent.parent
-MODULE = 'rectifier_ros.nodes.gait_planner'
-_COUNTER = itertools.count()
-#: Bounds on waits (s): generous, because two cores are shared with other test runs.
+#: Bound on start-up waits (s): generous, because two cores are shared with other test runs.
 START_TIMEOUT = 60.0
-EXIT_TIMEOUT = 30.0
-
-
-class PlannerProcess:
-    """A planner subprocess in its own namespace, its output collected by threads."""
-
-    def __init__(self, *ros_args):
-        self.namespace = f'/gp_proc_{os.getpid()}_{next(_COUNTER)}'
-        env = dict(os.environ)
-        env['PYTHONPATH'] = os.pathsep.join(filter(None, [str(ROOT), env.get('PYTHONPATH')]))
-        env.update(PYTHONUNBUFFERED='1', RCUTILS_LOGGING_BUFFERED_STREAM='0')
-        self.proc = subprocess.Popen(
-            [sys.executable, '-m', MODULE, '--ros-args', '-r', f'__ns:={self.namespace}',
-             *ros_args],
-            cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        self.out, self.err = [], []
-        self._readers = [threading.Thread(target=self._read, args=(s, box), daemon=True)
-                         for s, box in ((self.proc.stdout, self.out),
-                                        (self.proc.stderr, self.err))]
-        for t in self._readers:
-            t.start()
-        self.seen = threading.Event()
-        self._wanted = None
-
-    def _read(self, stream, box):
-        for line in stream:
-            box.append(line)
-            if self._wanted and self._wanted in line:
-                self.seen.set()
-
-    def wait_for_line(self, text, timeout):
-        """Wait until a line containing ``text`` appears; False on timeout or exit."""
-        self._wanted = text
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if any(text in line for line in self.err + self.out):
-                return True
-            if self.proc.poll() is not None:
-                return False
-            self.seen.wait(0.1)
-        return False
-
-    def stop(self, sig):
-        self.proc.send_signal(sig)
-        try:
-            rc = self.proc.wait(timeout=EXIT_TIMEOUT)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait()
-            pytest.fail(f'planner did not exit within {EXIT_TIMEOUT} s of {sig!r}')
-        for t in self._readers:
-            t.join(timeout=5.0)
-        return rc
-
-    def text(self):
-        return ''.join(self.err) + ''.join(self.out)
-
-    def close(self):
-        if self.proc.poll() is None:
-            self.proc.kill()
-            self.proc.wait()
-
-
-@pytest.fixture
-def planner_process():
-    made = []
-
-    def make(*ros_args):
-        made.append(PlannerProcess(*ros_args))
-        return made[-1]
-
-    yield make
-    for p in made:
-        p.close()
 
 
 def test_plan_over_dds_then_sigterm_exits_cleanly(ros_context, planner_process):
