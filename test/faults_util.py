@@ -246,10 +246,6 @@ def stream_figures(rows, vmax=None):
     dt = np.diff(t)
     out['rate_hz'] = (len(rows) - 1) / (t[-1] - t[0]) if t[-1] > t[0] else float('nan')
     out['max_gap'] = float(dt.max())
-    # The rate around the largest gap (which GAP_BOUND limits on its own): one 0.3 s stall
-    # in a 2.5 s window would otherwise read as a 12 % slower stream.
-    rest = t[-1] - t[0] - dt.max()
-    out['rate_hz_outside_largest_gap'] = (len(rows) - 2) / rest if rest > 0 else float('nan')
     out['max_gap_at'] = float(t[int(np.argmax(dt))])      # stamp where the gap starts
     out['min_gap'] = float(dt.min())
     out['finite'] = bool(np.all(np.isfinite(p)) and np.all(np.isfinite(v)))

@@ -97,10 +97,8 @@ def check_stream(rows, fits, what):
     fig = stream_figures(rows, bound)
     assert fig['count'] > 0.9 * RATE_HZ * 1.0, (what, fig)
     assert fig['finite'], f'{what}: NaN or Inf in the commands'
-    # A stall up to GAP_BOUND is allowed once (the plant holds meanwhile); around it the
-    # stream keeps its rate.
+    assert fig['rate_hz'] >= MIN_RATE_HZ, (what, fig)
     assert fig['max_gap'] <= GAP_BOUND, (what, fig)
-    assert fig['rate_hz_outside_largest_gap'] >= MIN_RATE_HZ, (what, fig)
     assert fig['step_ratio'] <= 1.0 + 1e-9, (what, fig)
     fig['speed_bound_over_steady'] = bound / steady
     fig['step_over_steady_speed'] = fig['step_ratio'] * bound / steady
