@@ -49,12 +49,13 @@ def test_bilinear_closed_loop_reaches_planned_speed(processes, tmp_path):
     lateral drift depends on timing jitter: measured 0.0001-0.012 m/s across
     processes on the wall clock, hence a 15 % bound on it.
 
-    Across processes on the wall clock a descheduled node stops the stream:
-    the plant holds its shape and re-engages, which costs about twice the
-    stall in motion (measured: the oscillator stopped for 0.15 s by SIGSTOP
-    cost 0.30 s of travel).  The demo reports the time the streams stood
-    still in the window, and the bound widens by 2.5x that fraction (a CI
-    run on a loaded machine once came in 6 % short over 8 periods).
+    Across processes on the wall clock a descheduled node stops the loop: the
+    plant holds its shape and re-engages, which costs about twice the stall in
+    travel (measured: the oscillator stopped for 0.15 s by SIGSTOP cost 0.30 s
+    of travel; a CI run on a loaded machine once came in 6 % short over 8
+    periods).  That is the machine, not the loop: there the 5 % bound applies
+    to the whole periods no stream gap disturbed (at least 8 of 12), and the
+    whole window's speed is reported.
     """
     periods = 12 if processes else 8
     args = ['--dynamics', 'bilinear', '--periods', str(periods), '--out', str(tmp_path)]
@@ -64,12 +65,16 @@ def test_bilinear_closed_loop_reaches_planned_speed(processes, tmp_path):
     assert out['processes'] is processes
     assert out['scenario'] == 'leech' and out['objective'] == 'power'
     assert out['frequency'] == pytest.approx(22.0, abs=0.05)
-    window = out['window'][1] - out['window'][0]
-    assert window == pytest.approx(periods * out['period'])
-    rel = 0.05 + (2.5 * out['stalled_time'] / window if processes else 0.0)
-    report = {k: out[k] for k in ('speed_achieved', 'speed_target', 'lateral_speed_achieved',
-                                  'stalled_time', 'stream_gap_max', 'window')}
-    assert out['speed_achieved'] == pytest.approx(out['speed_target'], rel=rel), report
+    assert out['window'][1] - out['window'][0] == pytest.approx(periods * out['period'])
+    report = {k: out[k] for k in ('speed_achieved', 'speed_undisturbed', 'speed_target',
+                                  'lateral_speed_achieved', 'periods_disturbed',
+                                  'stalled_time', 'stream_gap_max')}
+    if processes:
+        assert out['periods_undisturbed'] >= 8, report
+        assert out['speed_undisturbed'] == pytest.approx(out['speed_target'], rel=0.05), report
+    else:
+        assert out['periods_undisturbed'] == periods and not out['periods_disturbed'], report
+        assert out['speed_achieved'] == pytest.approx(out['speed_target'], rel=0.05), report
     if not processes:
         # On the simulated clock the run is repeatable; across processes the unstable
         # heading turns by an amount that depends on timing jitter (0.0001-0.026 m/s
@@ -91,6 +96,25 @@ def test_stalled_time_counts_gaps_of_the_window_only():
     assert stalled_time(times, 0.0, 0.9, 0.005) == (pytest.approx(0.0), pytest.approx(0.005))
     # No message in the window: all of it stood still.
     assert stalled_time(times, 5.0, 6.0, 0.005) == (1.0, 1.0)
+
+
+def test_a_gap_disturbs_its_period_and_the_re_engage_after_it():
+    from rectifier_ros.nodes.demo import stream_gaps, undisturbed_speed
+    stamps = np.arange(0.0, 3.0, 0.005)
+    arrival = stamps + 0.001
+    arrival[300:] += 0.1                 # a 0.1 s stall after the message stamped 1.495 s
+    gaps = stream_gaps(np.column_stack((stamps, arrival)), 0.0, 2.0, 0.005)
+    assert gaps.shape == (1, 2) and gaps[0] == pytest.approx([1.495, 0.105])
+    # Travel at 0.2 m/s, except that the stall halts it for 0.2 s (the hold and re-engage).
+    t = np.arange(0.0, 3.0, 0.001)
+    x = 0.2 * (t - np.clip(t - 1.495, 0.0, 0.2))
+    samples = np.column_stack((t, x, 0 * t))
+    speed, n, hit = undisturbed_speed(samples, 0.0, 0.25, 8, gaps)
+    # [1.495, 1.495 + 2 x 0.105 + 0.25] touches periods 5 (1.25-1.5) to 7 (1.75-2.0).
+    assert hit == [5, 6, 7] and n == 5
+    assert speed == pytest.approx(0.2, rel=1e-9)
+    assert undisturbed_speed(samples, 0.0, 0.25, 8, ())[1:] == (8, [])
+    assert np.isnan(undisturbed_speed(samples, 0.0, 0.25, 1, [[0.0, 1.0]])[0])
 
 
 def test_nonlinear_closed_loop_in_expected_band(tmp_path):

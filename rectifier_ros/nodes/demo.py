@@ -105,23 +105,57 @@ def average_speed(samples, t_start, t_end):
     return (x[1] - x[0]) / dt, (y[1] - y[0]) / dt
 
 
-def stalled_time(times, t_start, t_end, interval, slack=3.0):
+def stream_gaps(times, t_start, t_end, interval, slack=3.0):
     """
-    Return the time a stream stood still between two stamps, and its longest gap.
+    Return the gaps of a stream between two stamps: (stamp before the gap, length), (k, 2).
 
     ``times`` are (stamp, arrival) pairs in arrival order.  Over the messages
-    stamped in ``[t_start, t_end]``, every gap between two arrivals longer than
-    ``slack`` times the nominal ``interval`` counts with its excess.  A stalled node
+    stamped in ``[t_start, t_end]``, a gap is a pause between two arrivals
+    longer than ``slack`` times the nominal ``interval``.  A stalled node
     (oscillator or plant descheduled, or DDS delivery held up) shows as such a
     gap whichever clock its stamps follow: a plant catching up publishes late.
+    No message in the window is one gap over all of it.
     """
+    arr = np.asarray(times, dtype=float).reshape(-1, 2)
+    inside = arr[(arr[:, 0] >= t_start) & (arr[:, 0] <= t_end)]
+    if inside.shape[0] < 2:
+        return np.array([[t_start, t_end - t_start]])
+    pause = np.diff(inside[:, 1])
+    long_ = pause > slack * interval
+    return np.column_stack((inside[:-1, 0][long_], pause[long_]))
+
+
+def stalled_time(times, t_start, t_end, interval, slack=3.0):
+    """Return the time a stream stood still in a window (gap excess) and its longest pause."""
     arr = np.asarray(times, dtype=float).reshape(-1, 2)
     inside = arr[(arr[:, 0] >= t_start) & (arr[:, 0] <= t_end), 1]
     if inside.size < 2:
         return float(t_end - t_start), float(t_end - t_start)
-    gaps = np.diff(inside)
-    return (float(np.sum(np.maximum(gaps - slack * interval, 0.0))),
-            float(np.max(gaps, initial=0.0)))
+    gaps = stream_gaps(times, t_start, t_end, interval, slack)
+    return (float(np.sum(gaps[:, 1] - slack * interval)),
+            float(np.max(np.diff(inside), initial=0.0)))
+
+
+def undisturbed_speed(samples, t_start, period, periods, gaps):
+    """
+    Average x speed over the whole periods of a window that no stream gap disturbed.
+
+    A gap of length g stamped at s disturbs [s, s + 2 g + period]: the plant holds
+    its shape through the pause, then engages the resumed stream over as long again
+    (a stalled oscillator costs about twice its stall in travel, measured).  Returns
+    (speed, number of undisturbed periods, indices of the disturbed ones); the
+    speed is nan when every period was disturbed.
+    """
+    arr = np.asarray(samples)
+    edges = t_start + period * np.arange(periods + 1)
+    x = np.interp(edges, arr[:, 0], arr[:, 1])
+    gaps = np.asarray(gaps, dtype=float).reshape(-1, 2)
+    lo, hi = gaps[:, 0], gaps[:, 0] + 2.0 * gaps[:, 1] + period
+    hit = [bool(np.any((lo < edges[k + 1]) & (hi > edges[k]))) for k in range(periods)]
+    keep = ~np.array(hit, dtype=bool)
+    n = int(np.sum(keep))
+    speed = float(np.sum(np.diff(x)[keep]) / (n * period)) if n else float('nan')
+    return speed, n, [k for k in range(periods) if hit[k]]
 
 
 def node_parameters(args, scenario_path):
@@ -251,9 +285,13 @@ def run(args):
         vx, vy = average_speed(monitor.samples, settle, t_end)
         duration = t_end - monitor.samples[0][0]
         interval = 1.0 / args.rate
-        stalls = {name: stalled_time(times, settle, t_end, interval)
-                  for name, times in (('commands', monitor.command_times),
-                                      ('odom', monitor.odom_times))}
+        streams = (('commands', monitor.command_times), ('odom', monitor.odom_times))
+        stalls = {name: stalled_time(times, settle, t_end, interval) for name, times in streams}
+        # Across processes a descheduled node stops the loop for a while; one executor
+        # on the plant's clock cannot stall (everything waits for everything).
+        gaps = (np.concatenate([stream_gaps(times, settle, t_end, interval)
+                                for _, times in streams]) if args.processes else ())
+        clean = undisturbed_speed(monitor.samples, settle, period, args.periods, gaps)
     except BaseException:
         if procs:
             print(f'rectifier_demo: node logs kept in {Path(procs[0].log_path).parent}',
@@ -286,8 +324,11 @@ def run(args):
         # Time the command / odometry streams stood still in the measured window (gaps
         # over three intervals, at the monitor), and the longest gap: on the wall clock a
         # stalled process costs motion (the plant holds its shape until commands resume).
+        # The speed over the periods no stall disturbed is the loop's own.
         'stalled_time': max(v[0] for v in stalls.values()),
         'stream_gap_max': {k: v[1] for k, v in stalls.items()},
+        'speed_undisturbed': clean[0], 'periods_undisturbed': clean[1],
+        'periods_disturbed': clean[2],
         'window': [settle, t_end],
         'clock': 'wall' if args.processes else 'simulated (plant /clock)',
         'plan': summary, 'figures': [],
@@ -364,9 +405,11 @@ def main(argv=None):
               f"  {out['speed_achieved']:+.4f} m/s ({100 * err:+.1f} % vs target)")
         print(f"  {out['simulated_time']:.2f} s of motion ({out['clock']} clock) in "
               f"{out['wall_time']:.1f} s wall")
-        if out['processes'] and out['stalled_time'] > 0:
+        if out['periods_disturbed']:
             print(f"  streams stood still for {out['stalled_time']:.3f} s of the window "
-                  '(a stalled process; the plant holds its shape meanwhile)')
+                  '(a stalled process; the plant holds its shape meanwhile); over the '
+                  f"{out['periods_undisturbed']} undisturbed periods "
+                  f"{out['speed_undisturbed']:+.4f} m/s")
         for path in out['figures']:
             print(f'  figure: {path}')
     return 0
