@@ -31,7 +31,7 @@ from rclpy.parameter import Parameter
 from rectifier_ros.core.errors import InvalidArgumentError
 from rectifier_ros.core.model import BilinearRectifier
 from rectifier_ros.models.registry import ModelBundle
-from rectifier_ros.nodes.plant_sim import MAX_LAG, PlantSim
+from rectifier_ros.nodes.plant_sim import engage_velocity_time, MAX_LAG, PlantSim
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -422,6 +422,14 @@ class RealTimeDriver:
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
         self.node._on_command(msg)
 
+    def follow(self, t, count, spacing=0.01):
+        """Deliver ``count`` commands from ``t`` on, one per tick; return the next time."""
+        for _ in range(count):
+            self.command(t)
+            t += spacing
+            self.tick()
+        return t
+
     def tick(self):
         """Step one publish interval; return the joint positions phi = B^T theta."""
         node = self.node
@@ -439,9 +447,16 @@ def realtime_chain(context):
 
 
 def hermite_offset(dp, dv, tau, blend):
-    """Return the engage offset h00 dp + T h10 dv at ``tau`` s into a ``blend`` s blend."""
+    """
+    Return the engage offset h00(tau/T) dp + T_v h10(tau/T_v) dv, ``tau`` s into the blend.
+
+    T = ``blend``; T_v is the plant's engage_velocity_time (T, or 0.1 s when the
+    velocity difference would carry the offset far past the position gap).
+    """
+    tv = engage_velocity_time(dp, dv, blend)
     s = np.clip(tau / blend, 0.0, 1.0)[:, None]
-    return (2 * s ** 3 - 3 * s ** 2 + 1) * dp + blend * (s ** 3 - 2 * s ** 2 + s) * dv
+    v = np.clip(tau / tv, 0.0, 1.0)[:, None]
+    return (2 * s ** 3 - 3 * s ** 2 + 1) * dp + tv * (v ** 3 - 2 * v ** 2 + v) * dv
 
 
 @pytest.mark.parametrize('pause, burst', [(1.0, 1), (1.0, 3), (0.3, 1), (0.3, 3)])
@@ -462,11 +477,7 @@ def test_restarted_stream_is_engaged_whatever_the_pause_and_burst(ros_context, p
     node = realtime_chain(ros_context)
     try:
         drive = RealTimeDriver(node, ['joint_1', 'joint_2'])
-        t = 0.0
-        for _ in range(150):                      # 1.5 s of the stream: tracked
-            drive.command(t)
-            t += 0.01
-            drive.tick()
+        t = drive.follow(0.0, 150)                # 1.5 s of the stream: tracked
         t_last = t - 0.01
         for _ in range(int(round(pause / 0.01))):
             held = drive.tick()
@@ -521,11 +532,7 @@ def test_commands_at_nearly_the_same_time_are_not_differenced(ros_context, veloc
                 msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
                 node._on_command(msg)
             drive.command = command
-        t = 0.0
-        for _ in range(100):
-            drive.command(t)
-            t += 0.01
-            drive.tick()
+        t = drive.follow(0.0, 100)
         t_prev = node._last_phi[1]
         # The next command (stamped t, delivered 2 ms later) maps to t_prev + 1e-6.
         node._pace = (t + 0.002, t_prev + 1e-6 + 0.002)
@@ -556,11 +563,7 @@ def test_a_stall_during_the_engage_does_not_hasten_it(ros_context):
     node = realtime_chain(ros_context)
     try:
         drive = RealTimeDriver(node, ['joint_1', 'joint_2'])
-        t = 0.0
-        for _ in range(100):
-            drive.command(t)
-            t += 0.01
-            drive.tick()
+        drive.follow(0.0, 100)
         for _ in range(100):
             held = drive.tick()
         drive.amp = np.zeros(2)                  # the restarted stream: at rest, at 0
@@ -691,3 +694,56 @@ def test_states_published_late_carry_the_time_they_describe(ros_context):
         assert (ns - drive.BASE_NS) * 1e-9 == pytest.approx(0.19, abs=1e-9)
     finally:
         node.destroy_node()
+
+
+@pytest.mark.parametrize('stall', [0.2, 0.35])
+def test_commands_queued_during_a_stall_give_no_runaway_reference(ros_context, stall):
+    """
+    A burst of old commands after the plant was descheduled keeps the reference in range.
+
+    Two fault-test runs diverged or jerked after the plant process stalled (one overrun,
+    0.34 s lost; non-finite 0.5 s later).  After a stall the commands queued meanwhile
+    arrive at once, up to ``stall`` old: each was extrapolated (position, velocity and the
+    differenced acceleration) across its whole age, a quadratic extrapolation of the
+    sinusoid over a third of a period -- several rad -- and the blends between them passed
+    that to the servo.  Here the integrator catches up ``stall`` s on the last command
+    (0.35 s: past MAX_LAG, the pacing re-anchors instead), then the commands of the stall
+    arrive in order.
+    """
+    node = realtime_chain(ros_context)
+    try:
+        drive = RealTimeDriver(node, ['joint_1', 'joint_2'])
+        t = drive.follow(0.0, 100)
+        if stall > MAX_LAG:              # the first command of the burst re-anchors
+            drive.wall += stall
+        else:                            # catching up on the held reference
+            for _ in range(int(round(stall / 0.01))):
+                drive.tick()
+        reach = []
+        while t < drive.wall:            # the burst: commands stamped during the stall
+            drive.command(t, delay=0.0)
+            t += 0.01
+            reach += [float(np.abs(node._reference.position(node._stepper.t + dt)).max())
+                      for dt in np.linspace(0.0, 0.03, 7)]
+        assert max(reach) < 1.5 * 0.3, max(reach)
+        assert node._counts['overruns'] == (1 if stall > MAX_LAG else 0)
+        t = drive.follow(t, 100)
+        assert np.all(np.isfinite(node._stepper.theta))
+        assert np.abs(node._cfg.plant.B.T @ node._stepper.theta).max() < 1.0
+    finally:
+        node.destroy_node()
+
+
+def test_engage_velocity_time_keeps_one_cubic_unless_the_velocity_would_carry_it_away():
+    # Joining the leech's stream from rest (0.53 rad away, 11.5 rad/s): the cubic's
+    # velocity term alone would stray 4/27 x 0.5 x 11.5 = 0.85 rad; faded within 0.1 s.
+    assert engage_velocity_time([0.53, -0.2], [11.5, 3.0], 0.5) == pytest.approx(0.1)
+    assert engage_velocity_time([0.2], [0.0], 0.5) == 0.5      # a stream at rest
+    assert engage_velocity_time([0.2], [30.0], 0.05) == 0.05   # never longer than the blend
+    # Re-engaging what is left of an engage under way (a stall of a stream at rest) is
+    # the same cubic wherever the stall falls.
+    T, dp0 = 0.5, np.array([0.06, 0.21])
+    for s in np.linspace(0.01, 0.99, 50):
+        dp = (2 * s ** 3 - 3 * s ** 2 + 1) * dp0
+        dv = (6 * s ** 2 - 6 * s) / T * dp0
+        assert engage_velocity_time(dp, dv, (1 - s) * T) == pytest.approx((1 - s) * T)

@@ -91,6 +91,31 @@ MAX_STAMP_SKEW = 1.0
 #: A command is placed at most this far (s) ahead of the integrator (when it waits for its
 #: next tick, or lags); it is extrapolated back to the integrator's time from there.
 MAX_AHEAD = 0.03
+#: A command is extrapolated across at most this much of its delay (s) behind the
+#: integrator, plus two command intervals; an older one is held from there.
+MAX_EXTRAPOLATION = 0.03
+#: When the velocity difference of an engage is large, it is faded within this time (s)
+#: and the position difference over the whole engage (see engage_velocity_time).
+ENGAGE_VELOCITY_TIME = 0.1
+
+
+def engage_velocity_time(dp, dv, blend):
+    """
+    Return the time over which an engage fades its velocity difference ``dv``.
+
+    The cubic Hermite offset ``h00 dp + T h10 dv`` over T = ``blend`` strays
+    up to 4/27 T |dv| from the stream for the velocity term alone: joining the
+    leech's stream from rest over 0.5 s (|dv| = 11 rad/s) that is 0.85 rad
+    beyond a 0.5 rad stream (a fault test saw the joints 0.2 rad off nominal
+    40 ms after the reset, and the body jerked).  While that excursion stays
+    within half the position gap the one cubic is kept (re-engaging what is
+    left of an engage under way, e.g. after a stall of a stream at rest, is
+    then the same cubic: there it is at most 0.3 of the gap); otherwise the
+    velocity difference fades within ENGAGE_VELOCITY_TIME.
+    """
+    gap = float(np.max(np.abs(dp), initial=0.0))
+    spread = 4.0 / 27.0 * blend * float(np.max(np.abs(dv), initial=0.0))
+    return blend if spread <= 0.5 * gap else min(blend, ENGAGE_VELOCITY_TIME)
 
 
 def load_bundle(scenario):
@@ -387,6 +412,12 @@ class PlantSim(Node):
         needed = 'effort' if cfg.mode == 'torque' else 'position'
         if needed not in fields:
             return self._drop('missing_field', f'{cfg.mode} mode needs {needed}')
+        if cfg.rtf > 0 and not cfg.publish_clock:
+            # A command that finds the integrator behind by more than MAX_LAG (this
+            # process stood still; the commands queued meanwhile arrive before the next
+            # tick) re-anchors the pacing first, as that tick would: placed through the
+            # old pacing they would lie up to the whole lag ahead of the integrator.
+            self._keep_pace(self._clock_now()[0])
         t = self._stepper.t
         t_c = self._command_time(msg.header.stamp, t)
         self._counts['accepted'] += 1
@@ -420,10 +451,14 @@ class PlantSim(Node):
         # Extrapolate at the commanded velocity across the delivery delay plus two
         # command intervals (a late or lost command), or two publish intervals (the
         # integrator steps that far before it takes the next command in), never beyond
-        # the timeout.
+        # the timeout.  A delay over MAX_EXTRAPOLATION is not extrapolated across: the
+        # command is stale (queued while this process stood still, with newer ones
+        # behind it), and a Taylor extrapolation over a good part of a period is
+        # several rad off.
         tick = cfg.steps_per_publish * cfg.dt
         spacing = interval if interval is not None else tick
-        hold = min(cfg.timeout, max(t - t_c, 0.0) + 2.0 * max(spacing, tick))
+        late = min(max(t - t_c, 0.0), MAX_EXTRAPOLATION)
+        hold = min(cfg.timeout, late + 2.0 * max(spacing, tick))
         u_ff = fields.get('effort') if (cfg.feedforward and not cfg.exact) else None
         self._last_phi = (phi, t_c, fields.get('velocity'), hold)
         self._t_cmd = min(t_c, t)
@@ -439,16 +474,18 @@ class PlantSim(Node):
             if self._engage is not None:      # never faster than the engage under way
                 blend = max(blend, self._engage[0] + self._engage[3] - t)
             self._stream = fresh
-            self._engage = (t, self._reference.position(t) - fresh.position(t),
-                            self._reference.velocity(t) - fresh.velocity(t),
-                            max(blend, cfg.dt))
+            dp = self._reference.position(t) - fresh.position(t)
+            dv = self._reference.velocity(t) - fresh.velocity(t)
+            blend = max(blend, cfg.dt)
+            self._engage = (t, dp, dv, blend, engage_velocity_time(dp, dv, blend))
         else:
             self._stream = BlendedReference(fresh, self._stream, t, max(spacing, cfg.dt))
         self._reference = self._stream
         if self._engage is not None:
-            t_s, dp, dv, t_blend = self._engage
+            t_s, dp, dv, t_blend, t_v = self._engage
             if t < t_s + t_blend:
-                self._reference = BlendedReference.offset(self._stream, dp, dv, t_s, t_blend)
+                self._reference = BlendedReference.offset(self._stream, dp, dv, t_s, t_blend,
+                                                          t_v)
             else:
                 self._engage = None
         if cfg.servo is not None:
@@ -533,13 +570,8 @@ class PlantSim(Node):
         if cfg.rtf == 0:
             target = math.inf
         else:
-            target = self._pace[1] + cfg.rtf * (start - self._pace[0])
-            if target - sim0 > MAX_LAG:
-                self._counts['overruns'] += 1
-                self._time_lost += target - sim0
-                self._anchor(start)
-                # Command times before and after the re-anchor are not comparable.
-                self._last_phi = None
+            target = self._keep_pace(start)
+            if target is None:
                 target = sim0 + cfg.steps_per_publish * cfg.dt
         while True:
             k = cfg.steps_per_publish - stepper.steps % cfg.steps_per_publish
@@ -550,6 +582,25 @@ class PlantSim(Node):
             if cfg.rtf == 0 or time.perf_counter() - start > TICK_BUDGET:
                 break
         self._compute += time.perf_counter() - start
+
+    def _keep_pace(self, wall):
+        """
+        Return the integrator time the pacing is due at ``wall`` (perf_counter s).
+
+        None after an overrun: the integrator lagged by more than MAX_LAG, so the
+        pacing is re-anchored to it (the lag is lost, counted in
+        ``time_lost_to_overruns``) and the last command is forgotten (command
+        times before and after a re-anchor are not comparable).
+        """
+        cfg, sim0 = self._cfg, self._stepper.t
+        target = self._pace[1] + cfg.rtf * (wall - self._pace[0])
+        if target - sim0 <= MAX_LAG:
+            return target
+        self._counts['overruns'] += 1
+        self._time_lost += target - sim0
+        self._anchor(wall)
+        self._last_phi = None
+        return None
 
     # -- output -------------------------------------------------------------------
     def _stamp(self):
