@@ -91,8 +91,8 @@ MAX_STAMP_SKEW = 1.0
 #: A command is placed at most this far (s) ahead of the integrator (when it waits for its
 #: next tick, or lags); it is extrapolated back to the integrator's time from there.
 MAX_AHEAD = 0.03
-#: A command is extrapolated across at most this much of its delay (s) behind the
-#: integrator, plus two command intervals; an older one is held from there.
+#: A command queued during a stall is extrapolated across at most this much of its
+#: delay (s) behind the integrator, plus two command intervals, and held from there.
 MAX_EXTRAPOLATION = 0.03
 #: When the velocity difference of an engage is large, it is faded within this time (s)
 #: and the position difference over the whole engage (see engage_velocity_time).
@@ -362,6 +362,8 @@ class PlantSim(Node):
         self._u_cmd = None
         self._t_cmd = None
         self._last_phi = None
+        self._last_late = None          # delay of the last command behind the integrator
+        self._draining = False          # taking in commands queued during a stall
         self._stream = None
         self._engage = None
         self._reference = HeldReference(plant.B.T @ plant.eta)
@@ -451,13 +453,21 @@ class PlantSim(Node):
         # Extrapolate at the commanded velocity across the delivery delay plus two
         # command intervals (a late or lost command), or two publish intervals (the
         # integrator steps that far before it takes the next command in), never beyond
-        # the timeout.  A delay over MAX_EXTRAPOLATION is not extrapolated across: the
-        # command is stale (queued while this process stood still, with newer ones
-        # behind it), and a Taylor extrapolation over a good part of a period is
-        # several rad off.
+        # the timeout.  Commands queued while this process stood still (the delay jumps
+        # by more than two intervals, then drains) are stale, with newer ones behind
+        # them: they are extrapolated across at most MAX_EXTRAPOLATION of it, since a
+        # Taylor extrapolation over a good part of a period is several rad off.  A
+        # steady delivery delay, however long, is extrapolated across as before.
         tick = cfg.steps_per_publish * cfg.dt
         spacing = interval if interval is not None else tick
-        late = min(max(t - t_c, 0.0), MAX_EXTRAPOLATION)
+        late = max(t - t_c, 0.0)
+        previous, self._last_late = self._last_late, late
+        if late <= MAX_EXTRAPOLATION:
+            self._draining = False
+        elif previous is None or late > previous + 2.0 * max(spacing, tick):
+            self._draining = True
+        if self._draining:
+            late = MAX_EXTRAPOLATION
         hold = min(cfg.timeout, late + 2.0 * max(spacing, tick))
         u_ff = fields.get('effort') if (cfg.feedforward and not cfg.exact) else None
         self._last_phi = (phi, t_c, fields.get('velocity'), hold)
@@ -600,6 +610,7 @@ class PlantSim(Node):
         self._time_lost += target - sim0
         self._anchor(wall)
         self._last_phi = None
+        self._last_late = None
         return None
 
     # -- output -------------------------------------------------------------------
