@@ -293,7 +293,9 @@ def test_oscillator_killed_plant_holds_then_restart_fades_in(loop):  # noqa: F81
               START_TIMEOUT, 'the restarted oscillator in the graph')
     assert len(m.commands) == n_cmd
     m.relay_gait(m.gaits[-1][1], 'gait_relay')
-    loop.wait(lambda: len(m.commands) > n_cmd + RATE_HZ * (TRANSITION + 1.5), START_TIMEOUT,
+    # The sustained rate needs a window over which one stall that GAP_BOUND allows does not
+    # read as a slow stream (0.33 s stalls were seen: at 95 Hz that takes > 6.3 s).
+    loop.wait(lambda: len(m.commands) > n_cmd + RATE_HZ * (TRANSITION + 5.5), START_TIMEOUT,
               'the restarted oscillator fading in')
     fade = m.commands.rows[n_cmd:]
     # First command at the nominal posture, exactly (zero amplitude at rest).
