@@ -16,7 +16,7 @@
 The gait_planner node in-process: own rclpy Context and executor, bounded spins.
 
 Expected gaits are checked against the closed form of the disk-mass rectifier
-(section 3.2.1, power objective; derived again in rectifier_ros/models/smr.py):
+(section 3.2.1, power objective; derived again in rectifier_ros/models/smr/closed_form.py):
 omega = (1 + s)|w|, s = sqrt(d_c / (1 + d_c)), amplitude alpha = sqrt(a_c / s),
 cycle-average cost a d_c (1 + sqrt(1 + 1/d_c))^2 w^2, with a_c = a/c, d_c = d/c and
 w the disk speed.  (Table 3.2 prints the amplitude as sqrt(a_c) sqrt(1 + 1/d_c); the

@@ -34,15 +34,15 @@ link 1, leads when the chain swims towards -x).
 Everything here is written with numpy ufuncs only, so it also accepts a
 complex ``theta`` (complex-step derivatives in the tests).  It is the
 readable, literal form of (2.3); the fast right-hand side is
-:class:`rectifier_ros.models.link_chain_plant.LinkChainPlant`.
+:class:`rectifier_ros.models.link_chain.plant.LinkChainPlant`.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.errors import InvalidModelError
-from ..core.validation import as_positive_scalar, as_real_array
+from ...core.errors import InvalidModelError
+from ...core.validation import as_positive_scalar, as_real_array
 
 
 def joint_matrices(n):

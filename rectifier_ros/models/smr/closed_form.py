@@ -13,24 +13,9 @@
 # limitations under the License.
 
 r"""
-The simple mechanical rectifier (disk-mass system, section 3.2.1).
+The optimal gaits of the simple mechanical rectifier in closed form (Lemma 4).
 
-Equation (3.9), with the misprinted second line corrected to the form used
-by (3.10) (``rho^T S rho`` is identically zero; the rectifying term is
-:math:`c\dot\rho^\top S\rho`):
-
-.. math::
-
-    m\ddot\rho + (c + d)\dot\rho + c\varpi S\rho &= u,\\
-    J\dot\varpi + (a + c\rho^\top\rho)\varpi + c\dot\rho^\top S\rho &= 0,
-    \qquad S = \begin{bmatrix}0 & 1\\-1 & 0\end{bmatrix}.
-
-As a bilinear rectifier (2.6): :math:`\vartheta = \rho`, :math:`v = \varpi`,
-``J -> m I``, ``D = (c + d) I``, ``K = 0``, ``B = I``, :math:`\Lambda_1 = cS`,
-:math:`a_1 = a`, :math:`Q_1 = cI` and the "mass" of the second equation is
-the disk inertia J.
-
-Closed forms (Lemma 4, derived again in :func:`closed_form`): the optimal
+Lemma 4, derived again in :func:`closed_form`: the optimal
 orbit is the circle :math:`\rho = \alpha(\cos\omega t, \sin\omega t)`
 (counterclockwise for :math:`\varpi_o > 0`) with
 
@@ -51,37 +36,8 @@ not follow from the proof: with :math:`\alpha^2 = a_c\varpi_o/(\omega -
 
 import numpy as np
 
-from .registry import ModelBundle, ParameterSpec
-from ..core.errors import InvalidArgumentError
-from ..core.model import BilinearRectifier
-from ..core.plant import BilinearPlant
-from ..core.validation import as_positive_scalar
-
-ROTATION = np.array([[0.0, 1.0], [-1.0, 0.0]])
-
-PARAMETERS = (
-    ParameterSpec('mass', 0.1, 'point mass m (kg)', min=1e-12),
-    ParameterSpec('friction', 1.0, 'mass-disk friction coefficient c (N s/m)', min=1e-12),
-    ParameterSpec('actuator_loss', 0.5, 'actuation loss d of the mass motion (N s/m)', min=0.0),
-    ParameterSpec('bearing_friction', 0.2, 'disk bearing friction a (N m s)', min=1e-12),
-    ParameterSpec('disk_inertia', 1.0, 'disk moment of inertia J (kg m^2)', min=1e-12),
-)
-
-
-def smr_model(mass=0.1, friction=1.0, actuator_loss=0.5, bearing_friction=0.2,
-              disk_inertia=1.0):
-    """Return the disk-mass rectifier (3.9) as a :class:`BilinearRectifier`."""
-    m = as_positive_scalar(mass, 'mass')
-    c = as_positive_scalar(friction, 'friction')
-    d = as_positive_scalar(actuator_loss, 'actuator_loss', allow_zero=True)
-    a = as_positive_scalar(bearing_friction, 'bearing_friction')
-    jd = as_positive_scalar(disk_inertia, 'disk_inertia')
-    eye = np.eye(2)
-    return BilinearRectifier(
-        J=m * eye, D=(c + d) * eye, K=np.zeros((2, 2)), B=eye,
-        Lambda=(c * ROTATION)[None], Q0=[[a]], Q2=(c * eye)[None, None], m=jd,
-        shape_names=('rho_1', 'rho_2'), actuator_names=('rho_1', 'rho_2'),
-        name='disk-mass rectifier')
+from ...core.errors import InvalidArgumentError
+from ...core.validation import as_positive_scalar
 
 
 def closed_form(objective, speed, friction, actuator_loss, bearing_friction):
@@ -117,14 +73,3 @@ def closed_form(objective, speed, friction, actuator_loss, bearing_friction):
                                    f'{objective!r}')
     return {'omega': float(omega), 'alpha': float(np.sqrt(alpha2)), 'cost': float(cost),
             'cost_table_3_2': float(2 * cost)}
-
-
-def build(params):
-    """Build the SMR model bundle from resolved :data:`PARAMETERS`."""
-    model = smr_model(params['mass'], params['friction'], params['actuator_loss'],
-                      params['bearing_friction'], params['disk_inertia'])
-    plant = BilinearPlant(model)
-    plant.dynamics = 'nonlinear'   # (3.9) is exactly bilinear: both dynamics coincide
-    return ModelBundle(bilinear=model, nonlinear=plant,
-                       info={'family': 'smr', 'actuator_unit': 'm',
-                             'note': 'the SMR equations (3.9) are exactly bilinear'})

@@ -60,10 +60,10 @@ joint angles are :math:`\varphi = B^\top\vartheta`, so :math:`W = B^\top`
 
 import numpy as np
 
-from .link_chain_model import LinkChain
-from .link_chain_plant import actuated_columns
-from ..core.errors import InvalidModelError
-from ..core.model import BilinearRectifier
+from .model import LinkChain
+from .plant import actuated_columns
+from ...core.errors import InvalidModelError
+from ...core.model import BilinearRectifier
 
 
 def drag_tensors(chain, eta):

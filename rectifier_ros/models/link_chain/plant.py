@@ -45,9 +45,9 @@ integrates in torque mode when a C compiler or numba is available.
 import numpy as np
 from scipy.linalg import lapack
 
-from .link_chain_model import LinkChain
-from ..core.errors import InvalidModelError
-from ..core.plant import as_f64, build_kernel, Plant
+from .model import LinkChain
+from ...core.errors import InvalidModelError
+from ...core.plant import as_f64, build_kernel, Plant
 
 _POSV = lapack.get_lapack_funcs('posv', dtype=np.float64)
 
@@ -180,12 +180,12 @@ class LinkChainPlant(Plant):
             arrays = (c.masses, c.half_lengths, c.inertias, c.ct, c.cn)
 
             def c_parts():
-                from . import link_chain_ckernel
+                from .. import link_chain_ckernel
                 return link_chain_ckernel.make_kernel(*arrays, ptr, idx, val, self._m,
                                                       self.n_actuators)
 
             def numba_parts():
-                from . import link_chain_kernel as lk
+                from .. import link_chain_kernel as lk
                 constants = tuple(as_f64(a) for a in arrays) + (ptr, idx, as_f64(val),
                                                                 float(self._m))
                 return lk.rk4_run, lk.rhs, constants, (np.zeros((lk.WORK_ROWS, n)),)

@@ -36,8 +36,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .link_chain_bilinear import bilinear_matrices
-from ..core.errors import InvalidModelError
+from .bilinear import bilinear_matrices
+from ...core.errors import InvalidModelError
 
 #: Default relative tolerance of the nominal-posture checks.
 POSTURE_RTOL = 1e-6

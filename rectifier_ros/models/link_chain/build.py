@@ -13,89 +13,25 @@
 # limitations under the License.
 
 r"""
-The link chain rectifier (section 3.2.2, appendix 6.2) as a model family.
+Build the link chain's :class:`~rectifier_ros.models.registry.ModelBundle` from its parameters.
 
-The pieces live in small modules:
-
-* :mod:`.link_chain_model`: :class:`LinkChain` (per-link parameters, the
-  matrices of appendix 6.2, link positions for plots);
-* :mod:`.link_chain_plant`: :class:`LinkChainPlant`, the fully nonlinear
-  equations of motion (2.3) as a fast :class:`~rectifier_ros.core.plant.Plant`;
-* :mod:`.link_chain_bilinear`: the bilinear rectifier (2.6) at any posture,
-  the literal appendix formulas and the straight-posture shortcut;
-* :mod:`.link_chain_posture`: nominal postures and stiffness from (2.5).
-
-This module adds the family API of :mod:`rectifier_ros.models.registry`:
-:data:`PARAMETERS` and :func:`build`.  The chain is uniform: total mass and
-length stay fixed when ``n_links`` changes (:math:`m_i = m/n`,
-:math:`\ell_i = \ell/(2n)`, :math:`J_i = m_i\ell_i^2/3`).
+:func:`build` turns the resolved :data:`~.params.PARAMETERS` into a uniform
+chain (total mass and length fixed when ``n_links`` changes:
+:math:`m_i = m/n`, :math:`\ell_i = \ell/(2n)`, :math:`J_i = m_i\ell_i^2/3`
+unless the inertia is explicit), its nominal posture and, when a speed is
+given, the posture check or the stiffness of (2.5); then the bilinear
+rectifier (2.6) about that posture and the nonlinear plant (2.3) with the
+same stiffness and actuators.
 """
 
 import numpy as np
 
-from .link_chain_bilinear import (appendix_matrices, bilinear_matrices, bilinearize,
-                                  straight_matrices)
-from .link_chain_model import joint_matrices, LinkChain
-from .link_chain_plant import actuated_columns, LinkChainPlant
-from .link_chain_posture import (bow_posture, check_posture, nominal_stiffness, POSTURE_RTOL,
-                                 PostureCheck, straight_posture)
-from .registry import ModelBundle, ParameterSpec
-from ..core.errors import InvalidModelError
-
-__all__ = [
-    'PARAMETERS', 'build', 'LinkChain', 'LinkChainPlant', 'PostureCheck', 'appendix_matrices',
-    'actuated_columns', 'bilinear_matrices', 'bilinearize', 'bow_posture', 'check_posture',
-    'joint_matrices', 'nominal_stiffness', 'straight_matrices', 'straight_posture',
-    'posture_from_parameters',
-]
-
-PARAMETERS = (
-    ParameterSpec('n_links', 18, 'number of links n (total mass and length stay fixed)',
-                  min=2, max=2000),
-    ParameterSpec('mass', 0.0011, 'total mass m (kg); m_i = m/n', min=1e-15),
-    ParameterSpec('length', 0.1073, 'total length (m); half-length of a link l_i = length/(2n)',
-                  min=1e-12),
-    ParameterSpec('cn_per_half_length', 0.8,
-                  'normal drag c_n,i = cn_per_half_length * l_i, l_i the HALF-length '
-                  '(N s/m^2; appendix 6.2: 0.8)', min=1e-15),
-    ParameterSpec('ct_per_half_length', 0.1,
-                  'tangential drag c_t,i = ct_per_half_length * l_i, l_i the HALF-length '
-                  '(N s/m^2; appendix 6.2: 0.1)', min=0.0),
-    ParameterSpec('inertia_rule', 'rod',
-                  "link inertia: 'rod' = m_i l_i^2/3 (uniform rod of length 2 l_i), "
-                  "'explicit' = link_inertia", choices=('rod', 'explicit')),
-    ParameterSpec('link_inertia', 0.0,
-                  'inertia of every link about its centre (kg m^2) when inertia_rule is '
-                  '"explicit"', min=0.0),
-    ParameterSpec('joint_stiffness', [], 'joint stiffness k_i (N m/rad): [] = none, one value '
-                  'for all joints, or n-1 values; ignored if stiffness_from_posture',
-                  kind='double_array'),
-    ParameterSpec('joint_damping', [], 'joint damping d_i (N m s/rad): [] = none, one value '
-                  'or n-1 values', kind='double_array'),
-    ParameterSpec('posture', 'straight',
-                  "nominal posture: 'straight' (eta = 0), 'bow' (eta linear from "
-                  "pi - bow_end_angle to bow_end_angle) or 'explicit' (eta)",
-                  choices=('straight', 'bow', 'explicit')),
-    ParameterSpec('eta', [], "link angles (rad, n values) when posture is 'explicit'",
-                  kind='double_array'),
-    ParameterSpec('bow_end_angle', 0.068, 'end angle of the bow posture (rad)',
-                  min=-np.pi, max=np.pi),
-    ParameterSpec('stiffness_from_posture', False,
-                  'solve the joint stiffness from the first condition of (2.5) at '
-                  'nominal_speed'),
-    ParameterSpec('nominal_speed', 0.0,
-                  'speed nu (m/s) of v_o = nu e_1 for (2.5); the scenario loader sets it to '
-                  'the scenario speed; 0 = not given', min=-100.0, max=100.0),
-    ParameterSpec('posture_strict', True,
-                  'reject a posture that is not nominal at nominal_speed (residual, normal '
-                  'drag or negative stiffness beyond posture_tolerance)'),
-    ParameterSpec('posture_tolerance', POSTURE_RTOL,
-                  'relative tolerance of the nominal-posture checks', min=0.0, max=1.0),
-    ParameterSpec('actuated_joints', [],
-                  'actuated joints as 1-based joint numbers (joint i joins links i and i+1); '
-                  '[] = all', kind='double_array'),
-    ParameterSpec('joint_prefix', 'joint_', 'actuator names are <joint_prefix><joint number>'),
-)
+from .bilinear import bilinearize
+from .model import LinkChain
+from .plant import actuated_columns, LinkChainPlant
+from .posture import bow_posture, check_posture, nominal_stiffness, straight_posture
+from ..registry import ModelBundle
+from ...core.errors import InvalidModelError
 
 
 def _joint_values(values, n, name):
