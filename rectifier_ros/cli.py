@@ -138,7 +138,7 @@ def cmd_plan(args, scenario):
     if metrics:
         payload['metrics'] = metrics
     if args.plot:
-        from . import plots
+        from .plots import gait as plots
         payload['figures'] = plots.plan_figures(scenario, result, args.plot)
     text = f'{scenario.name}: {result.status} -- {result.message}\n'
     text += _gait_text(payload, _unit(scenario))
@@ -174,7 +174,7 @@ def cmd_simulate(args, scenario):
                'speed_average': float(average[0]),
                'velocity_average': [float(x) for x in average]}
     if args.plot:
-        from . import plots
+        from .plots import gait as plots
         payload['figures'] = plots.simulation_figures(scenario, result, run, args.plot)
     gait_text = _gait_text(payload, _unit(scenario))
     text = (f'{scenario.name}: {result.status} -- {result.message}\n{gait_text}\n'
@@ -227,7 +227,7 @@ def cmd_basic(args, scenario):
 
 def cmd_figures(args, scenario):
     """Write the standard figures of a scenario."""
-    from . import plots
+    from .plots import gait as plots
     result = scenario.plan()
     paths = plots.plan_figures(scenario, result, args.out)
     payload = {'scenario': scenario.name, 'status': result.status, 'message': result.message,

@@ -218,7 +218,7 @@ def test_cli_serves_batoid_scenarios(capsys):
 
 
 def test_figures(tmp_path):
-    from rectifier_ros import plots_batoid as pb
+    from rectifier_ros.plots import batoid as pb
     b = build_model('batoid', {'grid': 'simple', 'simple_rows': 4, 'simple_columns': 6,
                                'reduction': 'symmetric'})
     res, _ = an.optimal(b, 'power', frequency=10.0, speed=0.08)

@@ -341,7 +341,7 @@ def run(args):
 
 def figures(scenario, gait, samples, settle, t_end, bilinear, outdir, summary):
     """Plan figures plus the closed-loop speed over time."""
-    from .. import plots
+    from ..plots import gait as plots
     from ..core.solver import GaitResult
     Path(outdir).mkdir(parents=True, exist_ok=True)
     result = GaitResult('ok', '', gait)

@@ -127,7 +127,7 @@ def run(scenario, out=None, tip_bound=None, tip_objective='actuation_rate', benc
 
 def _figures(bundle, bb, bg, report, table, out):
     from pathlib import Path
-    from ... import plots_batoid as pb
+    from ...plots import batoid as pb
     out = Path(out)
     name = report['scenario']
     paths = [pb.mode_shapes(bundle, out / f'{name}_modes.png'),

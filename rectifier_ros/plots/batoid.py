@@ -24,27 +24,15 @@ Wing coordinates are in cm; the phase is in cycles (2 pi rad), as in Fig. 4.16.
 """
 
 from collections import deque
-from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use('Agg')
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .core.solver import cost_curve, solve_optimal_gait  # noqa: E402
-from .models.batoid import analyses  # noqa: E402
+from .figure import plt, save
+from ..core.solver import cost_curve, solve_optimal_gait
+from ..models.batoid import analyses
 
 OBJECTIVE_UNITS = {'curvature': 'm$^{-2}$', 'curvature_rate': 'm$^{-2}$ s$^{-2}$',
                    'power': 'W', 'actuation': 'N$^2$', 'actuation_rate': 'N$^2$ s$^{-2}$'}
-
-
-def _save(fig, path):
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110, bbox_inches='tight')
-    plt.close(fig)
-    return str(path)
 
 
 def _neighbours(wing):
@@ -115,7 +103,7 @@ def wing_contours(bundle, theta_hat, path, title=''):
         ax.set_ylabel('y [cm] (swimming direction)')
     axes[1].set_xlabel('x [cm]')
     axes[0].set_title(title or 'wing amplitude and phase')
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def _body_outline(ax, bundle):
@@ -150,7 +138,7 @@ def gait_snapshots(bundle, gait, path, count=4, title=''):
         ax.set_ylabel('y [cm]')
         ax.view_init(elev=22, azim=-80)
     fig.suptitle(title or f'gait at {gait.omega:.3g} rad/s (body frame, z in cm)')
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def cost_vs_frequency(bundle, path, objectives=analyses.OBJECTIVES, omega=None, speed=None):
@@ -180,7 +168,7 @@ def cost_vs_frequency(bundle, path, objectives=analyses.OBJECTIVES, omega=None, 
         ax.set_title(name.replace('_', ' '))
         ax.grid(True, which='both', alpha=0.3)
     fig.tight_layout()
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def mode_shapes(bundle, path, count=10):
@@ -204,4 +192,4 @@ def mode_shapes(bundle, path, count=10):
     for ax in list(axes.flat)[len(listing):]:
         ax.axis('off')
     fig.tight_layout()
-    return _save(fig, path)
+    return save(fig, path)

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Figures of plans and simulations (matplotlib, Agg; no ROS).
+Figures of plans and simulations of any model family (matplotlib, Agg; no ROS).
 
 Each function writes one PNG and returns its path:
 
@@ -29,13 +29,10 @@ import math
 import os
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use('Agg')
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .core.solver import cost_curve, solve_optimal_gait  # noqa: E402
+from .figure import plt, save
+from ..core.solver import cost_curve, solve_optimal_gait
 
 #: Objectives compared on the cost-vs-frequency figure, with display units.
 STANDARD_OBJECTIVES = (('power', 1e3, 'mW'), ('torque', 1e10, '(N mm 100)$^2$'),
@@ -43,19 +40,6 @@ STANDARD_OBJECTIVES = (('power', 1e3, 'mW'), ('torque', 1e10, '(N mm 100)$^2$'),
 
 COLORS = {'power': '#1f77b4', 'torque': '#d62728', 'shape_rate': '#2ca02c',
           'torque_rate': '#9467bd'}
-
-
-def _out(path):
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    return path
-
-
-def _save(fig, path):
-    path = _out(path)
-    fig.savefig(path, dpi=110, bbox_inches='tight')
-    plt.close(fig)
-    return str(path)
 
 
 def cost_vs_frequency(model, speed, path, objectives=None, omega=None, title=''):
@@ -86,7 +70,7 @@ def cost_vs_frequency(model, speed, path, objectives=None, omega=None, title='')
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def amplitude_phase(gaits, path, title=''):
@@ -109,7 +93,7 @@ def amplitude_phase(gaits, path, title=''):
     if title:
         ax1.set_title(title)
     fig.tight_layout()
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def body_snapshots(plant, gait, path, count=5, title=''):
@@ -134,7 +118,7 @@ def body_snapshots(plant, gait, path, count=5, title=''):
     ax.set_title(title or f'{gait.objective}: {gait.omega:.1f} rad/s, '
                  f'phase lag {math.degrees(gait.phase_lag):.0f} deg')
     fig.tight_layout()
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def speed_over_time(runs, path, target=None, title='', window=None):
@@ -158,7 +142,7 @@ def speed_over_time(runs, path, target=None, title='', window=None):
     if title:
         ax.set_title(title)
     fig.tight_layout()
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def plan_figures(scenario, result, outdir):
