@@ -22,12 +22,14 @@ Subcommands share the scenario files of ``config/``::
     rectifier-gait modes atlantic_rect --count 10
     rectifier-gait basic cownose_rect --frequency 7.85
     rectifier-gait figures leech --out out/
+    rectifier-gait batoid-report atlantic_rect --tip-bound 0.03 --out out/
 
 Exit status 0 on ``ok``; 1 for infeasible / unbounded / boundary outcomes;
 2 for invalid input (the reason goes to stderr, and into the JSON).
 """
 
 import argparse
+import importlib
 import json
 import math
 import sys
@@ -35,10 +37,9 @@ import sys
 import numpy as np
 import yaml
 
+from .commands import EXIT_INVALID
 from .core.errors import RectifierValueError
 from .core.threads import limit_blas_threads
-
-EXIT_OK, EXIT_PROBLEM, EXIT_INVALID = 0, 1, 2
 
 
 class _Parser(argparse.ArgumentParser):
@@ -103,137 +104,20 @@ def _emit(args, payload, text):
         print(text)
 
 
-def _gait_text(summary, unit='rad'):
-    lines = []
-    if summary.get('frequency') is not None:
-        lines.append(f"objective   {summary.get('objective')}")
-        lines.append(f"frequency   {summary['frequency']:.6g} rad/s "
-                     f"(period {summary['period']:.6g} s)")
-        if summary.get('cost') is not None:
-            lines.append(f"cost        {summary['cost']:.6g} (cycle average, SI)")
-        if summary.get('speed_target') is not None:
-            lines.append(f"speed       {summary['speed_predicted']:.6g} m/s predicted, "
-                         f"{summary['speed_target']:.6g} target")
-        if summary.get('beta') is not None and summary['beta'] != 1:
-            lines.append(f"beta        {summary['beta']:.6g}")
-        lines.append(f"phase lag   {math.degrees(summary['phase_lag']):.1f} deg head to tail")
-        joints = summary.get('joints', [])
-        scale, shown = (math.degrees(1.0), 'deg') if unit == 'rad' else (1.0, unit)
-        lines.append(f'joint              amplitude [{shown}]   phase [deg]')
-        for j in joints:
-            lines.append(f"{j['name']:<18} {scale * j['amplitude']:>14.4g} "
-                         f"{math.degrees(j['phase']):>13.1f}")
-    return '\n'.join(lines)
+class _Output:
+    """The writer a subcommand prints through (see :mod:`rectifier_ros.commands`)."""
 
+    def __init__(self, args):
+        self.args = args
 
-def _unit(scenario):
-    return scenario.bundle.info.get('actuator_unit', 'rad')
+    def emit(self, payload, text):
+        """Print ``payload`` as one JSON object under ``--json``, else ``text``."""
+        _emit(self.args, payload, text)
 
-
-def cmd_plan(args, scenario):
-    """Plan the optimal gait of a scenario."""
-    result = scenario.plan()
-    payload = {'scenario': scenario.name, **result.summary()}
-    metrics = scenario.gait_metrics(result.gait)
-    if metrics:
-        payload['metrics'] = metrics
-    if args.plot:
-        from .plots import gait as plots
-        payload['figures'] = plots.plan_figures(scenario, result, args.plot)
-    text = f'{scenario.name}: {result.status} -- {result.message}\n'
-    text += _gait_text(payload, _unit(scenario))
-    text = text.rstrip()
-    if payload.get('figures'):
-        text += '\nfigures: ' + ', '.join(payload['figures'])
-    _emit(args, payload, text)
-    return EXIT_OK if result.status == 'ok' else EXIT_PROBLEM
-
-
-def cmd_simulate(args, scenario):
-    """Plan, then simulate the gait on the bilinear or nonlinear dynamics."""
-    from .core import simulate as sim
-    from .core.plant import BilinearPlant
-    result = scenario.plan()
-    if result.gait is None:
-        payload = {'scenario': scenario.name, **result.summary()}
-        _emit(args, payload, f'{scenario.name}: {result.status} -- {result.message}')
-        return EXIT_PROBLEM
-    if args.dynamics == 'nonlinear':
-        plant = scenario.bundle.nonlinear
-        if plant is None:
-            raise RectifierValueError(f'model {scenario.family!r} has no nonlinear dynamics; '
-                                      'use --dynamics bilinear')
-    else:
-        plant = BilinearPlant(scenario.model)
-    method = args.method or scenario.bundle.info.get('suggested_method', 'rk4')
-    run = sim.simulate(plant, result.gait, periods=args.periods, mode=args.input,
-                       dt=args.dt, method=method)
-    average = run.average_velocity()
-    payload = {'scenario': scenario.name, **result.summary(), 'dynamics': args.dynamics,
-               'input': args.input, 'periods': args.periods,
-               'speed_average': float(average[0]),
-               'velocity_average': [float(x) for x in average]}
-    if args.plot:
-        from .plots import gait as plots
-        payload['figures'] = plots.simulation_figures(scenario, result, run, args.plot)
-    gait_text = _gait_text(payload, _unit(scenario))
-    text = (f'{scenario.name}: {result.status} -- {result.message}\n{gait_text}\n'
-            f'simulated ({args.dynamics}, {args.input} input, {args.periods} periods): '
-            f'average speed {average[0]:.6g} m/s (target {result.gait.speed_target:.6g})')
-    _emit(args, payload, text)
-    return EXIT_OK if result.status == 'ok' else EXIT_PROBLEM
-
-
-def cmd_modes(args, scenario):
-    """Undamped natural modes."""
-    from .core.analysis import natural_modes
-    modes = natural_modes(scenario.model, count=args.count)
-    payload = {'scenario': scenario.name, 'status': 'ok', 'message': '',
-               'frequencies': [float(x) for x in modes.frequencies],
-               'rigid_modes_skipped': modes.rigid}
-    text = f'{scenario.name}: natural frequencies (rad/s), {modes.rigid} rigid modes skipped\n'
-    text += '\n'.join(f'  {i + 1:>3}  {w:.6g}' for i, w in enumerate(modes.frequencies))
-    _emit(args, payload, text)
-    return EXIT_OK
-
-
-def cmd_basic(args, scenario):
-    """Print the basic gait (2.8) at a frequency (default: the scenario's or 1 rad/s)."""
-    from .core.analysis import basic_gait
-    omega = args.frequency or scenario.planning['frequency'] or 1.0
-    if scenario.family == 'batoid':
-        # Section 4.2.2: the body translates along y only (no rotation, no heave).
-        from .models.batoid import analyses
-        _, basic, metrics = analyses.basic(scenario.model_parameters, omega)
-        payload = {'scenario': scenario.name, 'status': 'ok', 'message': 'basic gait (2.8)',
-                   'thrust_ratio': basic.thrust_ratio, **basic.gait.summary(),
-                   'metrics': metrics}
-        _emit(args, payload, f'{scenario.name}: basic gait at {omega:g} rad/s, thrust ratio '
-              f'{basic.thrust_ratio:.6g}, metrics {json.dumps(_jsonable(metrics))}')
-        return EXIT_OK
-    info = scenario.bundle.info
-    weight = args.weight if args.weight else info.get('basic_weight')
-    subspace = info.get('basic_subspace')
-    direction = 1.0 if scenario.planning['speed'] > 0 else -1.0
-    basic = basic_gait(scenario.model, omega, weight=weight, subspace=subspace,
-                       direction=direction)
-    payload = {'scenario': scenario.name, 'status': 'ok', 'message': 'basic gait (2.8)',
-               'thrust_ratio': basic.thrust_ratio, **basic.gait.summary()}
-    text = (f'{scenario.name}: basic gait at {omega:g} rad/s, thrust ratio '
-            f'{basic.thrust_ratio:.6g}\n' + _gait_text(payload, _unit(scenario)))
-    _emit(args, payload, text)
-    return EXIT_OK
-
-
-def cmd_figures(args, scenario):
-    """Write the standard figures of a scenario."""
-    from .plots import gait as plots
-    result = scenario.plan()
-    paths = plots.plan_figures(scenario, result, args.out)
-    payload = {'scenario': scenario.name, 'status': result.status, 'message': result.message,
-               'figures': paths}
-    _emit(args, payload, '\n'.join(paths))
-    return EXIT_OK if result.status == 'ok' else EXIT_PROBLEM
+    @staticmethod
+    def dumps(obj):
+        """Render ``obj`` as one line of JSON (non-finite numbers as null)."""
+        return json.dumps(_jsonable(obj))
 
 
 def _common(p, planning=True):
@@ -253,14 +137,14 @@ def _common(p, planning=True):
                        choices=('shape_norm', 'shape_max', 'actuator_max', 'actuator_norm', 'tip'))
 
 
-def build_parser():
-    """Return the argument parser of ``rectifier-gait``."""
-    parser = _Parser(prog='rectifier-gait', description=__doc__.split('\n\n')[0])
-    sub = parser.add_subparsers(dest='command', required=True, parser_class=_Parser)
+def _add_plan(sub):
     p = sub.add_parser('plan', help='plan the optimal gait')
     _common(p)
     p.add_argument('--plot', metavar='DIR', help='write figures to DIR')
-    p.set_defaults(func=cmd_plan)
+    p.set_defaults(run='gait.plan')
+
+
+def _add_simulate(sub):
     p = sub.add_parser('simulate', help='plan and simulate the gait')
     _common(p)
     p.add_argument('--dynamics', choices=('bilinear', 'nonlinear'), default='bilinear')
@@ -270,21 +154,68 @@ def build_parser():
     p.add_argument('--method', default=None,
                    help="'rk4' or a solve_ivp method (RK45, LSODA, BDF); default: the model's")
     p.add_argument('--plot', metavar='DIR', help='write figures to DIR')
-    p.set_defaults(func=cmd_simulate)
+    p.set_defaults(run='gait.simulate')
+
+
+def _add_modes(sub):
     p = sub.add_parser('modes', help='undamped natural modes')
     _common(p, planning=False)
     p.add_argument('--count', type=int, default=10)
-    p.set_defaults(func=cmd_modes)
+    p.set_defaults(run='analysis.modes')
+
+
+def _add_basic(sub):
     p = sub.add_parser('basic', help='basic gait (2.8)')
     _common(p, planning=False)
     p.add_argument('--frequency', type=float, help='frequency (rad/s)')
     p.add_argument('--weight', help="amplitude weighting name (e.g. 'curvature')")
-    p.set_defaults(func=cmd_basic)
+    p.set_defaults(run='analysis.basic')
+
+
+def _add_figures(sub):
     p = sub.add_parser('figures', help='write the standard figures')
     _common(p)
     p.add_argument('--out', default='out', help='output directory')
-    p.set_defaults(func=cmd_figures)
+    p.set_defaults(run='gait.figures')
+
+
+def _add_batoid_report(sub):
+    p = sub.add_parser(
+        'batoid-report', help='every analysis of section 4.2 for a batoid scenario',
+        description='Natural modes, the basic gait, the observed gait (4.10) and its minimum '
+        'perturbation (Lemma 5), the optimal gait of each objective at the observed and at '
+        'the globally optimal frequency, optionally the tip-bounded gait (3.2) and solver '
+        'timings; with --out, the figures of each.')
+    _common(p, planning=False)
+    p.add_argument('--out', metavar='DIR', help='write figures to DIR')
+    p.add_argument('--tip-bound', type=float, help='tip amplitude bound (m), e.g. 0.03')
+    p.add_argument('--tip-objective', default='actuation_rate',
+                   help='objective of the tip-bounded gait (default: actuation_rate)')
+    p.add_argument('--objectives', nargs='+', metavar='OBJECTIVE',
+                   help='objectives to optimize (default: every objective of the batoid '
+                   'analyses)')
+    p.add_argument('--bench', action='store_true', help='time build and solves (CPU s)')
+    p.set_defaults(run='batoid_report.command')
+
+
+#: One function per subcommand, each adding its parser; ``run`` names the implementation
+#: (``<module of rectifier_ros.commands>.<function>``), imported only when it runs.
+SUBCOMMANDS = (_add_plan, _add_simulate, _add_modes, _add_basic, _add_figures,
+               _add_batoid_report)
+
+
+def build_parser():
+    """Return the argument parser of ``rectifier-gait``."""
+    parser = _Parser(prog='rectifier-gait', description=__doc__.split('\n\n')[0])
+    sub = parser.add_subparsers(dest='command', required=True, parser_class=_Parser)
+    for add in SUBCOMMANDS:
+        add(sub)
     return parser
+
+
+def _implementation(run):
+    module, _, name = run.rpartition('.')
+    return getattr(importlib.import_module(f'.commands.{module}', __package__), name)
 
 
 def main(argv=None):
@@ -299,7 +230,7 @@ def main(argv=None):
         if getattr(args, 'count', 1) < 1:
             raise RectifierValueError('--count must be at least 1')
         scenario = load_scenario(args.scenario, _overrides(args))
-        return args.func(args, scenario)
+        return _implementation(args.run)(args, scenario, _Output(args))
     except RectifierValueError as exc:
         if getattr(args, 'json', False):
             print(json.dumps({'status': 'invalid', 'message': str(exc)}))

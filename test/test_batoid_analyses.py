@@ -304,15 +304,15 @@ def test_torque_driven_bilinear_plant_reaches_the_planned_speed():
 
 
 def test_report_runs_every_analysis(tmp_path, capsys):
-    from rectifier_ros.models.batoid import report
-    rc = report.main(['atlantic_radial', '--objectives', 'power', '--set',
-                      'reduction=symmetric', '--json'])
+    from rectifier_ros.cli import main
+    rc = main(['batoid-report', 'atlantic_radial', '--objectives', 'power', '--set',
+               'reduction=symmetric', '--json'])
     out = json.loads(capsys.readouterr().out)
     assert rc == 0 and len(out['modes']) == 10
     assert out['observed']['perturbed']['speed'] == pytest.approx(0.4, rel=1e-8)
     assert out['optimal']['power']['at_frequency']['frequency'] == 15.7
-    rc = report.main(['wing_high_aspect', '--objectives', 'power', '--out', str(tmp_path),
-                      '--set', 'simple_columns=5', '--set', 'reduction=antisymmetric'])
+    rc = main(['batoid-report', 'wing_high_aspect', '--objectives', 'power', '--out',
+               str(tmp_path), '--set', 'simple_columns=5', '--set', 'reduction=antisymmetric'])
     assert rc == 0 and len(list(tmp_path.glob('*.png'))) == 7
-    rc = report.main(['leech'])
+    rc = main(['batoid-report', 'leech'])
     assert rc == 2                       # not a batoid scenario: refused with a reason

@@ -13,39 +13,25 @@
 # limitations under the License.
 
 """
-Batoid report: every analysis of section 4.2 for one scenario, from the command line.
+The ``batoid-report`` subcommand: every analysis of section 4.2 for one batoid scenario.
 
-``python -m rectifier_ros.models.batoid.report SCENARIO [--set NAME=VALUE] [--out DIR]
+``rectifier-gait batoid-report SCENARIO [--set NAME=VALUE] [--out DIR]
 [--tip-bound 0.03] [--bench] [--json]`` prints natural modes, the basic gait,
 the observed gait (4.10) and its minimum perturbation (Lemma 5), the optimal
 gait of each objective at the observed and at the globally optimal
 frequency, optionally the tip-bounded gait (3.2) and solver timings, and
-writes the figures to DIR.
+writes the figures (:mod:`rectifier_ros.plots.batoid`) to DIR.
 """
 
-import argparse
 import json
 import math
-import sys
 import time
 
 import numpy as np
 
-from . import analyses as an
-from ...core.errors import RectifierValueError
-
-
-def _parse_set(items):
-    out = {}
-    for item in items or ():
-        name, sep, value = item.partition('=')
-        if not sep:
-            raise RectifierValueError(f'--set expects NAME=VALUE, got {item!r}')
-        try:
-            out[name.strip()] = json.loads(value)
-        except json.JSONDecodeError:
-            out[name.strip()] = value
-    return out
+from . import EXIT_OK
+from ..core.errors import RectifierValueError
+from ..models.batoid import analyses as an
 
 
 def _clean(obj):
@@ -64,7 +50,7 @@ def _clean(obj):
 def benchmark(bundle, objective='power', frequency=None, frequency_range=(0.5, 100.0),
               repeats=5):
     """CPU time (s) of the model build, a fixed-frequency solve and a global search."""
-    from ..registry import build_model
+    from ..models.registry import build_model
     params = bundle.info['parameters']
     t = time.process_time()
     fresh = build_model('batoid', params)
@@ -127,7 +113,7 @@ def run(scenario, out=None, tip_bound=None, tip_objective='actuation_rate', benc
 
 def _figures(bundle, bb, bg, report, table, out):
     from pathlib import Path
-    from ...plots import batoid as pb
+    from ..plots import batoid as pb
     out = Path(out)
     name = report['scenario']
     paths = [pb.mode_shapes(bundle, out / f'{name}_modes.png'),
@@ -158,34 +144,15 @@ def _figures(bundle, bb, bg, report, table, out):
     return paths
 
 
-def main(argv=None):
-    """Entry point: ``python -m rectifier_ros.models.batoid.report``."""
-    p = argparse.ArgumentParser(prog='python -m rectifier_ros.models.batoid.report',
-                                description=__doc__.split('\n\n')[0])
-    p.add_argument('scenario', help='batoid scenario name (e.g. atlantic_rect) or YAML path')
-    p.add_argument('--set', action='append', metavar='NAME=VALUE', help='override')
-    p.add_argument('--out', metavar='DIR', help='write figures to DIR')
-    p.add_argument('--tip-bound', type=float, help='tip amplitude bound (m), e.g. 0.03')
-    p.add_argument('--tip-objective', default='actuation_rate')
-    p.add_argument('--objectives', nargs='+', default=list(an.OBJECTIVES))
-    p.add_argument('--bench', action='store_true', help='time build and solves (CPU s)')
-    p.add_argument('--json', action='store_true', help='print one JSON object')
-    args = p.parse_args(argv)
-    from ...scenarios import load_scenario
-    try:
-        scenario = load_scenario(args.scenario, _parse_set(args.set))
-        if scenario.family != 'batoid':
-            raise RectifierValueError(f'{args.scenario} is not a batoid scenario')
-        report = run(scenario, args.out, args.tip_bound, args.tip_objective, args.bench,
-                     tuple(args.objectives))
-    except RectifierValueError as exc:
-        print(f'batoid report: error: {exc}', file=sys.stderr)
-        return 2
-    if args.json:
-        print(json.dumps(report, indent=2))
-    else:
-        print(_text(report))
-    return 0
+def command(args, scenario, output):
+    """Run :func:`run` on a batoid scenario and print its report."""
+    if scenario.family != 'batoid':
+        raise RectifierValueError(f'{args.scenario} is not a batoid scenario')
+    objectives = tuple(args.objectives) if args.objectives else an.OBJECTIVES
+    report = run(scenario, args.out, args.tip_bound, args.tip_objective, args.bench,
+                 objectives)
+    output.emit(report, _text(report))
+    return EXIT_OK
 
 
 def _text(r):
@@ -220,7 +187,3 @@ def _text(r):
     if r['figures']:
         lines.append('figures: ' + ', '.join(r['figures']))
     return '\n'.join(lines)
-
-
-if __name__ == '__main__':
-    sys.exit(main())
