@@ -12,4 +12,12 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Concrete rectifiers (disk-mass, link chain, batoid) that build a bilinear model."""
+"""
+Concrete rectifiers (disk-mass, link chain, batoid) that build a bilinear model.
+
+One subpackage per family (:mod:`.smr`, :mod:`.link_chain`, :mod:`.batoid`),
+each with ``params.py`` (``PARAMETERS``), ``build.py`` (``build`` ->
+``ModelBundle``) and the modules of its mechanics; :mod:`.registry` names the
+families and resolves their parameters.  Nothing here imports plots, the
+command line or rclpy.
+"""

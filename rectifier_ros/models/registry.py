@@ -15,16 +15,17 @@
 """
 Model families and their parameter schemas.
 
-Each model family (``smr``, ``link_chain``, ``batoid``) is a module that
-exposes
+Each model family (``smr``, ``link_chain``, ``batoid``) is a subpackage of
+:mod:`rectifier_ros.models` whose ``__init__`` exposes
 
-* ``PARAMETERS``: a tuple of :class:`ParameterSpec` (the schema the planner
-  node declares as ROS parameters under ``<family>.<name>`` and the CLI's
-  ``--set`` accepts), and
-* ``build(params: dict) -> ModelBundle``: build the model from a complete
-  dict ``{name: value}`` (defaults filled in by :func:`resolve_parameters`),
-  raising :class:`~rectifier_ros.core.errors.InvalidModelError` with a reason
-  when the values do not make a model.
+* ``PARAMETERS`` (from its ``params.py``): a tuple of :class:`ParameterSpec`
+  (the schema the planner node declares as ROS parameters under
+  ``<family>.<name>`` and the CLI's ``--set`` accepts), and
+* ``build(params: dict) -> ModelBundle`` (from its ``build.py``): build the
+  model from a complete dict ``{name: value}`` (defaults filled in by
+  :func:`resolve_parameters`), raising
+  :class:`~rectifier_ros.core.errors.InvalidModelError` with a reason when
+  the values do not make a model.
 
 The registry maps the family name to that module, imported lazily.
 """
