@@ -20,8 +20,10 @@ from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 
-from rectifier_ros.core.cpg import (CPG, GaitTarget, JointLimits, SETTLE_TOLERANCE,
-                                    settling_rate, wrap_angle)
+from rectifier_ros.core.cpg import CPG
+from rectifier_ros.core.cpg_law import SETTLE_TOLERANCE, settling_rate
+from rectifier_ros.core.cpg_limits import JointLimits
+from rectifier_ros.core.cpg_target import GaitTarget, wrap_angle
 from rectifier_ros.core.errors import InvalidArgumentError
 from rectifier_ros.core.harmonic import fit_harmonic
 

@@ -33,7 +33,8 @@ import numpy as np
 import pytest
 import rclpy
 from rclpy.parameter import Parameter
-from rectifier_ros.core.cpg import CPG, GaitTarget
+from rectifier_ros.core.cpg import CPG
+from rectifier_ros.core.cpg_target import GaitTarget
 from rectifier_ros.core.gait import Gait
 from rectifier_ros.core.harmonic import fit_harmonic, fit_trajectory
 from rectifier_ros.nodes.cpg_oscillator import CpgOscillator
@@ -173,7 +174,7 @@ def P(name, value):
 
 def accel_bound(transition_time, gaits):
     """Bound of |phi''| across settled-to-settled transitions (see test_cpg.py)."""
-    from rectifier_ros.core.cpg import settling_rate
+    from rectifier_ros.core.cpg_law import settling_rate
     lam = settling_rate(transition_time)
     amps = [np.abs(g.phi_hat) for g in gaits]
     offs = [g.phi_offset for g in gaits]

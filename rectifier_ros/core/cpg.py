@@ -15,9 +15,10 @@
 r"""
 A central pattern generator that plays sinusoidal gaits with smooth transitions.
 
-The target is a gait (Theorem 1) per actuator,
+The target is a gait (:class:`~rectifier_ros.core.cpg_target.GaitTarget`:
+Theorem 1 per actuator,
 :math:`\phi_i(t) = \phi_{0,i} + \Re[\hat\phi_i e^{j\omega t}]`, and the
-input :math:`u_i(t) = \Re[\hat u_i e^{j\omega t}]`.  The CPG has
+input :math:`u_i(t) = \Re[\hat u_i e^{j\omega t}]`).  The CPG has
 
 * a rhythm phase :math:`\theta`, :math:`\dot\theta = \omega + f`
   (:math:`f` the optional sensory phase correction);
@@ -28,32 +29,16 @@ input :math:`u_i(t) = \Re[\hat u_i e^{j\omega t}]`.  The CPG has
   input phasor :math:`U_i` in the frame of :math:`\theta` and its offset.
 
 Every one of :math:`\omega, r_i, c_i, e_i, U_i` obeys the same critically
-damped second-order law toward its target :math:`x^*`,
-
-.. math::
-
-    \ddot x = a\left(\tfrac{a}{4}(x^* - x) - \dot x\right),
-    \qquad \lambda = a/2,
-
-so that a target step moves position and velocity continuously with a
-bounded acceleration (:math:`\ddot x` jumps by :math:`\lambda^2\Delta x^*`).
-The phase loop couples each actuator to the shared rhythm: its linearized
-error obeys the law above exactly (not only near lock), so it settles in a
-guaranteed time, and the planned phase differences
+damped second-order law toward its target (:mod:`~rectifier_ros.core.cpg_law`),
+integrated in closed form, so that a target step moves position and velocity
+continuously with a bounded acceleration (:math:`\ddot x` jumps by
+:math:`\lambda^2\Delta x^*`).  The phase loop couples each actuator to the
+shared rhythm: its linearized error obeys the law exactly (not only near
+lock), so it settles in a guaranteed time, and the planned phase differences
 :math:`\psi_i - \psi_j \to \delta_i - \delta_j` hold afterwards.  (A
 Kuramoto ring coupling would also lock but can linger near splay states for
-an unbounded time.)  The law is integrated in closed form,
-
-.. math::
-
-    x(t) - x^* = \bigl(y_0 + (\dot x_0 + \lambda y_0) t\bigr) e^{-\lambda t},
-    \qquad y_0 = x_0 - x^*,
-
-which is exact for any step, deterministic and vectorizes over time.
-
-Settling: from rest, :math:`|x(t) - x^*| \le (1 + \lambda t)e^{-\lambda t}
-|x_0 - x^*|`; :math:`\lambda` is chosen so that this bound equals
-``settle_tolerance`` (default 1e-3, i.e. 0.1 % of the step) at
+an unbounded time.)  :math:`\lambda` is chosen so that a step from rest is
+within ``settle_tolerance`` (default 1e-3, i.e. 0.1 % of the step) at
 ``transition_time``.
 
 The output is
@@ -65,427 +50,22 @@ The output is
     \ddot\phi_i = \ddot c_i + \ddot r_i\cos\psi_i - 2\dot r_i\dot\psi_i\sin\psi_i
         - r_i\ddot\psi_i\sin\psi_i - r_i\dot\psi_i^2\cos\psi_i,
 
-and the effort :math:`u_i = u_{0,i} + \Re[U_i e^{j\theta}]`.
-
-Safety: per-joint limits :math:`|\phi_i| \le P_i`, :math:`|\dot\phi_i| \le
-V_i`, :math:`|\ddot\phi_i| \le A_i`.  The amplitude of the whole gait is
-scaled by the largest :math:`s \le 1` with (margin :math:`m`)
-
-.. math::
-
-    |\phi_{0,i}| + s r_i \le (1-m)P_i, \quad s r_i\omega \le (1-m)V_i, \quad
-    s r_i\omega^2 \le (1-m)A_i,
-
-and the average speed of the bilinear model (4.10),
-:math:`v = \vartheta^*S\vartheta / (\vartheta^*Q_1\vartheta + 2a_1)`, drops to
-:math:`v(s)/v(1) = s^2 (D + 2a_1)/(s^2 D + 2a_1) \in [s^2, 1]`
-(:math:`D = \vartheta^*Q_1\vartheta \ge 0`): :math:`s^2` times the planned
-speed when :math:`D \ll 2a_1`, and never less.  A last-resort
-limiter (:class:`SafetyLimiter`) then guarantees the limits sample by sample
-during transitions without any jump.
+and the effort :math:`u_i = u_{0,i} + \Re[U_i e^{j\theta}]`.  Joint limits
+scale the amplitude and a last-resort limiter enforces them sample by sample
+(:mod:`~rectifier_ros.core.cpg_limits`).
 """
 
-from dataclasses import dataclass
 import math
 
 import numpy as np
 
+from .cpg_law import damped_integral, damped_step, positive, SETTLE_TOLERANCE, settling_rate
+from .cpg_limits import amplitude_scale_for_limits, JointLimits, LIMIT_MARGIN, SafetyLimiter
+from .cpg_target import GaitTarget, TWO_PI, vector, wrap_angle
 from .errors import InvalidArgumentError
 
-#: Relative settling tolerance reached at ``transition_time`` (from rest).
-SETTLE_TOLERANCE = 1e-3
-#: Default fraction of each limit kept free for transitions.
-LIMIT_MARGIN = 0.1
-TWO_PI = 2.0 * np.pi
-
-
-def settling_rate(transition_time, tolerance=SETTLE_TOLERANCE):
-    r"""
-    Return :math:`\lambda` with :math:`(1 + \lambda T)e^{-\lambda T} = tol` at T.
-
-    Solves :math:`\log(1 + x) - x = \log(tol)` for :math:`x = \lambda T` by
-    Newton's method (the left side is concave and decreasing for x > 0).
-    """
-    T = _positive(transition_time, 'transition_time')
-    tol = float(tolerance)
-    if not 0.0 < tol < 1.0:
-        raise InvalidArgumentError(f'settle_tolerance must be in (0, 1), got {tolerance!r}')
-    target = math.log(tol)
-    x = 1.0 - target
-    for _ in range(60):
-        g = math.log1p(x) - x - target
-        step = g / (-x / (1.0 + x))
-        x -= step
-        if abs(step) < 1e-14 * x:
-            break
-    return x / T
-
-
-def _positive(value, name):
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise InvalidArgumentError(f'{name} must be a real number, got {value!r}') from None
-    if not math.isfinite(x) or x <= 0:
-        raise InvalidArgumentError(f'{name} must be positive and finite, got {x}')
-    return x
-
-
-def _vector(value, n, name, dtype=float, default=0.0):
-    if value is None:
-        return np.full(n, default, dtype=dtype)
-    try:
-        arr = np.array(value, dtype=dtype).reshape(-1)
-    except (TypeError, ValueError) as exc:
-        raise InvalidArgumentError(f'{name} must be numeric ({exc})') from None
-    if arr.size != n:
-        raise InvalidArgumentError(f'{name} has {arr.size} entries; expected {n}')
-    if not np.all(np.isfinite(arr)):
-        raise InvalidArgumentError(f'{name} must be finite (found NaN or Inf)')
-    return arr
-
-
-def wrap_angle(x):
-    """Wrap angles to ``[-pi, pi)``."""
-    return (np.asarray(x) + np.pi) % TWO_PI - np.pi
-
-
-@dataclass(frozen=True, eq=False)
-class GaitTarget:
-    """
-    The gait the CPG converges to (actuator space).
-
-    Attributes
-    ----------
-    omega : float
-        Frequency (rad/s), > 0.
-    offset : (l,) ndarray
-        Nominal actuator displacements ``phi_0`` (e.g. ``B^T eta``).
-    phi_hat : (l,) complex ndarray
-        Displacement phasors.
-    u_hat, u_offset : (l,) ndarray, optional
-        Input phasor and mean (zeros by default).
-    names : tuple of str
-        Joint names (may be empty).
-    speed : float
-        Predicted average speed of the gait (m/s), nan when unknown.
-
-    """
-
-    omega: float
-    offset: np.ndarray
-    phi_hat: np.ndarray
-    u_hat: np.ndarray = None
-    u_offset: np.ndarray = None
-    names: tuple = ()
-    speed: float = float('nan')
-
-    def __post_init__(self):
-        omega = _positive(self.omega, 'gait omega')
-        phi_hat = np.array(self.phi_hat, dtype=complex).reshape(-1)
-        n = phi_hat.size
-        if n == 0:
-            raise InvalidArgumentError('gait phi_hat must have at least one actuator')
-        if not np.all(np.isfinite(phi_hat)):
-            raise InvalidArgumentError('gait phi_hat must be finite (found NaN or Inf)')
-        offset = _vector(self.offset, n, 'gait offset')
-        u_hat = _vector(self.u_hat, n, 'gait u_hat', complex)
-        u_offset = _vector(self.u_offset, n, 'gait u_offset')
-        names = tuple(str(x) for x in self.names)
-        if names and len(names) != n:
-            raise InvalidArgumentError(f'gait names has {len(names)} entries; expected {n}')
-        for attr, value in (('omega', omega), ('phi_hat', phi_hat), ('offset', offset),
-                            ('u_hat', u_hat), ('u_offset', u_offset), ('names', names),
-                            ('speed', float(self.speed))):
-            if isinstance(value, np.ndarray):
-                value.setflags(write=False)
-            object.__setattr__(self, attr, value)
-
-    @property
-    def n_joints(self):
-        """Count of actuators."""
-        return self.phi_hat.size
-
-    @property
-    def amplitudes(self):
-        """``|phi_hat|`` per actuator."""
-        return np.abs(self.phi_hat)
-
-    @classmethod
-    def from_gait(cls, gait):
-        """Build the target of a :class:`rectifier_ros.core.gait.Gait`."""
-        return cls(omega=gait.omega, offset=gait.phi_offset, phi_hat=gait.phi_hat,
-                   u_hat=gait.u_hat, names=gait.joint_names, speed=gait.speed)
-
-    @classmethod
-    def from_fit(cls, fit, names=(), speed=float('nan')):
-        """Build the target of a :class:`rectifier_ros.core.harmonic.TrajectoryFit`."""
-        return cls(omega=fit.omega, offset=fit.offset, phi_hat=fit.phi_hat,
-                   u_hat=fit.u_hat, u_offset=fit.u_offset, names=names, speed=speed)
-
-
-@dataclass(frozen=True, eq=False)
-class JointLimits:
-    """Symmetric per-joint limits ``|phi| <= position`` etc.; ``inf`` = none."""
-
-    position: np.ndarray
-    velocity: np.ndarray
-    acceleration: np.ndarray
-
-    def __post_init__(self):
-        sizes = set()
-        for name in ('position', 'velocity', 'acceleration'):
-            arr = np.array(getattr(self, name), dtype=float).reshape(-1)
-            if np.any(np.isnan(arr)) or np.any(arr <= 0):
-                raise InvalidArgumentError(f'{name} limits must be positive (inf = none)')
-            arr.setflags(write=False)
-            object.__setattr__(self, name, arr)
-            sizes.add(arr.size)
-        if len(sizes) != 1:
-            raise InvalidArgumentError('position, velocity and acceleration limits differ '
-                                       'in length')
-        finite = bool(np.isfinite(self.position).any() or np.isfinite(self.velocity).any()
-                      or np.isfinite(self.acceleration).any())
-        object.__setattr__(self, '_any_finite', finite)
-
-    @classmethod
-    def none(cls, n_joints):
-        """No limit on any of ``n_joints`` joints."""
-        inf = np.full(int(n_joints), np.inf)
-        return cls(inf, inf, inf)
-
-    @classmethod
-    def from_sequences(cls, n_joints, position=(), velocity=(), acceleration=()):
-        """
-        Build from parameter lists: empty = none, one value = all joints, else per joint.
-
-        Raises
-        ------
-        InvalidArgumentError
-            Naming the list (``position_limits`` ...) that has the wrong
-            length or a non-positive / NaN value.
-
-        """
-        out = []
-        for name, values in (('position_limits', position), ('velocity_limits', velocity),
-                             ('acceleration_limits', acceleration)):
-            try:
-                arr = np.array(list(values), dtype=float)
-            except (TypeError, ValueError):
-                raise InvalidArgumentError(f'{name} must be a list of numbers') from None
-            if arr.size == 0:
-                arr = np.full(n_joints, np.inf)
-            elif arr.size == 1:
-                arr = np.full(n_joints, arr[0])
-            elif arr.size != n_joints:
-                raise InvalidArgumentError(
-                    f'{name} has {arr.size} entries; expected 0, 1 or {n_joints} (one per joint)')
-            if np.any(np.isnan(arr)) or np.any(arr <= 0):
-                raise InvalidArgumentError(f'{name} must be positive (found {arr.min()})')
-            out.append(arr)
-        return cls(*out)
-
-    @property
-    def n_joints(self):
-        """Count of joints."""
-        return self.position.size
-
-    @property
-    def any_finite(self):
-        """Whether any limit is set."""
-        return self._any_finite
-
-
-def amplitude_scale_for_limits(amplitudes, offsets, omega, limits, margin=LIMIT_MARGIN):
-    """
-    Largest uniform amplitude scale ``s <= 1`` that keeps a gait within limits.
-
-    Implements ``|phi_0| + s r <= (1-m) P``, ``s r omega <= (1-m) V`` and
-    ``s r omega^2 <= (1-m) A`` per joint (module docstring).  Offsets beyond
-    ``(1-m) P`` are clamped first (then ``s = 0`` for that joint).
-
-    Returns
-    -------
-    s : float
-    offsets : (l,) ndarray
-        The offsets after clamping.
-    binding : str
-        Which limit sets ``s`` (empty when ``s == 1``).
-
-    """
-    r = np.asarray(amplitudes, dtype=float)
-    keep = 1.0 - float(margin)
-    P, V, A = (keep * x for x in (limits.position, limits.velocity, limits.acceleration))
-    c = np.clip(np.asarray(offsets, dtype=float), -P, P)
-    moving = r > 0
-    with np.errstate(divide='ignore', invalid='ignore'):
-        cand = {
-            'position': np.where(moving, (P - np.abs(c)) / r, np.inf),
-            'velocity': np.where(moving, V / (r * omega), np.inf),
-            'acceleration': np.where(moving, A / (r * omega ** 2), np.inf),
-        }
-    s, binding = 1.0, ''
-    for kind, values in cand.items():
-        k = int(np.argmin(values))
-        if values[k] < s:
-            s, binding = float(values[k]), f'{kind} limit of joint {k}'
-    if np.any(c != np.asarray(offsets, dtype=float)):
-        binding = (binding + '; ' if binding else '') + 'nominal posture clamped'
-    return max(s, 0.0), c, binding
-
-
-class SafetyLimiter:
-    """
-    Last-resort, continuity-keeping enforcement of joint limits.
-
-    Passes the raw CPG output through unchanged while it is within the
-    limits.  Otherwise it integrates its own output with an acceleration in
-    ``[-A, A]``, a velocity in ``[-V, V]`` and a velocity toward a position
-    limit no larger than the braking bound
-    ``v'^2 / (2A) + v' dt / 2 <= P - p - v dt / 2 - A dt^2 / 2``
-    (discrete stopping distance, see ``_braking_bounds``); the position is
-    finally clipped to ``[-P, P]`` (a no-op unless round-off).  The
-    deviation from the raw output then decays back to zero with the CPG
-    law at twice its rate, so the output never jumps: per step
-    ``|dp| <= max(V, |v|) dt`` and ``|dv| <= A dt``.
-    Only if the limits themselves shrink under the output can it lie
-    outside them for a while: it is then brought back at acceleration A,
-    never clipped (a clip would be a jump).
-    """
-
-    #: Deviations below this (relative) are snapped to zero.
-    SNAP = 1e-12
-
-    def __init__(self, n_joints):
-        """Create a limiter for ``n_joints`` joints, not yet initialized."""
-        self.n_joints = int(n_joints)
-        self.reset()
-
-    def reset(self):
-        """Forget the last output; the next sample initializes the limiter."""
-        self.p = None
-        self.v = None
-        self.a = None
-        self.e = np.zeros(self.n_joints)
-        self.ed = np.zeros(self.n_joints)
-        self.engaged = False
-
-    def copy(self):
-        """Return an independent duplicate, for previews."""
-        out = SafetyLimiter(self.n_joints)
-        for name in ('p', 'v', 'a'):
-            val = getattr(self, name)
-            setattr(out, name, None if val is None else val.copy())
-        out.e = self.e.copy()
-        out.ed = self.ed.copy()
-        out.engaged = self.engaged
-        return out
-
-    @property
-    def active(self):
-        """Per joint, whether the output currently deviates from the raw CPG."""
-        return (self.e != 0) | (self.ed != 0)
-
-    def _prepare(self, limits):
-        """Cache finite stand-ins of the limits for both directions (2l,)."""
-        if getattr(self, '_cached', None) is not limits:
-            P = np.tile(limits.position, 2)
-            A = np.tile(limits.acceleration, 2)
-            self._fa = np.isfinite(A)
-            self._Pf = np.where(np.isfinite(P), P, 1e200)
-            self._Af = np.where(self._fa, A, 0.0)
-            self._cached = limits
-        return self._Pf, self._Af, self._fa
-
-    def _braking_bounds(self, limits, dt):
-        """
-        Largest next velocity toward +P and toward -P that can still stop.
-
-        With ``p' = p + (v + v') dt / 2`` and braking at A in later steps of
-        the same length, the discrete stopping distance from ``v' >= 0`` is
-        at most ``v'^2 / (2A) + A dt^2 / 8``.  Requiring ``p'`` plus it (with
-        ``A dt^2 / 2`` to spare) to stay below P gives
-        ``v' <= (-A dt + sqrt(A^2 dt^2 + 8 A D)) / 2`` with
-        ``D = D0 - A dt^2 / 2``, ``D0 = P - p - v dt / 2``.  Closer than that
-        (``D < 0``) the output may not approach the limit, ``v' <= 0``, and
-        never pass it, ``v' <= 2 D0 / dt``; with ``A = inf`` only the latter.
-        """
-        Pf, Af, fa = self._prepare(limits)
-        n = self.n_joints
-        p2 = np.empty(2 * n)
-        p2[:n], p2[n:] = self.p, -self.p
-        v2 = np.empty(2 * n)
-        v2[:n], v2[n:] = self.v, -self.v
-        adt = Af * dt
-        D0 = Pf - p2 - v2 * (0.5 * dt)
-        D = D0 - adt * (0.5 * dt)
-        root = 0.5 * (np.sqrt(np.maximum(adt * adt + 8.0 * Af * D, 0.0)) - adt)
-        reach = D0 * (2.0 / dt)
-        hi = np.where(fa, np.where(D >= 0, root, np.minimum(reach, 0.0)), reach)
-        return hi[:n], -hi[n:]
-
-    def step(self, limits, lam, phi, phid, phidd, dt):
-        """Return the limited ``(p, v, a)`` for the raw sample at the new time."""
-        if self.p is None or dt <= 0:
-            if self.p is not None:
-                return self.p, self.v, self.a
-            P, V, A = limits.position, limits.velocity, limits.acceleration
-            self.p, self.v = np.clip(phi, -P, P), np.clip(phid, -V, V)
-            self.a = np.clip(phidd, -A, A)
-            self.e, self.ed = self.p - phi, self.v - phid
-            self.engaged = bool(self.active.any())
-            return self.p, self.v, self.a
-        engaged = self.engaged
-        if not engaged and not limits.any_finite:
-            self.p, self.v, self.a = phi, phid, phidd
-            return phi, phid, phidd
-        P, V, A = limits.position, limits.velocity, limits.acceleration
-        if engaged:
-            lam2 = 2.0 * lam
-            E = math.exp(-lam2 * dt)
-            B = self.ed + lam2 * self.e
-            e_c = (self.e + B * dt) * E
-            ed_c = (self.ed - lam2 * B * dt) * E
-            p_c = phi + e_c
-            v_c = phid + ed_c
-            a_c = phidd - 2 * lam2 * ed_c - lam2 * lam2 * e_c
-        else:
-            p_c, v_c, a_c = phi, phid, phidd
-        hi, lo = self._braking_bounds(limits, dt)
-        # Hard bounds: the velocity limit and the acceleration window (they
-        # intersect unless the limits shrank under the output: then the
-        # acceleration window wins and the velocity is brought back).
-        w_lo, w_hi = self.v - A * dt, self.v + A * dt
-        h_lo, h_hi = np.maximum(-V, w_lo), np.minimum(V, w_hi)
-        empty = h_lo > h_hi
-        if empty.any():
-            h_lo = np.where(empty, np.clip(-V, w_lo, w_hi), h_lo)
-            h_hi = np.where(empty, np.clip(V, w_lo, w_hi), h_hi)
-        ok = ((np.abs(p_c) <= P) & (v_c >= lo) & (v_c <= hi) & (v_c >= h_lo)
-              & (v_c <= h_hi) & (np.abs(a_c) <= A))
-        if ok.all():
-            p, v, a = p_c, v_c, a_c
-        else:
-            # Braking bounds are preferred, hard bounds always hold.
-            v_l = np.clip(np.clip(v_c, lo, np.maximum(lo, hi)), h_lo, h_hi)
-            # Never further outside a limit than before (limits may have shrunk).
-            p_l = np.clip(self.p + 0.5 * (self.v + v_l) * dt, np.minimum(-P, self.p),
-                          np.maximum(P, self.p))
-            a_l = (v_l - self.v) / dt
-            p, v, a = (np.where(ok, x, y) for x, y in ((p_c, p_l), (v_c, v_l), (a_c, a_l)))
-            engaged = True
-        if engaged:
-            e, ed = p - phi, v - phid
-            snap = ((np.abs(e) <= self.SNAP * (1 + np.abs(phi)))
-                    & (np.abs(ed) <= self.SNAP * (1 + np.abs(phid))))
-            if snap.any():
-                e[snap], ed[snap] = 0.0, 0.0
-                p = np.where(snap, phi, p)
-                v = np.where(snap, phid, v)
-            self.e, self.ed = e, ed
-            self.engaged = bool(self.active.any())
-        self.p, self.v, self.a = p, v, a
-        return p, v, a
+__all__ = ('CPG', 'CPGSample', 'GaitTarget', 'JointLimits', 'LIMIT_MARGIN', 'SETTLE_TOLERANCE',
+           'SafetyLimiter', 'amplitude_scale_for_limits', 'settling_rate', 'wrap_angle')
 
 
 class CPGSample:
@@ -539,7 +119,7 @@ class CPG:
             raise InvalidArgumentError(f'n_joints must be >= 1, got {n_joints!r}')
         self.n_joints = n
         self._tol = float(settle_tolerance)
-        self._T = _positive(transition_time, 'transition_time')
+        self._T = positive(transition_time, 'transition_time')
         self._lam = settling_rate(self._T, self._tol)
         self._limits = JointLimits.none(n)
         self._margin = LIMIT_MARGIN
@@ -578,7 +158,7 @@ class CPG:
 
     def set_transition_time(self, transition_time):
         """Change the settling time; the state stays continuous."""
-        T = _positive(transition_time, 'transition_time')
+        T = positive(transition_time, 'transition_time')
         lam = settling_rate(T, self._tol)
         if self._fb_gain > lam:
             raise InvalidArgumentError(
@@ -633,7 +213,7 @@ class CPG:
                 raise InvalidArgumentError(f'amplitude_scale must be >= 0, got {a}')
             self._amp_scale = a
         if frequency_scale is not None:
-            self._freq_scale = _positive(frequency_scale, 'frequency_scale')
+            self._freq_scale = positive(frequency_scale, 'frequency_scale')
         if self._target is not None:
             self._update_targets()
 
@@ -671,8 +251,8 @@ class CPG:
                 f'gait has {target.n_joints} actuators; this CPG drives {self.n_joints}')
         base = np.angle(target.phi_hat)
         if self._target is None:
-            start = _vector(initial_position, self.n_joints, 'initial_position',
-                            default=np.nan)
+            start = vector(initial_position, self.n_joints, 'initial_position',
+                           default=np.nan)
             if np.isnan(start).all():
                 start = target.offset
             self._z[:] = 0.0
@@ -779,43 +359,20 @@ class CPG:
 
     # -- integration ---------------------------------------------------------------
     def _propagate(self, dt):
-        """Closed-form state after ``dt`` (scalar, or (k, 1) array)."""
-        lam = self._lam
-        z, zd, zt = self._z, self._zd, self._zt
-        y = z - zt
-        B = zd + lam * y
-        E = np.exp(-lam * dt)
-        z_new = zt + (y + B * dt) * E
-        zd_new = (zd - lam * B * dt) * E
-        zdd_new = -2.0 * lam * zd_new - lam * lam * (z_new - zt)
-        omm = -np.expm1(-lam * dt)
-        theta = (self._theta + zt[0] * dt + y[0] * omm / lam
-                 + B[0] * (omm / (lam * lam) - dt * E / lam) + self._fb * dt)
-        return z_new, zd_new, zdd_new, theta
-
-    def _step_state(self, dt):
         """
-        Closed-form state after a scalar ``dt``, fused for the 1 kHz path.
+        Closed-form state after ``dt`` (scalar, or (k, 1) array for a window).
 
-        With ``y = x - x*``: ``y(dt) = E((1 + lam dt) y + dt y')`` and
-        ``y'(dt) = E((1 - lam dt) y' - lam^2 dt y)``, ``E = exp(-lam dt)``.
+        Every entry of ``z`` follows its target by the law of
+        :func:`~rectifier_ros.core.cpg_law.damped_step`; the rhythm phase is
+        its integral, ``theta + omega* dt + int (omega - omega*) + f dt``.
         """
         lam = self._lam
-        ldt = lam * dt
-        E = math.exp(-ldt)
-        z, zd, zt = self._z, self._zd, self._zt
-        y = z - zt
-        w = (E * (1.0 + ldt)) * y
-        w += (E * dt) * zd
-        zd_new = (-E * lam * ldt) * y
-        zd_new += (E * (1.0 - ldt)) * zd
-        zdd = (-2.0 * lam) * zd_new
-        zdd -= (lam * lam) * w
-        y0, zd0 = float(y[0]), float(zd[0])
-        omm = -math.expm1(-ldt)
-        theta = (self._theta + float(zt[0]) * dt + y0 * omm / lam
-                 + (zd0 + lam * y0) * (omm / (lam * lam) - dt * E / lam) + self._fb * dt)
-        return zt + w, zd_new, zdd, theta
+        zt = self._zt
+        y = self._z - zt
+        w, zd_new, zdd_new = damped_step(y, self._zd, lam, dt)
+        theta = (self._theta + float(zt[0]) * dt
+                 + damped_integral(float(y[0]), float(self._zd[0]), lam, dt) + self._fb * dt)
+        return zt + w, zd_new, zdd_new, theta
 
     def _raw(self, z, zd, zdd, theta):
         """Unlimited output of a state (broadcasts over a leading time axis)."""
@@ -854,7 +411,7 @@ class CPG:
         dt = float(dt)
         if not math.isfinite(dt) or dt < 0:
             raise InvalidArgumentError(f'dt must be finite and >= 0, got {dt}')
-        z, zd, zdd, theta = self._step_state(dt)
+        z, zd, zdd, theta = self._propagate(dt)
         self._z, self._zd = z, zd
         self._theta = theta % TWO_PI
         self.time += dt

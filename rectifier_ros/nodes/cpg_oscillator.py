@@ -55,7 +55,10 @@ from .messages import (check_names, joint_state_positions, JointStateWriter, MAX
                        MultiArrayWriter, trajectory_arrays, window_to_trajectory)
 from .ros_util import (add_validator, declare, diagnostic_array, executor_from_argv,
                        LATCHED_QOS, run_node, STREAM_QOS, STREAM_SUB_QOS)
-from ..core.cpg import CPG, GaitTarget, JointLimits, settling_rate
+from ..core.cpg import CPG
+from ..core.cpg_law import settling_rate
+from ..core.cpg_limits import JointLimits
+from ..core.cpg_target import GaitTarget
 from ..core.errors import InvalidArgumentError
 from ..core.harmonic import fit_trajectory
 
