@@ -80,15 +80,15 @@ def test_leech_search_takes_few_batched_calls(leech, objective, monkeypatch):
     shape rate 6 (15 / 11 / 12 before).  The bound guards the design, not a
     wall-clock time; the optimum checked is the same to 1e-9.
     """
-    from rectifier_ros.core import solver
+    from rectifier_ros.core.problem import Problem
     calls = []
-    evaluate = solver._Problem.evaluate
+    evaluate = Problem.evaluate
 
     def counted(self, omega, *args, **kwargs):
         calls.append(np.atleast_1d(omega).size)
         return evaluate(self, omega, *args, **kwargs)
 
-    monkeypatch.setattr(solver._Problem, 'evaluate', counted)
+    monkeypatch.setattr(Problem, 'evaluate', counted)
     res = leech.plan(objective=objective)
     assert res.status == 'ok', res.message
     omega_ref = {'power': 22.018221473, 'torque': 78.090442983, 'shape_rate': 16.005512802}

@@ -1,0 +1,280 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+r"""
+The optimal gait problem at fixed frequencies: the pencils X(omega), Y(omega).
+
+For each frequency the cost is :math:`\max\{\lambda : X(\omega) \succeq
+\lambda Y(\omega)\}` (Lemma 2, :func:`rectifier_ros.core.pencil.max_lambda`)
+with (3.5)
+
+.. math::
+
+    X &= \tfrac12 \begin{bmatrix}P\\I\end{bmatrix}^*\Pi(j\omega)
+                  \begin{bmatrix}P\\I\end{bmatrix}, \quad
+    Y = \frac{P^*(S(\omega) - \nu Q_1)P}{2 a_1 \nu},\\
+    S &= j\omega(\Lambda_1 - \Lambda_1^\top)/2, \quad
+    P = (\nu\Lambda_1 + K + j\omega D - \omega^2 J)^{-1} B .
+
+Two equivalent parametrizations of the gait are offered (``basis``):
+
+``'input'``
+    Lemma 1 as printed: the unknown is the input phasor :math:`\hat u`.
+``'shape'`` (default)
+    The unknown is the shape phasor restricted to the gaits the actuators can
+    produce, :math:`\hat\vartheta = V\xi` with V an orthonormal basis of
+    :math:`\{\hat\vartheta : N^\top Z\hat\vartheta = 0\}` (N spans the
+    complement of range B) and :math:`\hat u = B^+ Z V \xi`.  It avoids
+    :math:`Z^{-1}`, whose columns span many orders of magnitude for long
+    chains, and is better conditioned.
+
+:class:`Problem` assembles the pencils for a batch of frequencies, solves
+them with Cholesky shifts continued from the frequencies solved before, and
+gives the analytic derivative :math:`d\gamma/d\omega = \hat u^*(X' - \gamma
+Y')\hat u` at :math:`\hat u^* Y\hat u = 1` (envelope theorem).
+"""
+
+import bisect
+import math
+
+import numpy as np
+
+from . import pencil
+from .errors import InvalidArgumentError
+from .model import BilinearRectifier
+from .reflectors import Complement
+
+#: Continuation reach: a solved frequency within this (log) distance lends its shift.
+CONTINUATION_REACH = np.log(2.0)
+
+
+class Problem:
+    """Pencils X(omega), Y(omega) of one model, objective and speed, batched."""
+
+    def __init__(self, model, objective, speed, basis):
+        if not isinstance(model, BilinearRectifier):
+            raise InvalidArgumentError(f'model must be a BilinearRectifier, got {model!r}')
+        if basis not in ('shape', 'input'):
+            raise InvalidArgumentError(f"basis must be 'shape' or 'input', got {basis!r}")
+        self.model = model
+        self.objective = objective
+        self.speed = speed
+        self.basis = basis
+        self.evaluations = 0
+        n, ell = model.n, model.n_actuators
+        self._Q1 = model.Qd
+        self._skew = model.skew
+        self._scale = 2.0 * model.a1 * speed
+        self._shift = objective.definite_shift(model, speed)
+        self._seen = ([], [], [])       # solved (log omega, lam, lam_lo), sorted
+        if basis == 'shape':
+            U, _, _ = np.linalg.svd(model.B, full_matrices=True)
+            N = U[:, ell:]                      # complement of range(B)
+            Bp = np.linalg.pinv(model.B)
+            base = speed * model.Lambda[0] + model.K
+            # B^+ Z(omega) and Z(omega)^* N as polynomials in omega (Z = base + jwD - w^2 J).
+            self._BpZ = (Bp @ base, 1j * (Bp @ model.D), -(Bp @ model.J))
+            self._ZhN = (base.T @ N, -1j * (model.D.T @ N), -(model.J.T @ N))
+            self._r = N.shape[1]
+        self._n, self._ell = n, ell
+
+    @property
+    def size(self):
+        """Order of the pencils X, Y: shapes minus unactuated directions, or inputs."""
+        if self.basis == 'input':
+            return self._ell
+        return self._n - self._r
+
+    # -- pencils --------------------------------------------------------------
+    def pencils(self, omega):
+        r"""
+        Return X, Y (K, r, r) and the maps (Tq, Tu) of the unknown z.
+
+        ``theta_hat = Tq z``; ``u_hat = Tu z`` in the input basis, but
+        ``u_hat = Tu theta_hat`` in the shape basis, where
+        :math:`T_u = B^+ Z` and :math:`T_q = V` spans
+        :math:`\{\vartheta : N^\top Z\vartheta = 0\}`: V is the orthonormal
+        complement of :math:`Z^* N` as Householder reflectors
+        (:class:`~rectifier_ros.core.reflectors.Complement`), so
+        :math:`X = V^* X_\vartheta V` and :math:`Y = V^* Y_\vartheta V` cost
+        O(n^2) per unactuated degree of freedom, with :math:`X_\vartheta`,
+        :math:`Y_\vartheta` the forms over all shapes
+        :math:`[\vartheta; B^+Z\vartheta]`.
+        """
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        m = self.model
+        w = omega[:, None, None]
+        H = (1j * w * self._skew - self.speed * self._Q1) / self._scale
+        if self.basis == 'input':
+            Z = m.impedance(omega, self.speed)
+            K = Z.shape[0]
+            Tq = np.linalg.solve(Z, np.broadcast_to(m.B.astype(complex), (K,) + m.B.shape))
+            Tu = np.broadcast_to(np.eye(self._ell, dtype=complex), (K, self._ell, self._ell))
+            X = self.objective.quadratic(m, omega, Tq, Tu)
+            TqH = np.conj(np.swapaxes(Tq, 1, 2))
+            return X, TqH @ H @ Tq, Tq, Tu
+        c0, c1, c2 = self._BpZ
+        Tu = c0 + w * c1 + w * w * c2                       # B^+ Z, (K, l, n)
+        X = self.objective.quadratic(m, omega, None, Tu)     # over all shapes
+        if self._r == 0:                                     # fully actuated: V = I
+            return X, H, np.broadcast_to(np.eye(self._n, dtype=complex), X.shape), Tu
+        d0, d1, d2 = self._ZhN
+        comp = Complement(d0 + w * d1 + w * w * d2)
+        return comp.sandwich(X), comp.sandwich(H), comp.basis(), Tu
+
+    def evaluate(self, omega, vectors=True, newton=True, reach=CONTINUATION_REACH):
+        """
+        Solve Lemma 2 at each frequency: cost (K,), status (K,), theta_hat, u_hat.
+
+        With ``vectors=False`` (a frequency grid) only the costs are computed,
+        by the Cholesky path without a polishing Newton step; the phasors are
+        then None.  The Cholesky shifts come from the nearest frequency solved
+        before (:meth:`_shifts`).  ``newton=False`` leaves the pencils that
+        need Newton's method unsolved (status FAILED, cost inf, not counted).
+        Shifts come from solved frequencies within ``reach`` (log distance).
+        """
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        X, Y, Tq, Tu = self.pencils(omega)
+        shift, fallback = self._shifts(omega, reach)
+        sol = pencil.max_lambda(X, Y, shift=shift, vectors=vectors, polish=vectors,
+                                fallback_shift=fallback, newton=newton)
+        self._remember(omega, sol)
+        self.evaluations += int(np.sum(sol.status != pencil.FAILED)) if not newton \
+            else omega.size
+        cost = np.where(sol.status == pencil.OK, sol.lam,
+                        np.where(sol.status == pencil.UNBOUNDED, -np.inf, np.inf))
+        if not vectors:
+            return cost, sol.status, None, None
+        z = np.where(np.isfinite(sol.z), sol.z, 0)
+        theta_hat = np.einsum('kij,kj->ki', Tq, z)
+        u_hat = np.einsum('kij,kj->ki', Tu, theta_hat if self.basis == 'shape' else z)
+        return cost, sol.status, theta_hat, u_hat
+
+    # -- continuation of the Cholesky shift -----------------------------------
+    def _remember(self, omega, sol):
+        # Sorted Python lists: a few points per call, where numpy's per-call cost dominates.
+        xs, lams, los = self._seen
+        lower = sol.lower if sol.lower is not None else np.full(omega.size, np.nan)
+        for k in np.flatnonzero(sol.status == pencil.OK):
+            x = math.log(omega[k])
+            i = bisect.bisect(xs, x)
+            xs.insert(i, x)
+            lams.insert(i, float(sol.lam[k]))
+            los.insert(i, float(lower[k]))
+
+    def _nearest_seen(self, omega, reach=CONTINUATION_REACH):
+        """Index of the nearest solved frequency (log distance) and whether it is within reach."""
+        xs = self._seen[0]
+        j = np.zeros(omega.size, dtype=int)
+        near = np.zeros(omega.size, dtype=bool)
+        if not xs:
+            return j, near
+        last = len(xs) - 1
+        for k, w in enumerate(omega):
+            x = math.log(w)
+            i = bisect.bisect(xs, x)
+            i = i if i <= last and (i == 0 or xs[i] - x < x - xs[i - 1]) else i - 1
+            j[k], near[k] = i, abs(xs[i] - x) <= reach
+        return j, near
+
+    def _shifts(self, omega, reach=CONTINUATION_REACH):
+        r"""
+        Cholesky shifts for each frequency: (primary, [fallbacks]).
+
+        L = [lambda_lo, lambda_o] moves smoothly with omega, so the middle of
+        the L of the nearest solved frequency (within a factor 2) is usually
+        inside L here, and one Cholesky factorization solves the pencil
+        instead of Newton iterations (input power, where the objective's
+        shift fails at low frequencies, and L narrows near the optimum to
+        ~20 % of lambda_o).  Where lambda_lo is unknown (a Newton solve)
+        points 50 %, 10 % and 2 % below lambda_o are tried; the objective's
+        shift is the last guess.
+        """
+        default = self._shift
+        if not self._seen[0]:
+            return default, None
+        j, near = self._nearest_seen(omega, reach)
+        lam, lo = np.asarray(self._seen[1])[j], np.asarray(self._seen[2])[j]
+        span = np.abs(lam)
+        mid = np.where(np.isfinite(lo), 0.5 * (lo + lam),
+                       np.where(np.isneginf(lo), lam - span, lam - 0.5 * span))
+        primary = np.where(near, mid, default)
+        fallbacks = [np.where(near, lam - f * span, np.nan) for f in (0.5, 0.1, 0.02)]
+        return primary, fallbacks + [default]
+
+    def grid_costs(self, omega):
+        """
+        Costs and statuses on a sorted frequency grid, by continuation.
+
+        All points first by the Cholesky path (the objective's shift).  Where
+        that shift is not inside L (input power at low frequencies) the
+        points next to a solved one are tried with shifts from their
+        neighbours (:meth:`_shifts`), sweeping inward while that succeeds;
+        Newton's method solves what is left.
+        """
+        omega = np.asarray(omega, dtype=float)
+        cost, st, _, _ = self.evaluate(omega, vectors=False, newton=False)
+        pending = np.flatnonzero(st == pencil.FAILED)
+        while pending.size:
+            # Sweep inward from the solved points while their shifts work: every point
+            # left tries the shifts of its nearest solved one (a shift that is not
+            # inside L only fails the Cholesky factorization, it never gives a wrong
+            # lambda), so a batch often clears a run of points at once ...
+            for _ in range(16):
+                if not self._seen[0]:
+                    break
+                c, s, _, _ = self.evaluate(omega[pending], vectors=False, newton=False,
+                                           reach=np.inf)
+                cost[pending], st[pending] = c, s
+                unsolved = s == pencil.FAILED
+                if np.all(unsolved):
+                    break
+                pending = pending[unsolved]
+                if pending.size == 0:
+                    break
+            if pending.size == 0:
+                break
+            # ... then Newton on every third point left, and sweep again from those.
+            idx = pending[::3] if pending.size > 2 else pending
+            c, s, _, _ = self.evaluate(omega[idx], vectors=False)
+            cost[idx], st[idx] = c, s
+            pending = np.setdiff1d(pending, idx)
+        return cost, st
+
+    def derivative(self, omega, theta_hat, u_hat):
+        """Return d gamma / d omega at an optimum (envelope theorem on Lemma 2)."""
+        m = self.model
+        w = float(omega)
+        Z = m.impedance(w, self.speed)
+        dZ = 1j * m.D - 2.0 * w * m.J
+        dtheta = -np.linalg.solve(Z, dZ @ theta_hat)       # (dP/dw) u_hat
+        xi = np.concatenate((theta_hat, u_hat))
+        dxi = np.concatenate((dtheta, np.zeros_like(u_hat)))
+        Pi = self.objective.pi(m, [w])[0]
+        dPi = self.objective.dpi(m, [w])[0]
+        dX = np.real(np.vdot(dxi, Pi @ xi)) + 0.5 * np.real(np.vdot(xi, dPi @ xi))
+        H = 1j * w * self._skew - self.speed * self._Q1
+        dH = 1j * self._skew
+        dY = (2.0 * np.real(np.vdot(dtheta, H @ theta_hat))
+              + np.real(np.vdot(theta_hat, dH @ theta_hat))) / self._scale
+        Yq = np.real(np.vdot(theta_hat, H @ theta_hat)) / self._scale
+        Xq = 0.5 * np.real(np.vdot(xi, Pi @ xi))
+        lam = Xq / Yq
+        return (dX - lam * dY) / Yq
+
+    def cost_of(self, objective, theta_hat, u_hat, omega):
+        """Cycle-average cost of a gait under another objective (Lemma 6)."""
+        xi = np.concatenate((theta_hat, u_hat))
+        Pi = objective.pi(self.model, [omega])[0]
+        return 0.5 * float(np.real(np.vdot(xi, Pi @ xi)))
