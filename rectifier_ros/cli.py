@@ -32,10 +32,10 @@ import json
 import math
 import sys
 
-import numpy as np
 import yaml
 
 from .core.errors import RectifierValueError
+from .core.jsonable import jsonable
 from .core.threads import limit_blas_threads
 
 EXIT_OK, EXIT_PROBLEM, EXIT_INVALID = 0, 1, 2
@@ -81,24 +81,9 @@ def _overrides(args):
     return o
 
 
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, (np.floating, float)):
-        x = float(obj)
-        return x if math.isfinite(x) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    return obj
-
-
 def _emit(args, payload, text):
     if args.json:
-        print(json.dumps(_jsonable(payload), indent=None if args.compact else 2))
+        print(json.dumps(jsonable(payload), indent=None if args.compact else 2))
     else:
         print(text)
 
@@ -209,7 +194,7 @@ def cmd_basic(args, scenario):
                    'thrust_ratio': basic.thrust_ratio, **basic.gait.summary(),
                    'metrics': metrics}
         _emit(args, payload, f'{scenario.name}: basic gait at {omega:g} rad/s, thrust ratio '
-              f'{basic.thrust_ratio:.6g}, metrics {json.dumps(_jsonable(metrics))}')
+              f'{basic.thrust_ratio:.6g}, metrics {json.dumps(jsonable(metrics))}')
         return EXIT_OK
     info = scenario.bundle.info
     weight = args.weight if args.weight else info.get('basic_weight')

@@ -39,9 +39,9 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rectifier_ros.core.errors import RectifierValueError
+from rectifier_ros.core.plan_worker import PlanOutcome, SolverThread
 from rectifier_ros.models import registry, smr
-from rectifier_ros.nodes.gait_planner import _SolverThread, GaitPlanner, NODE_PARAMETERS
-from rectifier_ros.nodes.gait_planner import PlanOutcome, STATUSES
+from rectifier_ros.nodes.gait_planner import GaitPlanner, NODE_PARAMETERS, STATUSES
 from rectifier_ros.nodes.messages import gait_to_trajectory
 from rectifier_ros.nodes.messages import MAX_JOINTS, MAX_POINTS
 from rectifier_ros.nodes.ros_util import LATCHED_QOS, parameter_values
@@ -317,7 +317,7 @@ def test_plan_outcome_json_fast_path_and_fallback_agree():
 
 
 def test_solver_thread_runs_jobs_in_order_and_ends_when_stopped():
-    worker = _SolverThread()
+    worker = SolverThread()
     seen, done = [], threading.Event()
     for k in range(3):
         worker.submit(lambda k=k: seen.append((k, threading.current_thread())))

@@ -68,9 +68,7 @@ diagnostics timer excepted, uses wall time (steady clock), also under
 from dataclasses import dataclass, replace as dc_replace
 import json
 import math
-import queue
 import sys
-import threading
 import time
 import traceback
 
@@ -87,8 +85,9 @@ from trajectory_msgs.msg import JointTrajectory
 from .messages import check_names, gait_to_trajectory, MAX_JOINTS, MAX_POINTS
 from .ros_util import add_validator, declare, diagnostic_array, LATCHED_QOS
 from .ros_util import parameter_values, run_node
+from ..core.amplitude import AMPLITUDE_MEASURES, gait_amplitudes
 from ..core.errors import InvalidArgumentError, RectifierValueError
-from ..core.solver import AMPLITUDE_MEASURES
+from ..core.plan_worker import PlanCancelled, PlanOutcome, SolverThread
 from ..core.threads import limit_blas_threads
 from ..core.validation import check_frequency_range
 from ..models import registry
@@ -128,82 +127,13 @@ REPLAN_NAMES = frozenset(s.name for s in PLANNING_PARAMETERS) | {
 STATUSES = ('ok', 'invalid', 'infeasible', 'unbounded', 'boundary', 'amplitude', 'failed',
             'error')
 DIAGNOSTICS_PERIOD = 1.0
-#: How often a waiting solve checks for shutdown (s).
-SHUTDOWN_POLL = 0.05
 BUNDLE_CACHE = 4
-
-
-@dataclass(frozen=True, eq=False)
-class PlanOutcome:
-    """One plan attempt: ``ok``, ``status`` (see :data:`STATUSES`), JSON-able ``payload``."""
-
-    ok: bool
-    status: str
-    payload: dict
-
-    def to_json(self):
-        """Strict JSON text of the payload (non-finite numbers become null)."""
-        try:        # the common case: plain (or float-subclass) values, all finite
-            return json.dumps(self.payload, allow_nan=False, sort_keys=True)
-        except (TypeError, ValueError):
-            return json.dumps(_jsonable(self.payload), allow_nan=False, sort_keys=True)
 
 
 @dataclass(frozen=True, eq=False)
 class _Config:
     scenario: Scenario
     values: dict
-
-
-class _Shutdown(Exception):
-    """The context was shut down while a solve was running."""
-
-
-class _SolverThread:
-    """
-    One daemon thread that runs the solves handed to it, one at a time.
-
-    Started on the first job and kept: a new thread per solve cost ~0.15 ms
-    more (start handshake) on this project's 2-core machine.
-    """
-
-    def __init__(self):
-        self._jobs = queue.SimpleQueue()
-        self._thread = None
-
-    def submit(self, job):
-        """Run ``job()`` in the thread (after any job still running)."""
-        if self._thread is None:
-            self._thread = threading.Thread(target=self._loop, args=(self._jobs,),
-                                            name='gait_planner_solve', daemon=True)
-            self._thread.start()
-        self._jobs.put(job)
-
-    @staticmethod
-    def _loop(jobs):
-        for job in iter(jobs.get, None):
-            job()
-
-    def stop(self):
-        """Let the thread end after its current job (a later submit starts a new one)."""
-        if self._thread is not None:
-            self._jobs.put(None)
-            self._jobs = queue.SimpleQueue()
-            self._thread = None
-
-
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (bool, str)) or obj is None:
-        return obj
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    return str(obj)
 
 
 def _freeze(value):
@@ -213,15 +143,6 @@ def _freeze(value):
         return tuple(value)
     except TypeError:
         return value
-
-
-def amplitude_measures(gait):
-    """Amplitude measures of a gait (those of the solver's ``amplitude_measure``)."""
-    phi = gait.amplitudes
-    return {'shape_norm': gait.shape_amplitude,
-            'shape_max': float(np.max(np.abs(gait.theta_hat))),
-            'actuator_max': float(np.max(phi)),
-            'actuator_norm': float(np.linalg.norm(phi))}
 
 
 class GaitPlanner(Node):
@@ -234,7 +155,7 @@ class GaitPlanner(Node):
     """
 
     def __init__(self, **kwargs):
-        self._solver = _SolverThread()
+        self._solver = SolverThread()
         self._counts = dict.fromkeys(
             ('plan_attempts', 'plans_served', 'plan_failures', 'rejected_parameter_sets',
              'cmd_vel_received', 'cmd_vel_ignored_deadband', 'cmd_vel_ignored_nonfinite',
@@ -510,9 +431,9 @@ class GaitPlanner(Node):
         if result.status != 'ok':
             return self._failure(result.status, result.message, trigger, summary)
         if not self.context.ok():
-            raise _Shutdown()
+            raise PlanCancelled()
         gait = result.gait
-        measures = amplitude_measures(gait)
+        measures = gait_amplitudes(gait)
         summary['amplitude_check'] = {
             'measure': values['max_shape_amplitude_measure'],
             'value': measures[values['max_shape_amplitude_measure']],
@@ -541,24 +462,7 @@ class GaitPlanner(Node):
         only lets a shutdown (SIGINT / SIGTERM) end the wait at once instead
         of after the solve.
         """
-        box = {}
-        done = threading.Event()
-
-        def work():
-            try:
-                box['result'] = scenario.plan()
-            except BaseException as exc:  # noqa: B902 - re-raised in the caller
-                box['error'] = exc
-            finally:
-                done.set()
-
-        self._solver.submit(work)
-        while not done.wait(SHUTDOWN_POLL):
-            if not self.context.ok():
-                raise _Shutdown()
-        if 'error' in box:
-            raise box['error']
-        return box['result']
+        return self._solver.run(scenario.plan, self.context.ok)
 
     def _plan(self, trigger, automatic=False):
         """Plan with the current parameters; publish on success; never raise."""
@@ -567,7 +471,7 @@ class GaitPlanner(Node):
         self._counts['plan_attempts'] += 1
         try:
             outcome = self._solve(trigger)
-        except _Shutdown:
+        except PlanCancelled:
             outcome = self._failure('error', 'shutting down during the solve', trigger)
             self._last = outcome
             return outcome
