@@ -42,7 +42,6 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
@@ -53,7 +52,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from .messages import (check_names, joint_state_positions, JointStateWriter, MAX_GAIT_BYTES,
                        MultiArrayWriter, trajectory_arrays, window_to_trajectory)
-from .ros_util import (add_validator, declare, diagnostic_array, executor_from_argv,
+from .ros_util import (add_validator, declare_spec, diagnostic_array, executor_from_argv,
                        LATCHED_QOS, run_node, STREAM_QOS, STREAM_SUB_QOS)
 from ..core.cpg import CPG
 from ..core.cpg_law import settling_rate
@@ -61,6 +60,7 @@ from ..core.cpg_limits import JointLimits
 from ..core.cpg_target import GaitTarget
 from ..core.errors import InvalidArgumentError
 from ..core.harmonic import fit_trajectory
+from ..models.registry import ParameterSpec
 
 OUTPUTS = ('joint_state', 'float64_multi_array', 'joint_trajectory')
 TOPICS = {'joint_state': 'joint_commands', 'float64_multi_array': 'commands',
@@ -74,6 +74,51 @@ MAX_ABS_VALUE = 1e6
 #: Fewest commands per period of the (scaled) gait frequency.
 MIN_TICKS_PER_PERIOD = 4
 NS = 1_000_000_000
+
+NODE_PARAMETERS = (
+    ParameterSpec('rate_hz', 100.0, 'Command publication rate (Hz), node clock',
+                  min=1.0, max=1000.0),
+    ParameterSpec('transition_time', 2.0, 'Time (s) within which a new gait, scale, start or '
+                  'stop settles (to 0.1 %)', min=0.05, max=60.0),
+    ParameterSpec('amplitude_scale', 1.0, 'Scale of the planned amplitudes', min=0.0, max=5.0),
+    ParameterSpec('frequency_scale', 1.0, 'Scale of the planned frequency',
+                  min=0.05, max=20.0),
+) + tuple(
+    ParameterSpec(f'{kind}_limits', [], f'Symmetric {kind} limit per joint ({unit}); empty = '
+                  'none, one value = every joint', kind='double_array')
+    for kind, unit in (('position', 'rad or m'), ('velocity', 'rad/s or m/s'),
+                       ('acceleration', 'rad/s^2 or m/s^2'))
+) + (
+    ParameterSpec('limit_margin', 0.1, 'Fraction of each limit kept free for transitions',
+                  min=0.0, max=0.9),
+    ParameterSpec('output', 'joint_state', 'Outputs: joint_state (joint_commands), '
+                  'float64_multi_array (commands), joint_trajectory (joint_trajectory); a '
+                  'string, a comma separated string or a string array'),
+    ParameterSpec('window_duration', 1.0, 'Length (s) of each joint_trajectory window',
+                  min=0.01, max=10.0),
+    ParameterSpec('feedback_gain', 0.0, 'Phase entrainment gain (rad/s) from joint_states; '
+                  '0 = off; at most the transition rate of transition_time', min=0.0, max=100.0),
+    ParameterSpec('gait_timeout', 0.0, 'Fade to the nominal posture when no valid gait has '
+                  'been received for this long (s, node clock); 0 = never',
+                  min=0.0, max=86400.0),
+    ParameterSpec('clock_timeout', 1.0, 'Fade to the nominal posture when the node clock has '
+                  'not advanced (or is zero) for this long (s, wall clock)', min=0.05, max=60.0),
+    ParameterSpec('autostart', True, 'Start oscillating as soon as a gait is received'),
+    ParameterSpec('joint_names', [], 'Joints to drive, in output order; empty = those of the '
+                  'first gait (gaits must then name exactly these joints)',
+                  kind='string_array'),
+    ParameterSpec('harmonic_tolerance', 1e-6, 'Relative residual beyond which a gait is '
+                  'rejected as not a single harmonic', min=1e-12, max=0.1),
+    ParameterSpec('planned_speed', 0.0, 'Speed (m/s) the planner predicts for the gait (the '
+                  'message does not carry it); 0 = unknown', min=-100.0, max=100.0),
+)
+#: Declaration beyond the schema: ``output`` takes a string or a string array
+#: (checked by :func:`parse_outputs`), ``joint_names`` is checked by the validator.
+DECLARE_OPTIONS = {
+    'output': {'dynamic_typing': True,
+               'constraints': 'one or more of: ' + ', '.join(OUTPUTS)},
+    'joint_names': {'constraints': 'fixed at start-up'},
+}
 
 
 def shutdown_safe(callback):
@@ -180,58 +225,9 @@ class CpgOscillator(Node):
 
     # -- parameters ------------------------------------------------------------
     def _declare_parameters(self):
-        p = {}
-        p['rate_hz'] = declare(self, 'rate_hz', 100.0,
-                               'Command publication rate (Hz), node clock', (1.0, 1000.0))
-        p['transition_time'] = declare(
-            self, 'transition_time', 2.0,
-            'Time (s) within which a new gait, scale, start or stop settles (to 0.1 %)',
-            (0.05, 60.0))
-        p['amplitude_scale'] = declare(self, 'amplitude_scale', 1.0,
-                                       'Scale of the planned amplitudes', (0.0, 5.0))
-        p['frequency_scale'] = declare(self, 'frequency_scale', 1.0,
-                                       'Scale of the planned frequency', (0.05, 20.0))
-        for kind, unit in (('position', 'rad or m'), ('velocity', 'rad/s or m/s'),
-                           ('acceleration', 'rad/s^2 or m/s^2')):
-            name = f'{kind}_limits'
-            p[name] = declare(
-                self, name, [], f'Symmetric {kind} limit per joint ({unit}); empty = none, '
-                'one value = every joint', array_type='double_array')
-        p['limit_margin'] = declare(self, 'limit_margin', 0.1,
-                                    'Fraction of each limit kept free for transitions',
-                                    (0.0, 0.9))
-        desc = ParameterDescriptor(
-            description='Outputs: joint_state (joint_commands), float64_multi_array '
-                        '(commands), joint_trajectory (joint_trajectory); a string, a comma '
-                        'separated string or a string array', dynamic_typing=True,
-            additional_constraints='one or more of: ' + ', '.join(OUTPUTS))
-        p['output'] = self.declare_parameter('output', 'joint_state', desc).value
-        p['window_duration'] = declare(self, 'window_duration', 1.0,
-                                       'Length (s) of each joint_trajectory window',
-                                       (0.01, 10.0))
-        p['feedback_gain'] = declare(
-            self, 'feedback_gain', 0.0, 'Phase entrainment gain (rad/s) from joint_states; '
-            '0 = off; at most the transition rate of transition_time', (0.0, 100.0))
-        p['gait_timeout'] = declare(
-            self, 'gait_timeout', 0.0, 'Fade to the nominal posture when no valid gait has '
-            'been received for this long (s, node clock); 0 = never', (0.0, 86400.0))
-        p['clock_timeout'] = declare(
-            self, 'clock_timeout', 1.0, 'Fade to the nominal posture when the node clock '
-            'has not advanced (or is zero) for this long (s, wall clock)', (0.05, 60.0))
-        p['autostart'] = declare(self, 'autostart', True,
-                                 'Start oscillating as soon as a gait is received')
-        p['joint_names'] = declare(
-            self, 'joint_names', [], 'Joints to drive, in output order; empty = those of '
-            'the first gait (gaits must then name exactly these joints)',
-            array_type='string_array', constraints='fixed at start-up')
-        p['harmonic_tolerance'] = declare(
-            self, 'harmonic_tolerance', 1e-6, 'Relative residual beyond which a gait is '
-            'rejected as not a single harmonic', (1e-12, 0.1))
-        p['planned_speed'] = declare(
-            self, 'planned_speed', 0.0, 'Speed (m/s) the planner predicts for the gait '
-            '(the message does not carry it); 0 = unknown', (-100.0, 100.0))
-        self._p = p
-        self._check(p)
+        self._p = {spec.name: declare_spec(self, spec, **DECLARE_OPTIONS.get(spec.name, {}))
+                   for spec in NODE_PARAMETERS}
+        self._check(self._p)
 
     def _check(self, values):
         """Validate a whole parameter set; raise InvalidArgumentError with the reason."""
@@ -650,12 +646,9 @@ def main(args=None):
     """
     Run the node (``ros2 run rectifier_ros cpg_oscillator [--executor=events|single]``).
 
-    The default is the EventsExecutor.  Three 10 s runs per case, 17 joints,
-    JointState to a subscriber in another process, on a 2-core machine at load
-    ~3.3: at 1 kHz it delivered 960-995 Hz (period p99 1.5-3.1 ms, 30-36 % of
-    a core), the SingleThreadedExecutor 626-964 Hz (p99 1.6-8.3 ms, 45-58 %);
-    at 500 Hz both held 470-499 Hz, the EventsExecutor at 14-21 % CPU against
-    34-43 %.
+    The default is the EventsExecutor: in the stream benchmark
+    (``bench/RESULTS.md``) it needs about half the CPU of the
+    SingleThreadedExecutor at 500 Hz and 1 kHz, at a similar rate.
     """
     return run_node(CpgOscillator, args=args, executor_factory=executor_from_argv(args),
                     sigint_shutdown=True)

@@ -54,11 +54,11 @@ end of the searched range), ``amplitude`` (refused by the small-oscillation
 bound), ``failed`` (numerical failure), ``error`` (internal, logged).  Only
 ``ok`` publishes; otherwise the last good gait stays latched.
 
-Solving blocks the executor for one solve (measured on this project's 2-core
-machine: SMR ~6 ms, leech ~20 ms, a batoid wing at a fixed frequency ~0.1 s,
-with a frequency search ~3 s).  The solve itself runs in a daemon thread that
-the callback waits for, so that SIGINT / SIGTERM end the wait at once; the
-executor still runs nothing else meanwhile.  An ``ok`` service answer is sent
+Solving blocks the executor for one solve (solve times per model in
+``bench/RESULTS.md``).  The solve itself runs in a daemon thread
+(:class:`~rectifier_ros.core.plan_worker.SolverThread`) that the callback
+waits for, so that SIGINT / SIGTERM end the wait at once; the executor still
+runs nothing else meanwhile.  An ``ok`` service answer is sent
 after the gait is published; the diagnostics and the result's log line follow
 after the reply.  Rate limiting, the 1 Hz
 diagnostics timer excepted, uses wall time (steady clock), also under
@@ -76,14 +76,13 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist
 import numpy as np
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from .messages import check_names, gait_to_trajectory, MAX_JOINTS, MAX_POINTS
-from .ros_util import add_validator, declare, diagnostic_array, LATCHED_QOS
+from .ros_util import add_validator, declare_spec, diagnostic_array, LATCHED_QOS
 from .ros_util import parameter_values, run_node
 from ..core.amplitude import AMPLITUDE_MEASURES, gait_amplitudes
 from ..core.errors import InvalidArgumentError, RectifierValueError
@@ -221,23 +220,8 @@ class GaitPlanner(Node):
         except RectifierValueError as exc:
             raise InvalidArgumentError(
                 f'scenario file {self._scenario_path}: {name}: {exc}') from None
-        lo, hi = spec.min, spec.max
-        if upper is not None:
-            hi = upper if hi is None else min(hi, upper)
-        rng = None
-        if lo is not None or hi is not None:
-            rng = (-math.inf if lo is None else lo, math.inf if hi is None else hi)
-        kind = spec.type_name
-        try:
-            return declare(self, name, default, spec.description, rng, choices=spec.choices,
-                           read_only=read_only,
-                           array_type=kind if kind.endswith('_array') else None)
-        except InvalidParameterTypeException:
-            raise InvalidArgumentError(
-                f'parameter {name} must be of type {kind} (write floats as floats, '
-                'e.g. 1.0)') from None
-        except InvalidParameterValueException as exc:
-            raise InvalidArgumentError(f'parameter {name}: {exc}') from None
+        return declare_spec(self, spec, name=name, default=default, read_only=read_only,
+                            upper=upper)
 
     def _declare_parameters(self):
         specs = {s.name: s for s in PLANNING_PARAMETERS}
@@ -413,9 +397,9 @@ class GaitPlanner(Node):
     def _solve(self, trigger):
         config = self._config
         values = config.values
-        # rclpy's logger costs ~0.5 ms a line (it inspects the caller's source, and
-        # publishes on /rosout): a service call, whose caller gets the whole result, logs
-        # at debug level; automatic plans (start, parameters, cmd_vel) at info.
+        # rclpy's logger is slow per line (it inspects the caller's source, and publishes
+        # on /rosout): a service call, whose caller gets the whole result, logs at debug
+        # level; automatic plans (start, parameters, cmd_vel) at info.
         log = self.get_logger()
         info = log.debug if trigger == 'service' else log.info
         info(f'planning ({trigger}): {config.scenario.family}, objective '

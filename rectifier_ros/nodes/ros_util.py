@@ -19,6 +19,10 @@ Small helpers shared by the rclpy nodes of rectifier_ros.
   of joint_states / odom / joint_commands), :data:`STREAM_SUB_QOS`
   (subscribers of such streams; best effort so it matches any publisher),
   :data:`CLOCK_QOS` (/clock publisher).
+* :func:`declare_spec`: declare the parameter of a
+  :class:`~rectifier_ros.models.registry.ParameterSpec` (the schema every
+  node's parameters are written in) and return its value; a value of the
+  wrong type or out of range raises ``InvalidArgumentError``.
 * :func:`declare`: declare a parameter with a full ``ParameterDescriptor``
   (type, description, numeric range, choices listed in the constraints).
 * :func:`add_validator`: an on-set-parameters callback that validates the
@@ -39,6 +43,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -74,8 +79,62 @@ _ARRAY_TYPES = {
 }
 
 
+def declare_spec(node, spec, *, name=None, default=None, read_only=False, upper=None,
+                 constraints='', dynamic_typing=False):
+    """
+    Declare the parameter described by ``spec`` and return its value.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The node declaring the parameter.
+    spec : rectifier_ros.models.registry.ParameterSpec
+        Name, default (its type is the parameter type), description,
+        inclusive range ``min`` / ``max`` (None = open) and ``choices``.
+    name : str, optional
+        Declared name when it differs from ``spec.name`` (e.g. a
+        ``<family>.`` prefix).
+    default : optional
+        Default replacing ``spec.default`` (already checked by the caller,
+        e.g. a scenario file's value).
+    read_only : bool
+        Reject every change after declaration.
+    upper : float, optional
+        Upper bound tighter than ``spec.max``.
+    constraints : str
+        Extra text for ``additional_constraints``.
+    dynamic_typing : bool
+        Accept values of any type (the node's validator checks them).
+
+    Raises
+    ------
+    InvalidArgumentError
+        An override of the wrong type or outside the range.
+
+    """
+    name = spec.name if name is None else name
+    default = spec.default if default is None else default
+    lo, hi = spec.min, spec.max
+    if upper is not None:
+        hi = upper if hi is None else min(hi, upper)
+    rng = None
+    if lo is not None or hi is not None:
+        rng = (-math.inf if lo is None else lo, math.inf if hi is None else hi)
+    kind = spec.type_name
+    try:
+        return declare(node, name, default, spec.description, rng, choices=spec.choices,
+                       read_only=read_only, array_type=kind if kind.endswith('_array') else None,
+                       constraints=constraints, dynamic_typing=dynamic_typing)
+    except InvalidParameterTypeException:
+        raise InvalidArgumentError(
+            f'parameter {name} must be of type {kind} (write floats as floats, '
+            'e.g. 1.0)') from None
+    except InvalidParameterValueException as exc:
+        raise InvalidArgumentError(f'parameter {name}: {exc}') from None
+
+
 def declare(node, name, default, description, range=None, *, choices=None,  # noqa: A002
-            read_only=False, array_type=None, constraints=''):
+            read_only=False, array_type=None, constraints='', dynamic_typing=False):
     """
     Declare parameter ``name`` with a descriptor and return its value.
 
@@ -102,13 +161,16 @@ def declare(node, name, default, description, range=None, *, choices=None,  # no
         Type of an empty-list default.
     constraints : str
         Extra text for ``additional_constraints``.
+    dynamic_typing : bool
+        Accept values of any type after declaration.
 
     Returns
     -------
     The effective value (parameter override first, then ``default``).
 
     """
-    descriptor = ParameterDescriptor(description=description, read_only=read_only)
+    descriptor = ParameterDescriptor(description=description, read_only=read_only,
+                                     dynamic_typing=dynamic_typing)
     notes = [constraints] if constraints else []
     if choices:
         notes.append('one of: ' + ', '.join(str(c) for c in choices))
