@@ -78,9 +78,11 @@ def settling_rate(transition_time, tolerance=SETTLE_TOLERANCE):
     return x / T
 
 
-def _exp(x):
-    """``exp`` of a scalar (math, cheaper) or of an array (numpy)."""
-    return math.exp(x) if np.ndim(x) == 0 else np.exp(x)
+def _decay(lam, dt):
+    """``exp(-lam dt)`` and ``1 - exp(-lam dt)``: math for a float ``dt`` (cheaper), else numpy."""
+    if isinstance(dt, float):
+        return math.exp(-lam * dt), -math.expm1(-lam * dt)
+    return np.exp(-lam * dt), -np.expm1(-lam * dt)
 
 
 def damped_step(y, yd, lam, dt):
@@ -92,11 +94,11 @@ def damped_step(y, yd, lam, dt):
     :math:`\dot y(dt) = E((1 - \lambda dt)\dot y - \lambda^2 dt\,y)` and
     :math:`\ddot y(dt) = -2\lambda\dot y(dt) - \lambda^2 y(dt)`.
 
-    ``y``, ``yd`` are (m,) arrays; ``dt`` a scalar, or a (k, 1) array for
+    ``y``, ``yd`` are (m,) arrays; ``dt`` a float, or a (k, 1) array for
     the states at k times (then every result is (k, m)).
     """
     ldt = lam * dt
-    E = _exp(-ldt)
+    E = math.exp(-ldt) if isinstance(ldt, float) else np.exp(-ldt)
     y_new = (E * (1.0 + ldt)) * y
     y_new += (E * dt) * yd
     yd_new = (-E * lam * ldt) * y
@@ -115,8 +117,7 @@ def damped_integral(y, yd, lam, dt):
         \int_0^{dt} y = y\frac{1 - E}{\lambda}
             + (\dot y + \lambda y)\Bigl(\frac{1 - E}{\lambda^2} - \frac{dt\,E}{\lambda}\Bigr)
 
-    with :math:`E = e^{-\lambda\,dt}`; ``dt`` a scalar or an array.
+    with :math:`E = e^{-\lambda\,dt}`; ``dt`` a float or an array.
     """
-    E = _exp(-lam * dt)
-    omm = -(math.expm1(-lam * dt) if np.ndim(dt) == 0 else np.expm1(-lam * dt))
+    E, omm = _decay(lam, dt)
     return y * omm / lam + (yd + lam * y) * (omm / (lam * lam) - dt * E / lam)
