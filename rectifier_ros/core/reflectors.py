@@ -24,8 +24,8 @@ Products with V then cost O(n^2 r) instead of O(n^3):
 .. math:: V^* A V = (Q^* A Q)_{r:, r:}, \qquad
           Q^* A Q = A - U T^* (U^* A) - (A U) T U^* + U T^* (U^* A U) T U^* .
 
-The solver's shape basis (``core/solver.py``) uses it with C = Z(omega)^* N,
-one column per unactuated degree of freedom.
+The shape basis of the fixed-frequency problem (``core/problem.py``) uses it
+with C = Z(omega)^* N, one column per unactuated degree of freedom.
 """
 
 import numpy as np
