@@ -21,7 +21,8 @@ import numpy as np
 import pytest
 
 from rectifier_ros.core.cpg import CPG
-from rectifier_ros.core.cpg_law import SETTLE_TOLERANCE, settling_rate
+from rectifier_ros.core.cpg_law import (damped_integral, damped_step, SETTLE_TOLERANCE,
+                                        settling_rate)
 from rectifier_ros.core.cpg_limits import JointLimits
 from rectifier_ros.core.cpg_target import GaitTarget, wrap_angle
 from rectifier_ros.core.errors import InvalidArgumentError
@@ -110,6 +111,45 @@ def test_settling_rate_solves_its_equation():
         lam = settling_rate(T)
         assert (1 + lam * T) * math.exp(-lam * T) == pytest.approx(TOL, rel=1e-12)
     assert settling_rate(1.0, 0.01) < settling_rate(1.0, 1e-3)
+
+
+def test_damped_law_closed_form_is_the_flow_of_its_equation():
+    """
+    damped_step is the flow of y'' = -2 lam y' - lam^2 y, damped_integral its integral.
+
+    Checked without the closed form itself: the flow composes (two steps =
+    one step, to round-off 1e-13), a window of times equals the scalar steps
+    (1e-15), central differences of y and y' give y' and y'' (step 1e-5:
+    truncation ~1e-10, round-off ~1e-11, bound 1e-8), which satisfy the
+    equation, and Simpson's rule on 2000 intervals gives the integral (error
+    ~1e-14, bound 1e-11).
+    """
+    lam = 1.7
+    y = np.array([0.3, -1.2, 2.0, 0.0])
+    yd = np.array([0.5, 0.1, -3.0, 1.0])
+    y1, yd1, _ = damped_step(y, yd, lam, 0.3)
+    y2, yd2, ydd2 = damped_step(y1, yd1, lam, 0.45)
+    y3, yd3, ydd3 = damped_step(y, yd, lam, 0.75)
+    for a, b in ((y2, y3), (yd2, yd3), (ydd2, ydd3)):
+        np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13)
+    window = damped_step(y, yd, lam, np.array([[0.3], [0.75]]))
+    for got, want in zip(window, damped_step(y, yd, lam, 0.75)):
+        np.testing.assert_allclose(got[1], want, rtol=1e-15, atol=1e-15)
+    np.testing.assert_allclose(window[0][0], y1, rtol=1e-15, atol=1e-15)
+    h, t = 1e-5, 0.6
+    yp, ydp, _ = damped_step(y, yd, lam, t + h)
+    ym, ydm, _ = damped_step(y, yd, lam, t - h)
+    _, yd_t, ydd_t = damped_step(y, yd, lam, t)
+    np.testing.assert_allclose((yp - ym) / (2 * h), yd_t, rtol=0, atol=1e-8)
+    np.testing.assert_allclose((ydp - ydm) / (2 * h), ydd_t, rtol=0, atol=1e-8)
+    y_t = damped_step(y, yd, lam, t)[0]
+    np.testing.assert_allclose(ydd_t, -2 * lam * yd_t - lam ** 2 * y_t, rtol=0, atol=1e-14)
+    ts = np.linspace(0.0, 0.75, 2001)[:, None]
+    ys = damped_step(y, yd, lam, ts)[0]
+    weights = np.ones(ts.size)
+    weights[1:-1:2], weights[2:-1:2] = 4.0, 2.0
+    simpson = (0.75 / 2000 / 3) * (weights[:, None] * ys).sum(axis=0)
+    np.testing.assert_allclose(damped_integral(y, yd, lam, 0.75), simpson, rtol=0, atol=1e-11)
 
 
 @settings(max_examples=25, deadline=None)
