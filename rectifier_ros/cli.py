@@ -31,14 +31,13 @@ Exit status 0 on ``ok``; 1 for infeasible / unbounded / boundary outcomes;
 import argparse
 import importlib
 import json
-import math
 import sys
 
-import numpy as np
 import yaml
 
 from .commands import EXIT_INVALID
 from .core.errors import RectifierValueError
+from .core.jsonable import jsonable
 from .core.threads import limit_blas_threads
 
 
@@ -82,24 +81,9 @@ def _overrides(args):
     return o
 
 
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, (np.floating, float)):
-        x = float(obj)
-        return x if math.isfinite(x) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    return obj
-
-
 def _emit(args, payload, text):
     if args.json:
-        print(json.dumps(_jsonable(payload), indent=None if args.compact else 2))
+        print(json.dumps(jsonable(payload), indent=None if args.compact else 2))
     else:
         print(text)
 
@@ -117,7 +101,7 @@ class _Output:
     @staticmethod
     def dumps(obj):
         """Render ``obj`` as one line of JSON (non-finite numbers as null)."""
-        return json.dumps(_jsonable(obj))
+        return json.dumps(jsonable(obj))
 
 
 def _common(p, planning=True):

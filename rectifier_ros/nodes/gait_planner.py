@@ -54,11 +54,11 @@ end of the searched range), ``amplitude`` (refused by the small-oscillation
 bound), ``failed`` (numerical failure), ``error`` (internal, logged).  Only
 ``ok`` publishes; otherwise the last good gait stays latched.
 
-Solving blocks the executor for one solve (measured on this project's 2-core
-machine: SMR ~6 ms, leech ~20 ms, a batoid wing at a fixed frequency ~0.1 s,
-with a frequency search ~3 s).  The solve itself runs in a daemon thread that
-the callback waits for, so that SIGINT / SIGTERM end the wait at once; the
-executor still runs nothing else meanwhile.  An ``ok`` service answer is sent
+Solving blocks the executor for one solve (solve times per model in
+``bench/RESULTS.md``).  The solve itself runs in a daemon thread
+(:class:`~rectifier_ros.core.plan_worker.SolverThread`) that the callback
+waits for, so that SIGINT / SIGTERM end the wait at once; the executor still
+runs nothing else meanwhile.  An ``ok`` service answer is sent
 after the gait is published; the diagnostics and the result's log line follow
 after the reply.  Rate limiting, the 1 Hz
 diagnostics timer excepted, uses wall time (steady clock), also under
@@ -68,9 +68,7 @@ diagnostics timer excepted, uses wall time (steady clock), also under
 from dataclasses import dataclass, replace as dc_replace
 import json
 import math
-import queue
 import sys
-import threading
 import time
 import traceback
 
@@ -78,17 +76,17 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist
 import numpy as np
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from .messages import check_names, gait_to_trajectory, MAX_JOINTS, MAX_POINTS
-from .ros_util import add_validator, declare, diagnostic_array, LATCHED_QOS
+from .ros_util import add_validator, declare_spec, diagnostic_array, LATCHED_QOS
 from .ros_util import parameter_values, run_node
+from ..core.amplitude import AMPLITUDE_MEASURES, gait_amplitudes
 from ..core.errors import InvalidArgumentError, RectifierValueError
-from ..core.solver import AMPLITUDE_MEASURES
+from ..core.plan_worker import PlanCancelled, PlanOutcome, SolverThread
 from ..core.threads import limit_blas_threads
 from ..core.validation import check_frequency_range
 from ..models import registry
@@ -128,82 +126,13 @@ REPLAN_NAMES = frozenset(s.name for s in PLANNING_PARAMETERS) | {
 STATUSES = ('ok', 'invalid', 'infeasible', 'unbounded', 'boundary', 'amplitude', 'failed',
             'error')
 DIAGNOSTICS_PERIOD = 1.0
-#: How often a waiting solve checks for shutdown (s).
-SHUTDOWN_POLL = 0.05
 BUNDLE_CACHE = 4
-
-
-@dataclass(frozen=True, eq=False)
-class PlanOutcome:
-    """One plan attempt: ``ok``, ``status`` (see :data:`STATUSES`), JSON-able ``payload``."""
-
-    ok: bool
-    status: str
-    payload: dict
-
-    def to_json(self):
-        """Strict JSON text of the payload (non-finite numbers become null)."""
-        try:        # the common case: plain (or float-subclass) values, all finite
-            return json.dumps(self.payload, allow_nan=False, sort_keys=True)
-        except (TypeError, ValueError):
-            return json.dumps(_jsonable(self.payload), allow_nan=False, sort_keys=True)
 
 
 @dataclass(frozen=True, eq=False)
 class _Config:
     scenario: Scenario
     values: dict
-
-
-class _Shutdown(Exception):
-    """The context was shut down while a solve was running."""
-
-
-class _SolverThread:
-    """
-    One daemon thread that runs the solves handed to it, one at a time.
-
-    Started on the first job and kept: a new thread per solve cost ~0.15 ms
-    more (start handshake) on this project's 2-core machine.
-    """
-
-    def __init__(self):
-        self._jobs = queue.SimpleQueue()
-        self._thread = None
-
-    def submit(self, job):
-        """Run ``job()`` in the thread (after any job still running)."""
-        if self._thread is None:
-            self._thread = threading.Thread(target=self._loop, args=(self._jobs,),
-                                            name='gait_planner_solve', daemon=True)
-            self._thread.start()
-        self._jobs.put(job)
-
-    @staticmethod
-    def _loop(jobs):
-        for job in iter(jobs.get, None):
-            job()
-
-    def stop(self):
-        """Let the thread end after its current job (a later submit starts a new one)."""
-        if self._thread is not None:
-            self._jobs.put(None)
-            self._jobs = queue.SimpleQueue()
-            self._thread = None
-
-
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (bool, str)) or obj is None:
-        return obj
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    return str(obj)
 
 
 def _freeze(value):
@@ -213,15 +142,6 @@ def _freeze(value):
         return tuple(value)
     except TypeError:
         return value
-
-
-def amplitude_measures(gait):
-    """Amplitude measures of a gait (those of the solver's ``amplitude_measure``)."""
-    phi = gait.amplitudes
-    return {'shape_norm': gait.shape_amplitude,
-            'shape_max': float(np.max(np.abs(gait.theta_hat))),
-            'actuator_max': float(np.max(phi)),
-            'actuator_norm': float(np.linalg.norm(phi))}
 
 
 class GaitPlanner(Node):
@@ -234,7 +154,7 @@ class GaitPlanner(Node):
     """
 
     def __init__(self, **kwargs):
-        self._solver = _SolverThread()
+        self._solver = SolverThread()
         self._counts = dict.fromkeys(
             ('plan_attempts', 'plans_served', 'plan_failures', 'rejected_parameter_sets',
              'cmd_vel_received', 'cmd_vel_ignored_deadband', 'cmd_vel_ignored_nonfinite',
@@ -300,23 +220,8 @@ class GaitPlanner(Node):
         except RectifierValueError as exc:
             raise InvalidArgumentError(
                 f'scenario file {self._scenario_path}: {name}: {exc}') from None
-        lo, hi = spec.min, spec.max
-        if upper is not None:
-            hi = upper if hi is None else min(hi, upper)
-        rng = None
-        if lo is not None or hi is not None:
-            rng = (-math.inf if lo is None else lo, math.inf if hi is None else hi)
-        kind = spec.type_name
-        try:
-            return declare(self, name, default, spec.description, rng, choices=spec.choices,
-                           read_only=read_only,
-                           array_type=kind if kind.endswith('_array') else None)
-        except InvalidParameterTypeException:
-            raise InvalidArgumentError(
-                f'parameter {name} must be of type {kind} (write floats as floats, '
-                'e.g. 1.0)') from None
-        except InvalidParameterValueException as exc:
-            raise InvalidArgumentError(f'parameter {name}: {exc}') from None
+        return declare_spec(self, spec, name=name, default=default, read_only=read_only,
+                            upper=upper)
 
     def _declare_parameters(self):
         specs = {s.name: s for s in PLANNING_PARAMETERS}
@@ -492,9 +397,9 @@ class GaitPlanner(Node):
     def _solve(self, trigger):
         config = self._config
         values = config.values
-        # rclpy's logger costs ~0.5 ms a line (it inspects the caller's source, and
-        # publishes on /rosout): a service call, whose caller gets the whole result, logs
-        # at debug level; automatic plans (start, parameters, cmd_vel) at info.
+        # rclpy's logger is slow per line (it inspects the caller's source, and publishes
+        # on /rosout): a service call, whose caller gets the whole result, logs at debug
+        # level; automatic plans (start, parameters, cmd_vel) at info.
         log = self.get_logger()
         info = log.debug if trigger == 'service' else log.info
         info(f'planning ({trigger}): {config.scenario.family}, objective '
@@ -510,9 +415,9 @@ class GaitPlanner(Node):
         if result.status != 'ok':
             return self._failure(result.status, result.message, trigger, summary)
         if not self.context.ok():
-            raise _Shutdown()
+            raise PlanCancelled()
         gait = result.gait
-        measures = amplitude_measures(gait)
+        measures = gait_amplitudes(gait)
         summary['amplitude_check'] = {
             'measure': values['max_shape_amplitude_measure'],
             'value': measures[values['max_shape_amplitude_measure']],
@@ -541,24 +446,7 @@ class GaitPlanner(Node):
         only lets a shutdown (SIGINT / SIGTERM) end the wait at once instead
         of after the solve.
         """
-        box = {}
-        done = threading.Event()
-
-        def work():
-            try:
-                box['result'] = scenario.plan()
-            except BaseException as exc:  # noqa: B902 - re-raised in the caller
-                box['error'] = exc
-            finally:
-                done.set()
-
-        self._solver.submit(work)
-        while not done.wait(SHUTDOWN_POLL):
-            if not self.context.ok():
-                raise _Shutdown()
-        if 'error' in box:
-            raise box['error']
-        return box['result']
+        return self._solver.run(scenario.plan, self.context.ok)
 
     def _plan(self, trigger, automatic=False):
         """Plan with the current parameters; publish on success; never raise."""
@@ -567,7 +455,7 @@ class GaitPlanner(Node):
         self._counts['plan_attempts'] += 1
         try:
             outcome = self._solve(trigger)
-        except _Shutdown:
+        except PlanCancelled:
             outcome = self._failure('error', 'shutting down during the solve', trigger)
             self._last = outcome
             return outcome
