@@ -313,7 +313,7 @@ def test_plan_outcome_json_fast_path_and_fallback_agree():
     odd = {'n': np.int64(3), 'nan': float('nan'), 'inf': np.float64(np.inf), 't': (1, 2),
            'flag': np.bool_(True)}
     assert json.loads(PlanOutcome(False, 'failed', odd).to_json()) == \
-        {'n': 3, 'nan': None, 'inf': None, 't': [1, 2], 'flag': 'True'}
+        {'n': 3, 'nan': None, 'inf': None, 't': [1, 2], 'flag': True}
 
 
 def test_solver_thread_runs_jobs_in_order_and_ends_when_stopped():

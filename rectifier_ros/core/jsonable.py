@@ -29,7 +29,8 @@ def jsonable(obj):
     Return a copy of ``obj`` that ``json.dumps(..., allow_nan=False)`` accepts.
 
     Dicts (keys as strings), lists and tuples are copied recursively, arrays
-    become lists; bools, strings and None stay; numpy integers become ints;
+    become lists; bools, strings and None stay, numpy bools become bools;
+    numpy integers become ints;
     floats and numpy floats become floats, or None when not finite.  Anything
     else becomes its ``str``.
     """
@@ -41,6 +42,8 @@ def jsonable(obj):
         return jsonable(obj.tolist())
     if isinstance(obj, (bool, str)) or obj is None:
         return obj
+    if isinstance(obj, np.bool_):
+        return bool(obj)
     if isinstance(obj, (int, np.integer)):
         return int(obj)
     if isinstance(obj, (float, np.floating)):
