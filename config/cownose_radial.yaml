@@ -3,6 +3,7 @@
 # Velocity axes of the model are (y, x, z): speed is along the swimming direction y.
 # Actuators are the row curvatures (4.9), named <wing>_rRR_cCC (rows from the head,
 # columns from the body); their displacements are second differences in metres.
+# Default tip bound: 0.3 x the half span (docs/batoid.md); max_amplitude: 0 removes it.
 /**:
   ros__parameters:
     scenario: cownose_radial
@@ -12,8 +13,8 @@
     frequency: 7.85
     frequency_min: 0.5
     frequency_max: 100.0
-    max_amplitude: 0.0
-    amplitude_measure: shape_norm
+    max_amplitude: 0.0488
+    amplitude_measure: tip
     samples_per_cycle: 64
     batoid:
       species: cownose

@@ -23,7 +23,9 @@ models are expanded with their embedding first (``theta = T theta_r``).
   edge (the last joint of each row, head to tail, skipping joints below 10 %
   of the largest edge amplitude), first minus last (rad, positive when the
   head leads, i.e. a wave travelling head to tail);
-* symmetry: 'symmetric' (z_L = z_R), 'antisymmetric' (z_L = -z_R) or 'mixed'.
+* symmetry: 'symmetric' (z_L = z_R), 'antisymmetric' (z_L = -z_R) or 'mixed';
+* amplitude_bound_active: the gait is the optimum of the beta blend (3.2) with
+  beta < 1, i.e. an amplitude bound moved it away from the unbounded optimum.
 """
 
 import numpy as np
@@ -71,6 +73,16 @@ def tip_amplitude(bundle, theta_hat):
     grid = bundle.extras['grid']
     zl, zr = wing_heights(bundle, theta_hat)
     return float(max(np.abs(zl[grid.left.tip()]).max(), np.abs(zr[grid.right.tip()]).max()))
+
+
+#: Default tip-amplitude bound as a fraction of the half span (docs/batoid.md, "Default
+#: amplitude bound"): the reference's own 3 cm bound on the Atlantic ray (section 4.2.3).
+TIP_BOUND_FRACTION = 0.3
+
+
+def default_tip_bound(bundle):
+    """Default bound on the tip amplitude (m): TIP_BOUND_FRACTION times the half span."""
+    return TIP_BOUND_FRACTION * bundle.info['half_span']
 
 
 def tip_measure(bundle):
@@ -125,7 +137,8 @@ def gait_metrics(bundle, gait):
             'phase_lag': phase_lag(bundle, th), 'symmetry': kind,
             'antisymmetric_fraction': frac,
             'body_angles': {'yaw': float(yaw), 'roll': float(roll), 'pitch': float(pitch)},
-            'speed': float(gait.speed), 'cost': float(gait.cost)}
+            'speed': float(gait.speed), 'cost': float(gait.cost),
+            'amplitude_bound_active': bool(gait.beta < 1.0)}
 
 
 # -- bending test (section 4.1.3) --------------------------------------------------------------

@@ -28,6 +28,9 @@ vanish; the elastic energy of a bent plate is quadratic, so we use
 :math:`K = \sum k\,(\nabla c_\parallel\nabla c_\parallel^\top + w_t\nabla
 c_\perp\nabla c_\perp^\top)`.  Likewise (4.13) is read as the Hessian of
 :math:`\tfrac12\sum c^2`, so :math:`\vartheta^\top T_c\vartheta = \sum c^2`.
+The second-order drag Q_2 (the reference's Q_1 of (3.3)) is the Taylor
+coefficient of :math:`Q(\vartheta)`; ``quadratic_drag='hessian'`` doubles it
+(the Hessian, the convention (4.8) and (4.13) use for K and T_c).
 The printed stiffness location :math:`x_{i,j,a,b} = (x_{i,j} - x_{a,b})/2` is
 half the separation (about d/2 from the origin for every pair); we read it as
 the midpoint :math:`(x_{i,j} + x_{a,b})/2`.
@@ -163,6 +166,8 @@ def full_matrices(parts):
     A0 = mech.coupling0()[:, ax]
     Q0, Q1, Q2 = mech.drag_expansion()
     Q0, Q1, Q2 = Q0[np.ix_(ax, ax)], Q1[ax][:, ax], Q2[ax][:, ax]
+    if p['quadratic_drag'] == 'hessian':
+        Q2 = 2.0 * Q2
     return {'J': J, 'D': D, 'K': K, 'B': B, 'Lambda': Lam, 'A0': A0, 'Q0': Q0, 'Q1': Q1,
             'Q2': Q2, 'Tc': Tc}
 
@@ -257,13 +262,15 @@ def _describe(parts, mats, T, Tu, kept, model):
         'body': {'mass': parts['body'].mass, 'inertia': list(parts['body'].inertia),
                  'y': parts['body'].y, 'source': parts['body'].source,
                  'length': parts['length'], 'width': p['body_width']},
-        'fluid': {'c_n': c_n, 'c_t': c_t, 'a_b': a_b, 'v_y': v_y, 'a_1': model.a1},
+        'fluid': {'c_n': c_n, 'c_t': c_t, 'a_b': a_b, 'v_y': v_y, 'a_1': model.a1,
+                  'quadratic_drag': p['quadratic_drag']},
         'stiffness': {'mode': p['stiffness_mode'], 'coefficient': p['_k_coef'],
                       'at': p['stiffness_at'], 'column_factor': p['column_stiffness'],
                       'twist_weight': p['_twist'], 'd2': p['d2']},
         'speed_nominal': v_y,
         'nominal_residual': residual,
         'tip_indices': [int(i) for i in tip], 'tip_scale': scale,
+        'half_span': float(np.abs(grid.right.joints[grid.right.tip(), 0]).max()),
         'edge_indices': [int(i) for i in edge],
         'observed': None if obs is None else
         {'frequency': obs[0], 'tip_amplitude': obs[1], 'phase_lag': obs[2]},

@@ -62,6 +62,10 @@ PARAMETERS = (
                   'dropped)', choices=('local', 'xy')),
     ParameterSpec('twist_weight', AUTO, 'weight of the twist curvature (c_xy, c_yx) in K and '
                   'T_c (negative = 1 for rays, 0 for the simple wings)', min=AUTO),
+    ParameterSpec('quadratic_drag', 'taylor', "second-order drag Q_1 of (3.3): 'taylor' (the "
+                  "coefficient of theta^T Q_1 theta, half the Hessian of Q(theta)) or 'hessian' "
+                  '(the Hessian, the convention of K (4.8) and T_c (4.13); twice the added drag)',
+                  choices=('taylor', 'hessian')),
     ParameterSpec('d2', 0.01, 'curvature damping D2 = d2 K [s]', min=0.0),
     ParameterSpec('rho', 1000.0, 'fluid density [kg/m^3]', min=1.0),
     ParameterSpec('mu', 1e-3, 'fluid viscosity [N s/m^2]', min=0.0),
