@@ -1,0 +1,120 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Data of the batoid comparison figures (section 4.2.3, appendix 6.6), as arrays.
+
+No plotting here: each function returns plain arrays and JSON-able numbers
+that a plotting front end draws.
+
+* :func:`normalized_cost_curves` -- the minimum cost of the five objectives
+  against omega (Figs. 6.16-6.17), each divided by its smallest finite value,
+  so that all five share one axis;
+* :func:`wing_contours` -- amplitude and phase of z over the right wing's
+  joints (Figs. 4.18, 4.24, 4.26: amplitude in m, phase in units of 2 pi);
+* :func:`gait_comparison` -- the optimal, basic and observed gaits of one ray
+  on the same wing, with their tip amplitude and phase lag.
+"""
+
+import numpy as np
+
+from . import analyses as an
+from ...core.solver import cost_curve
+
+#: Frequencies of the cost curves (rad/s): 0.3 to 300, 10 points per decade.
+DEFAULT_OMEGA = np.logspace(np.log10(0.3), np.log10(300.0), 31)
+
+
+def normalized_cost_curves(bundle, omega=DEFAULT_OMEGA, objectives=an.OBJECTIVES, speed=None):
+    """
+    Minimum cost of each objective against omega, normalized by its minimum.
+
+    ``bundle`` should be a reduced (symmetric or antisymmetric) model, or a
+    full one whose halves are solved separately (the full curve is the
+    smaller of the two halves at every omega, section 3.1.2).  Returns
+    ``{'omega': (K,), 'curves': {objective: (K,)}, 'minimum': {objective:
+    {'omega', 'cost'}}}``; infeasible points are ``inf``.
+    """
+    omega = np.asarray(omega, dtype=float)
+    speed = bundle.info['speed_nominal'] if speed is None else float(speed)
+    halves = (list(an.reduced_bundles(bundle).values()) if bundle.info['reduction'] == 'full'
+              else [bundle])
+    curves, minimum = {}, {}
+    for obj in objectives:
+        cost = np.full(omega.size, np.inf)
+        for half in halves:
+            c, _ = cost_curve(half.bilinear, obj, speed, omega)
+            cost = np.minimum(cost, np.where(np.isfinite(c), c, np.inf))
+        finite = np.isfinite(cost) & (cost > 0)
+        if not np.any(finite):
+            curves[obj] = cost
+            minimum[obj] = {'omega': float('nan'), 'cost': float('nan')}
+            continue
+        k = int(np.argmin(np.where(finite, cost, np.inf)))
+        curves[obj] = cost / cost[k]
+        minimum[obj] = {'omega': float(omega[k]), 'cost': float(cost[k])}
+    return {'omega': omega, 'curves': curves, 'minimum': minimum}
+
+
+def wing_contours(bundle, theta_hat):
+    """
+    Amplitude (m) and phase (units of 2 pi, head leading positive) of the right wing's joints.
+
+    Returns ``{'x', 'y', 'amplitude', 'phase'}`` over the joints of the right
+    wing; the phase is relative to the joint of largest amplitude, wrapped
+    to (-0.5, 0.5].
+    """
+    grid = bundle.extras['grid']
+    _, zr = an.wing_heights(bundle, theta_hat)
+    ref = zr[int(np.argmax(np.abs(zr)))]
+    rel = zr * np.conj(ref) / max(abs(ref), np.finfo(float).tiny)
+    phase = np.angle(rel) / (2.0 * np.pi)
+    return {'x': grid.right.joints[:, 0].copy(), 'y': grid.right.joints[:, 1].copy(),
+            'amplitude': np.abs(zr), 'phase': phase}
+
+
+def gait_comparison(bundle, objective='power', frequency=None, max_tip=None):
+    """
+    Optimal, basic and observed gaits of one ray on the same wing (contours and metrics).
+
+    ``frequency`` None searches [0.3, 300] rad/s; ``max_tip`` bounds the
+    optimal gait's tip amplitude through beta (3.2).  The basic gait (2.8)
+    is scaled to the observed tip amplitude (it is defined up to scale).
+    Returns ``{'optimal': {...}, 'basic': {...}, 'observed': {...}}``, each
+    with ``contours`` (:func:`wing_contours`), ``tip_amplitude`` (m),
+    ``phase_lag`` (rad) and ``frequency`` (rad/s).
+    """
+    obs = bundle.info.get('observed')
+    if max_tip is not None:
+        res, met = an.bounded_optimal(bundle, objective, max_tip, frequency=frequency)
+    else:
+        res, met = an.optimal(bundle, objective, frequency=frequency)
+    out = {'optimal': {'contours': wing_contours(bundle, res.gait.theta_hat),
+                       'tip_amplitude': met['tip_amplitude'], 'phase_lag': met['phase_lag'],
+                       'frequency': met['frequency'], 'objective': objective}}
+    basic_bundle, bg, bmet = an.basic(bundle.info['parameters'])
+    th_b = bg.gait.theta_hat
+    if obs is not None:
+        th_b = th_b * (obs['tip_amplitude'] / an.tip_amplitude(basic_bundle, th_b))
+    out['basic'] = {'contours': wing_contours(basic_bundle, th_b),
+                    'tip_amplitude': an.tip_amplitude(basic_bundle, th_b),
+                    'phase_lag': bmet['phase_lag'], 'frequency': bmet['frequency']}
+    if obs is not None:
+        zl, zr = an.observed_wing(bundle)
+        th_o = an.imposed_shape(bundle, zl, zr, obs['frequency'], bundle.info['speed_nominal'])
+        out['observed'] = {'contours': wing_contours(bundle, th_o),
+                           'tip_amplitude': an.tip_amplitude(bundle, th_o),
+                           'phase_lag': an.phase_lag(bundle, th_o),
+                           'frequency': obs['frequency']}
+    return out
