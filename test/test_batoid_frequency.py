@@ -54,7 +54,8 @@ def test_spanwise_flaps_add_no_drag(atlantic_sym):
         flap = np.zeros(m.n)
         flap[:grid.right.size] = (cols == j)
         assert flap @ m.Qd @ flap == pytest.approx(0.0, abs=1e-12 * np.abs(m.Qd).max())
-    assert null.shape[1] == np.unique(cols).size + 1     # the columns and the body pitch
+    # plus one body pitch with wing heights that undo its slope: s_y = 0 in the inertial frame
+    assert null.shape[1] == np.unique(cols).size + 1
 
 
 def test_speed_constraint_is_feasible_at_every_frequency_and_grows_like_omega_squared(

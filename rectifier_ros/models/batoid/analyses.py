@@ -81,7 +81,7 @@ TIP_BOUND_FRACTION = 0.3
 
 
 def default_tip_bound(bundle):
-    """Default bound on the tip amplitude (m): TIP_BOUND_FRACTION times the half span."""
+    """Return the default tip-amplitude bound (m): TIP_BOUND_FRACTION times the half span."""
     return TIP_BOUND_FRACTION * bundle.info['half_span']
 
 
