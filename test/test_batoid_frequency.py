@@ -119,6 +119,46 @@ def test_hessian_drag_reproduces_the_atlantic_optima():
     assert an.optimal(taylor, 'power')[1]['frequency'] < 3.0
 
 
+def test_hessian_drag_with_printed_ratios_reproduces_the_atlantic_radial_optima():
+    # Reference section 4.2.3, Atlantic radial grid: curvature rate 4 rad/s with 20 cm and
+    # 0.25-0.5 rad, power 10 rad/s with 8 cm; targets +-40 % and a factor 1.5.  The printed
+    # x/y ratios of (4.6) (with the reference's radial stiffness) make the curvature depend
+    # on the row angles, which is how the reference explains the change from the rectangular
+    # grid; the local frame does not (12.3 and 17.5 rad/s there).
+    b = build_model('batoid', {'species': 'atlantic', 'grid': 'radial', 'reduction': 'symmetric',
+                               'quadratic_drag': 'hessian', 'curvature_frame': 'xy'})
+    for obj, ref, tip in (('curvature_rate', 4.0, 0.20), ('power', 10.0, 0.08)):
+        res, met = an.optimal(b, obj)
+        assert res.status == 'ok'
+        assert 0.6 * ref <= met['frequency'] <= 1.4 * ref
+        assert tip / 1.5 <= met['tip_amplitude'] <= 1.5 * tip
+    _, met = an.optimal(b, 'curvature_rate')
+    assert 0.2 <= met['phase_lag'] <= 0.5
+
+
+REPORTED_POWER = {('atlantic', 'rect'): (17.0, 21.0), ('butterfly', 'rect'): (17.0, 21.0),
+                  ('cownose', 'rect'): (17.0, 21.0), ('atlantic', 'radial'): (10.0, 10.0),
+                  ('cownose', 'radial'): (17.0, 21.0),
+                  ('cownose', 'radial_shifted'): (17.0, 21.0)}
+
+
+@pytest.mark.parametrize('species, grid', sorted(REPORTED_POWER))
+def test_reported_power_frequencies_lie_on_the_flat_bottom_of_the_hessian_cost(species, grid):
+    # To leading order the power cost does not depend on omega (docs/batoid.md); under the
+    # Hessian reading the reference's reported optimum costs at most 2 % more than the
+    # minimum on every ray grid (measured 0.0-1.9 %), so the unreported details (body mass
+    # and inertia move the optimum by up to 2x, table in docs/batoid.md) decide where on
+    # that bottom the optimum falls.
+    b = build_model('batoid', {'species': species, 'grid': grid, 'reduction': 'symmetric',
+                               'quadratic_drag': 'hessian'})
+    nu = b.info['speed_nominal']
+    res = solve_optimal_gait(b.bilinear, 'power', nu, frequency_range=(0.3, 300.0))
+    assert res.status == 'ok'
+    lo, hi = REPORTED_POWER[(species, grid)]
+    cost, _ = cost_curve(b.bilinear, 'power', nu, np.geomspace(lo, hi, 3))
+    assert res.gait.cost <= cost.min() <= 1.02 * res.gait.cost
+
+
 def test_scenarios_carry_the_default_tip_bound():
     for name in BATOID_SCENARIOS:
         sc = load_scenario(name)
