@@ -205,6 +205,10 @@ def test_figure_data(atlantic_sym):
     assert set(cmp_) == {'optimal', 'basic', 'observed'}
     assert cmp_['observed']['tip_amplitude'] == pytest.approx(0.03, rel=1e-9)
     assert cmp_['basic']['tip_amplitude'] == pytest.approx(0.03, rel=1e-9)
+    opt = figure_data.optimal_contours(atlantic_sym, ('power', 'curvature'), frequency=15.7)
+    assert opt['power']['metrics']['tip_amplitude'] == pytest.approx(
+        cmp_['optimal']['tip_amplitude'], rel=1e-9)
+    assert opt['curvature']['contours']['amplitude'].shape == (atlantic_sym.info['n_actuators'],)
     c = cmp_['optimal']['contours']
     assert c['amplitude'].max() == pytest.approx(np.abs(c['amplitude']).max())
     assert np.all(np.abs(c['phase']) <= 0.5 + 1e-12)

@@ -23,8 +23,11 @@ that a plotting front end draws.
   so that all five share one axis;
 * :func:`wing_contours` -- amplitude and phase of z over the right wing's
   joints (Figs. 4.18, 4.24, 4.26: amplitude in m, phase in units of 2 pi);
+* :func:`optimal_contours` -- those contours for the optimal gait of every
+  objective;
 * :func:`gait_comparison` -- the optimal, basic and observed gaits of one ray
-  on the same wing, with their tip amplitude and phase lag.
+  on the same wing, with their tip amplitude and phase lag;
+* :func:`figure_set` -- all of the above for one ray.
 """
 
 import numpy as np
@@ -118,3 +121,38 @@ def gait_comparison(bundle, objective='power', frequency=None, max_tip=None):
                            'phase_lag': an.phase_lag(bundle, th_o),
                            'frequency': obs['frequency']}
     return out
+
+
+def optimal_contours(bundle, objectives=an.OBJECTIVES, frequency=None, max_tip=None):
+    """
+    Contours and metrics of the optimal gait of each objective.
+
+    ``frequency`` None searches [0.3, 300] rad/s; ``max_tip`` bounds the tip
+    amplitude through beta (3.2).  Returns ``{objective: {'contours',
+    'metrics'}}`` (metrics of :func:`analyses.gait_metrics`, plus status and
+    beta); an objective without a gait maps to ``{'status': ...}``.
+    """
+    out = {}
+    for obj in objectives:
+        if max_tip is not None:
+            res, met = an.bounded_optimal(bundle, obj, max_tip, frequency=frequency)
+        else:
+            res, met = an.optimal(bundle, obj, frequency=frequency)
+        if res.gait is None:
+            out[obj] = {'status': res.status}
+            continue
+        out[obj] = {'contours': wing_contours(bundle, res.gait.theta_hat), 'metrics': met}
+    return out
+
+
+def figure_set(bundle, objective='power', max_tip=None, omega=DEFAULT_OMEGA):
+    """
+    Return the data of the three comparison figures of one ray.
+
+    ``{'cost_curves': normalized_cost_curves, 'optimal': optimal_contours
+    (free frequency), 'comparison': gait_comparison (``objective`` at its
+    free optimum)}``.
+    """
+    return {'cost_curves': normalized_cost_curves(bundle, omega=omega),
+            'optimal': optimal_contours(bundle, max_tip=max_tip),
+            'comparison': gait_comparison(bundle, objective, max_tip=max_tip)}
