@@ -159,6 +159,21 @@ def test_reported_power_frequencies_lie_on_the_flat_bottom_of_the_hessian_cost(s
     assert res.gait.cost <= cost.min() <= 1.02 * res.gait.cost
 
 
+@pytest.mark.parametrize('species, tips', [('atlantic', (0.06, 0.03)),
+                                            ('butterfly', (0.05, 0.03)),
+                                            ('cownose', (0.05, 0.03))])
+def test_hessian_gaits_at_the_reported_frequencies_have_the_reported_tips(species, tips):
+    # Where the free optimum misses (Butterfly, Cownose curvature rate), the gait at the
+    # reference's frequency (middle of 9-12 and 17-21 rad/s) still has the reported tip
+    # amplitude (6 / 5 / 5 cm and 3 / 2.5-3.5 / 2.5-3.5 cm, section 4.2.3), within 1.5x.
+    b = build_model('batoid', {'species': species, 'reduction': 'symmetric',
+                               'quadratic_drag': 'hessian'})
+    for obj, omega, tip in (('curvature_rate', 10.5, tips[0]), ('power', 19.0, tips[1])):
+        res, met = an.optimal(b, obj, frequency=omega)
+        assert res.status == 'ok'
+        assert tip / 1.5 <= met['tip_amplitude'] <= 1.5 * tip
+
+
 def test_scenarios_carry_the_default_tip_bound():
     for name in BATOID_SCENARIOS:
         sc = load_scenario(name)
