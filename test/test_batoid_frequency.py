@@ -159,9 +159,10 @@ def test_reported_power_frequencies_lie_on_the_flat_bottom_of_the_hessian_cost(s
     assert res.gait.cost <= cost.min() <= 1.02 * res.gait.cost
 
 
-@pytest.mark.parametrize('species, tips', [('atlantic', (0.06, 0.03)),
-                                            ('butterfly', (0.05, 0.03)),
-                                            ('cownose', (0.05, 0.03))])
+REPORTED_TIPS = {'atlantic': (0.06, 0.03), 'butterfly': (0.05, 0.03), 'cownose': (0.05, 0.03)}
+
+
+@pytest.mark.parametrize('species, tips', sorted(REPORTED_TIPS.items()))
 def test_hessian_gaits_at_the_reported_frequencies_have_the_reported_tips(species, tips):
     # Where the free optimum misses (Butterfly, Cownose curvature rate), the gait at the
     # reference's frequency (middle of 9-12 and 17-21 rad/s) still has the reported tip
