@@ -13,48 +13,35 @@
 # limitations under the License.
 
 """
-Shared pytest fixtures: a private rclpy context, a bounded spin helper, DDS kept local.
+The pytest fixtures of the suite: DDS kept local, a private rclpy context, node harnesses.
 
 Importing this file makes any ROS traffic of the test run stay on this machine, also when
-pytest is started directly (an IDE) instead of through ``scripts/test``: missing variables are
-set to the values of ``scripts/env.sh``. Values set explicitly to something non-local make
-the session stop before any rclpy test runs.
+pytest is started directly (an IDE) instead of through ``scripts/test``: missing variables
+get the values of ``rectifier_ros.testing.dds`` (those of ``scripts/env.sh``).  Values set
+explicitly to something non-local make the session stop before any rclpy test runs.
+Helpers the fixtures build on live in ``rectifier_ros.testing`` (harness, node processes)
+and ``faults_util.py`` (the closed loop of the multi-process tests).
 """
 
+import itertools
 import os
+from pathlib import Path
 import sys
-import time
 
 import pytest
+from rectifier_ros.testing import dds
 
-_LOCAL_DDS = {
-    'FASTDDS_BUILTIN_TRANSPORTS': 'SHM',
-    'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
-}
-for _name, _value in _LOCAL_DDS.items():
-    os.environ.setdefault(_name, _value)
-os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 100 + 1))
-os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
-os.environ.setdefault('MPLBACKEND', 'Agg')
-os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
-os.environ.setdefault('OMP_NUM_THREADS', '1')
+dds.run_environment(os.environ)
 
-
-def dds_environment_problems(environ=os.environ):
-    """Return the reasons (empty if none) why DDS traffic could leave this machine."""
-    problems = [
-        f'{name}={environ.get(name)!r} (must be {value!r})'
-        for name, value in _LOCAL_DDS.items() if environ.get(name) != value]
-    if environ.get('ROS_STATIC_PEERS'):
-        problems.append(f'ROS_STATIC_PEERS={environ["ROS_STATIC_PEERS"]!r} (must be empty)')
-    return problems
+ROOT = Path(__file__).resolve().parent.parent
+_COUNTER = itertools.count()
 
 
 @pytest.fixture(autouse=True, scope='session')
 def dds_stays_local():
     """Stop the session if rclpy tests would run with a non-local DDS configuration."""
     if 'rclpy' in sys.modules:
-        problems = dds_environment_problems()
+        problems = dds.problems()
         if problems:
             pytest.exit('refusing to run rclpy tests: ' + '; '.join(problems), returncode=3)
 
@@ -68,7 +55,7 @@ def ros_context():
     ``SingleThreadedExecutor(context=ros_context)``).
     """
     rclpy = pytest.importorskip('rclpy')
-    problems = dds_environment_problems()
+    problems = dds.problems()
     if problems:
         pytest.fail('non-local DDS configuration: ' + '; '.join(problems))
     context = rclpy.context.Context()
@@ -79,41 +66,65 @@ def ros_context():
         rclpy.try_shutdown(context=context)
 
 
-def spin_until(executor, predicate, timeout, period=0.02):
-    """
-    Spin ``executor`` until ``predicate()`` is true; give up after ``timeout`` seconds.
-
-    Returns the last value of ``predicate()`` (falsy on timeout), so tests can write
-    ``assert spin_until(executor, lambda: received, 5.0)``. Each ``spin_once`` waits at most
-    ``period`` seconds, and the loop stops early when the executor's context is shut down.
-    """
-    deadline = time.monotonic() + timeout
-    result = predicate()
-    while not result:
-        remaining = deadline - time.monotonic()
-        if remaining <= 0 or not executor.context.ok():
-            break
-        executor.spin_once(timeout_sec=min(period, remaining))
-        result = predicate()
-    return result
+@pytest.fixture
+def spin_until():
+    """Return :func:`rectifier_ros.testing.harness.spin_until` (bounded spinning)."""
+    from rectifier_ros.testing.harness import spin_until as function
+    return function
 
 
-@pytest.fixture(name='spin_until')
-def spin_until_fixture():
-    """Return :func:`spin_until`, for tests that prefer a fixture to an import."""
-    return spin_until
+@pytest.fixture
+def planner(ros_context):
+    """Make gait planner harnesses (``make(**PlannerHarness kwargs)``); close them after."""
+    from rectifier_ros.testing.harness import PlannerHarness
+    made = []
+
+    def make(**kwargs):
+        made.append(PlannerHarness(ros_context, **kwargs))
+        return made[-1]
+
+    yield make
+    for h in made:
+        h.close()
 
 
 @pytest.fixture
 def planner_process():
-    """Start gait planner processes (``make(*ros_args)``); kill what still runs afterwards."""
-    from faults_util import PlannerProcess
-    made = []
+    """
+    Start gait planner processes, each in a namespace of its own; kill what still runs after.
+
+    ``make(*ros_args)`` runs ``python -m rectifier_ros.nodes.gait_planner --ros-args
+    -r __ns:=<ns> *ros_args`` from this checkout and returns its ``NodeProcess``.
+    """
+    from rectifier_ros.testing.processes import ProcessGroup
+    group = ProcessGroup(root=ROOT)
 
     def make(*ros_args):
-        made.append(PlannerProcess(*ros_args))
-        return made[-1]
+        namespace = f'/gp_proc_{os.getpid()}_{next(_COUNTER)}'
+        return group.start('gait_planner', namespace=namespace, ros_args=ros_args)
 
     yield make
-    for p in made:
-        p.close()
+    group.kill_all()
+
+
+@pytest.fixture
+def loop_factory():
+    """Yield ``make(params_file)`` -> ``faults_util.Loop``; every loop made is cleaned up."""
+    from faults_util import Loop, SCENARIO
+    made = []
+
+    def make(params_file=SCENARIO):
+        made.append(Loop(params_file))
+        return made[-1]
+
+    try:
+        yield make
+    finally:
+        for item in made:
+            item.close()
+
+
+@pytest.fixture
+def loop(loop_factory):
+    """Yield a ``faults_util.Loop`` on config/leech.yaml, cleaned up whatever happens."""
+    return loop_factory()

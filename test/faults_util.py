@@ -13,32 +13,29 @@
 # limitations under the License.
 
 """
-Harness of the multi-process fault and load tests (issue 6).
+The closed loop of the multi-process fault and load tests: its nodes, monitor and figures.
 
-* :class:`NodeProcess`: one node started as ``python -m rectifier_ros.nodes.<module>
-  --ros-args -r __ns:=<ns> --params-file config/leech.yaml -p ...``, its output collected
-  by reader threads; SIGKILL / SIGINT / SIGTERM helpers; the child gets SIGKILL if the
-  test process dies (``PR_SET_PDEATHSIG``), so no node outlives a crashed test run.
+* :class:`Loop`: the node processes of one test (``rectifier_ros.testing.processes``,
+  started on config/leech.yaml in a namespace of their own) plus its :class:`Monitor`;
+  the ``loop`` / ``loop_factory`` fixtures of conftest.py create one and clean everything
+  up, also when the test fails.
 * :class:`Monitor`: a node in the test process, spun by a background thread, recording
   ``joint_commands``, ``joint_states``, ``odom`` (monotonic receive time, and header stamp
-  in seconds since the monitor started),
-  ``gait`` and ``/diagnostics`` of the loop's namespace.
-* :class:`Loop`: the processes of one test plus its monitor; :func:`loop` is the pytest
-  fixture that creates one and cleans everything up, also when the test fails.
+  in seconds since the monitor started), ``gait`` and ``/diagnostics`` of the loop's
+  namespace.
+* Stream figures (rate, largest stamp gap, largest position step relative to a velocity
+  bound), computed on header stamps, i.e. on the node clock of the publisher, and the
+  bounds the tests hold them to.
 
-Every wait is bounded (:func:`wait_for`).  Stream figures (rate, largest stamp gap,
-largest position step relative to a velocity bound) are computed on header stamps,
-i.e. on the node clock of the publisher.
+Every wait is bounded (:func:`wait_for`).
 """
 
-import ctypes
 import itertools
+import json
 import math
 import os
 from pathlib import Path
 import signal
-import subprocess
-import sys
 import threading
 import time
 
@@ -48,39 +45,16 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rectifier_ros.nodes.ros_util import LATCHED_QOS
+from rectifier_ros.testing.processes import EXIT_TIMEOUT, NodeProcess
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / 'config' / 'leech.yaml'
-#: Bounds of waits (s): generous, two cores are shared with other test runs.
-START_TIMEOUT = 60.0
-EXIT_TIMEOUT = 20.0
 _COUNTER = itertools.count()
-_PR_SET_PDEATHSIG = 1
 
 #: Reliable, volatile, deep: the monitor queues bursts instead of dropping them.
 RECORD_QOS = QoSProfile(depth=500, history=HistoryPolicy.KEEP_LAST,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
-
-
-def _child_setup(nice):
-    """Return a preexec function: SIGKILL the child when its parent dies; renice it."""
-    def setup():
-        try:
-            ctypes.CDLL('libc.so.6', use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
-        except OSError:
-            pass
-        if nice:
-            os.nice(nice)
-    return setup
-
-
-def _ros_value(value):
-    if isinstance(value, bool):
-        return 'true' if value else 'false'
-    if isinstance(value, (list, tuple)):
-        return '[' + ','.join(_ros_value(v) for v in value) + ']'
-    return str(value)
 
 
 def wait_for(predicate, timeout, what, poll=0.02):
@@ -93,103 +67,6 @@ def wait_for(predicate, timeout, what, poll=0.02):
         if time.monotonic() > deadline:
             pytest.fail(f'timed out after {timeout:g} s waiting for {what}')
         time.sleep(poll)
-
-
-class NodeProcess:
-    """One node of the package as a separate process."""
-
-    def __init__(self, module, namespace, params=None, params_file=SCENARIO, args=(),
-                 ros_args=(), nice=0):
-        """Start ``python -m rectifier_ros.nodes.<module>`` in ``namespace``."""
-        self.module = module
-        env = dict(os.environ)
-        env['PYTHONPATH'] = os.pathsep.join(filter(None, [str(ROOT), env.get('PYTHONPATH')]))
-        env.update(PYTHONUNBUFFERED='1', RCUTILS_LOGGING_BUFFERED_STREAM='0')
-        cmd = [sys.executable, '-m', f'rectifier_ros.nodes.{module}', *args, '--ros-args',
-               '-r', f'__ns:={namespace}']
-        if params_file is not None:
-            cmd += ['--params-file', str(params_file)]
-        for key, value in (params or {}).items():
-            cmd += ['-p', f'{key}:={_ros_value(value)}']
-        cmd += list(ros_args)
-        self.cmd = cmd
-        self.started = time.monotonic()
-        self.proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
-                                     stderr=subprocess.PIPE, text=True,
-                                     preexec_fn=_child_setup(nice))
-        self.out, self.err = [], []
-        self._readers = [threading.Thread(target=self._read, args=(s, box), daemon=True)
-                         for s, box in ((self.proc.stdout, self.out),
-                                        (self.proc.stderr, self.err))]
-        for t in self._readers:
-            t.start()
-        self.returncode = None
-
-    @staticmethod
-    def _read(stream, box):
-        for line in stream:
-            box.append(line)
-
-    @property
-    def alive(self):
-        """Whether the process is still running."""
-        return self.proc.poll() is None
-
-    def text(self):
-        """Everything the process wrote so far (stderr, then stdout)."""
-        return ''.join(self.err) + ''.join(self.out)
-
-    def wait_for_line(self, text, timeout, poll=0.02):
-        """Wait until a line containing ``text`` appears; False on timeout or exit."""
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if any(text in line for line in self.err + self.out):
-                return True
-            if not self.alive:
-                return False
-            time.sleep(poll)
-        return False
-
-    def kill(self):
-        """SIGKILL the process and reap it (no cleanup runs in the node)."""
-        if self.alive:
-            self.proc.send_signal(signal.SIGKILL)
-        self.returncode = self.proc.wait(timeout=EXIT_TIMEOUT)
-        return self.returncode
-
-    def stop(self, sig):
-        """Send ``sig`` and return the exit status; SIGKILL and fail after EXIT_TIMEOUT."""
-        self.proc.send_signal(sig)
-        try:
-            self.returncode = self.proc.wait(timeout=EXIT_TIMEOUT)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait()
-            pytest.fail(f'{self.module} did not exit within {EXIT_TIMEOUT} s of '
-                        f'{signal.Signals(sig).name}:\n{self.text()[-3000:]}')
-        for t in self._readers:
-            t.join(timeout=5.0)
-        return self.returncode
-
-    def close(self):
-        """Kill the process if it still runs (fixture cleanup)."""
-        if self.alive:
-            self.proc.kill()
-        try:
-            self.proc.wait(timeout=EXIT_TIMEOUT)
-        except subprocess.TimeoutExpired:
-            pass
-        for t in self._readers:
-            t.join(timeout=2.0)
-
-
-class PlannerProcess(NodeProcess):
-    """A gait planner process in a namespace of its own, started with ``ros_args`` only."""
-
-    def __init__(self, *ros_args):
-        """Start ``python -m rectifier_ros.nodes.gait_planner --ros-args ... *ros_args``."""
-        self.namespace = f'/gp_proc_{os.getpid()}_{next(_COUNTER)}'
-        super().__init__('gait_planner', self.namespace, params_file=None, ros_args=ros_args)
 
 
 class Stream:
@@ -403,6 +280,26 @@ OSCILLATOR_PARAMS = {'rate_hz': 100.0, 'transition_time': 1.0}
 PLANT_PARAMS = {'scenario': str(SCENARIO), 'dynamics': 'bilinear', 'input_mode': 'shape',
                 'publish_clock': False, 'real_time_factor': 1.0, 'publish_rate': 100.0}
 
+RATE_HZ = OSCILLATOR_PARAMS['rate_hz']
+#: The benchmark's bound on the command rate: 95 % of nominal.
+MIN_RATE_HZ = 0.95 * RATE_HZ
+#: Largest stamp gap tolerated (s): below the plant's command_timeout (0.5 s), so a gap never
+#: makes the plant drop the stream, and above the single stalls of a few tenths of a second
+#: that two cores shared with other test runs cause (docs/reliability.md).
+GAP_BOUND = 0.4
+TRANSITION = OSCILLATOR_PARAMS['transition_time']
+
+
+def report(test, **figures):
+    """Print the measured figures of a test on one line (collected for docs/reliability.md)."""
+    def clean(x):
+        if isinstance(x, dict):
+            return {k: clean(v) for k, v in x.items()}
+        if isinstance(x, (float, np.floating)):
+            return float(f'{float(x):.6g}')
+        return x
+    print(f'reliability figures {test}: {json.dumps(clean(figures), sort_keys=True)}')
+
 
 class Loop:
     """Processes of one test in their own namespace, and the monitor recording them."""
@@ -429,8 +326,8 @@ class Loop:
         if name == 'plant_sim':
             values['scenario'] = str(self.params_file)
         values.update(params)
-        proc = NodeProcess(name, self.namespace, values, params_file=self.params_file,
-                           args=args, ros_args=ros_args, nice=nice)
+        proc = NodeProcess(name, values, self.namespace, args=args, root=ROOT,
+                           params_file=self.params_file, ros_args=ros_args, nice=nice)
         self.procs.append(proc)
         self.running[name] = proc
         return proc
@@ -466,8 +363,10 @@ class Loop:
     def stop(self, name, sig):
         """Stop node ``name`` with ``sig``; assert exit status 0 and no traceback."""
         proc = self.running.pop(name)
-        rc = proc.stop(sig)
+        rc = proc.stop(sig, EXIT_TIMEOUT)
         text = proc.text()
+        assert not proc.timed_out, (f'{name} did not exit within {EXIT_TIMEOUT} s of '
+                                    f'{signal.Signals(sig).name}:\n{text[-3000:]}')
         assert rc == 0, f'{name} exited with {rc} on {signal.Signals(sig).name}:\n{text[-3000:]}'
         assert 'Traceback' not in text, text[-3000:]
         return rc
@@ -479,29 +378,3 @@ class Loop:
                 proc.close()
         finally:
             self.monitor.close()
-
-
-@pytest.fixture
-def loop():
-    """Yield a :class:`Loop`; its processes and monitor are cleaned up whatever happens."""
-    made = Loop()
-    try:
-        yield made
-    finally:
-        made.close()
-
-
-@pytest.fixture
-def loop_factory():
-    """Yield ``make(params_file)`` -> :class:`Loop`; every loop made is cleaned up."""
-    made = []
-
-    def make(params_file=SCENARIO):
-        made.append(Loop(params_file))
-        return made[-1]
-
-    try:
-        yield make
-    finally:
-        for item in made:
-            item.close()

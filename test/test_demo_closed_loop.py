@@ -22,14 +22,13 @@ import sys
 
 import numpy as np
 import pytest
+from rectifier_ros.testing import dds
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def run_demo(*args, timeout=240):
-    env = dict(os.environ)
-    env.setdefault('FASTDDS_BUILTIN_TRANSPORTS', 'SHM')
-    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    env = dds.keep_local(dict(os.environ))
     env['PYTHONPATH'] = str(ROOT) + os.pathsep + env.get('PYTHONPATH', '')
     proc = subprocess.run([sys.executable, '-m', 'rectifier_ros.nodes.demo', '--json', *args],
                           capture_output=True, text=True, timeout=timeout, env=env, cwd=ROOT)

@@ -39,39 +39,20 @@ tests stop them idle or against a stand-in; the planner's mid-solve case is thei
 Figures are printed as ``reliability figures <test>: {json}`` (run with ``-s``).
 """
 
-import json
 import math
 import signal
 import time
 
-from faults_util import (gait_of, harmonic_fit, loop, loop_factory,  # noqa: F401 (fixtures)
-                         max_velocity, OSCILLATOR_PARAMS, ROOT, START_TIMEOUT, stream_figures)
+from faults_util import (gait_of, GAP_BOUND, harmonic_fit, max_velocity, MIN_RATE_HZ, RATE_HZ,
+                         report, ROOT, stream_figures, TRANSITION)
 import numpy as np
 import pytest
 from rectifier_ros.core.cpg import settling_rate
 from rectifier_ros.nodes.plant_sim import ENGAGE_VELOCITY_TIME
+from rectifier_ros.testing.processes import START_TIMEOUT
 
-RATE_HZ = OSCILLATOR_PARAMS['rate_hz']
-#: The benchmark's bound on the command rate: 95 % of nominal.
-MIN_RATE_HZ = 0.95 * RATE_HZ
-#: Largest stamp gap tolerated (s): below the plant's command_timeout (0.5 s), so a gap never
-#: makes the plant drop the stream.  Typical gaps are 10-30 ms; on two cores shared with
-#: other test runs we saw single stalls of ~0.33 s (see docs/reliability.md).
-GAP_BOUND = 0.4
-TRANSITION = OSCILLATOR_PARAMS['transition_time']
 #: Leech gaits of the reference (section 3.2.2): power 22.0 rad/s, shape_rate 16.0 rad/s.
 POWER_OMEGA, SHAPE_RATE_OMEGA = 22.018, 16.006
-
-
-def report(test, **figures):
-    """Print the measured figures of a test on one line (collected for docs/reliability.md)."""
-    def clean(x):
-        if isinstance(x, dict):
-            return {k: clean(v) for k, v in x.items()}
-        if isinstance(x, (float, np.floating)):
-            return float(f'{float(x):.6g}')
-        return x
-    print(f'reliability figures {test}: {json.dumps(clean(figures), sort_keys=True)}')
 
 
 def cpg_speed_bound(fits, transition_time):
@@ -124,7 +105,7 @@ def assert_plays(rows, fit, rtol, what):
     return residual
 
 
-def start_loop(loop, plant=None, oscillator=None, planner=None):  # noqa: F811
+def start_loop(loop, plant=None, oscillator=None, planner=None):
     """Start the three nodes, wait for the gait and both streams, let the fade-in settle."""
     loop.start('plant_sim', **(plant or {}))
     loop.start('cpg_oscillator', **(oscillator or {}))
@@ -137,7 +118,7 @@ def start_loop(loop, plant=None, oscillator=None, planner=None):  # noqa: F811
     return gait_of(m.gaits[-1][1])
 
 
-def diagnostics_after(loop, node, since, predicate=lambda d: True, timeout=30.0):  # noqa: F811
+def diagnostics_after(loop, node, since, predicate=lambda d: True, timeout=30.0):
     """
     Wait for a /diagnostics status of ``node`` received after ``since`` that matches.
 
@@ -153,7 +134,7 @@ def diagnostics_after(loop, node, since, predicate=lambda d: True, timeout=30.0)
         pytest.fail(f'{exc}; last status of {node}: {loop.monitor.last_diagnostics(node)}')
 
 
-def test_planner_killed_stream_continues_then_restart_is_picked_up(loop):  # noqa: F811
+def test_planner_killed_stream_continues_then_restart_is_picked_up(loop):
     m = loop.monitor
     power = start_loop(loop)
     assert power.omega == pytest.approx(POWER_OMEGA, rel=1e-3)
@@ -196,7 +177,7 @@ def test_planner_killed_stream_continues_then_restart_is_picked_up(loop):  # noq
            oscillator_period_max_ms=float(osc['period_max_ms']))
 
 
-def test_plant_killed_oscillator_unaffected_restart_resumes_from_reset(loop):  # noqa: F811
+def test_plant_killed_oscillator_unaffected_restart_resumes_from_reset(loop):
     m = loop.monitor
     power = start_loop(loop)
     speed = 0.157                                   # |speed| of config/leech.yaml (m/s)
@@ -265,7 +246,7 @@ def fade_in_excess(rows, fit, transition_time):
     return float(((np.abs(p - fit.offset[None, :]) - envelope) / amp.max()).max())
 
 
-def test_oscillator_killed_plant_holds_then_restart_fades_in(loop):  # noqa: F811
+def test_oscillator_killed_plant_holds_then_restart_fades_in(loop):
     m = loop.monitor
     power = start_loop(loop)
     timeout = 0.5                                   # plant_sim command_timeout (default)
@@ -315,7 +296,7 @@ def test_oscillator_killed_plant_holds_then_restart_fades_in(loop):  # noqa: F81
         last_command_before_kill=last_cmd[1] if last_cmd else None)
 
 
-def test_torque_mode_releases_to_zero_input_after_the_timeout(loop_factory):  # noqa: F811
+def test_torque_mode_releases_to_zero_input_after_the_timeout(loop_factory):
     """
     The plant in torque mode: after command_timeout the input is exactly zero.
 
@@ -358,7 +339,7 @@ def test_torque_mode_releases_to_zero_input_after_the_timeout(loop_factory):  # 
     report('torque_release', release_after_last_command_s=release, omega=power.omega)
 
 
-def test_plant_engages_a_restarted_stream_over_engage_time(loop):  # noqa: F811
+def test_plant_engages_a_restarted_stream_over_engage_time(loop):
     """
     The plant moves from its held shape to a restarted stream over engage_time.
 

@@ -45,13 +45,13 @@ import re
 import signal
 import time
 
-from faults_util import (gait_of, loop, OSCILLATOR_PARAMS, START_TIMEOUT,  # noqa: F401
-                         stream_figures, wait_for)
+from faults_util import (gait_of, GAP_BOUND, MIN_RATE_HZ, OSCILLATOR_PARAMS, report,
+                         stream_figures, TRANSITION, wait_for)
 import numpy as np
 import psutil
 from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.parameter import Parameter, parameter_value_to_python
-from test_faults import GAP_BOUND, MIN_RATE_HZ, report, TRANSITION
+from rectifier_ros.testing.processes import START_TIMEOUT
 
 RATE = float(os.environ.get('RECTIFIER_LOAD_RATE', '100'))
 SECONDS = float(os.environ.get('RECTIFIER_LOAD_SECONDS', '10'))
@@ -89,7 +89,7 @@ def get_parameter(m, node, name):
     return parameter_value_to_python(response.values[0])
 
 
-def test_hundred_parameter_updates_per_second_while_streaming(loop):  # noqa: F811
+def test_hundred_parameter_updates_per_second_while_streaming(loop):
     m = loop.monitor
     osc = loop.start('cpg_oscillator')
     loop.start('gait_planner', nice=PLANNER_NICE)

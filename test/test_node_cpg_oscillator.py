@@ -24,8 +24,6 @@ from array import array
 import math
 import os
 import signal
-import subprocess
-import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -40,6 +38,8 @@ from rectifier_ros.nodes.cpg_oscillator import CpgOscillator
 from rectifier_ros.nodes.messages import duration_msg, gait_to_trajectory, time_msg
 from rectifier_ros.nodes.messages import trajectory_arrays
 from rectifier_ros.nodes.ros_util import CLOCK_QOS, executor_factory, LATCHED_QOS
+from rectifier_ros.testing.harness import NodeHarness
+from rectifier_ros.testing.processes import NodeProcess
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -68,14 +68,15 @@ SHAPE = wave(0.80, 0.15, 0.15, 1.3 * np.pi, offset=-0.02)
 FAST = wave(0.64, 0.08, 0.30, 2 * np.pi)
 
 
-class Rig:
-    """Test harness: a helper node (planner stand-in, probe, /clock) plus the oscillator."""
+class Rig(NodeHarness):
+    """The oscillator plus a helper node (planner stand-in, probe, /clock) on one executor."""
 
     def __init__(self, ctx, params=(), sim=True, namespace=None, cli_args=None,
                  executor='single', tick=TICK):
+        super().__init__(ctx, probe_name='cpg_test_rig', probe_namespace=namespace,
+                         executor=executor_factory(executor), period=0.005)
         self.ctx, self.sim, self.tick = ctx, sim, tick
-        self.executor = executor_factory(executor)(context=ctx)
-        self.aux = rclpy.create_node('cpg_test_rig', context=ctx, namespace=namespace)
+        self.aux = self.probe
         self.gait_pub = self.aux.create_publisher(JointTrajectory, 'gait', LATCHED_QOS)
         self.clock_pub = self.aux.create_publisher(Clock, '/clock', CLOCK_QOS)
         self.js, self.arrays, self.windows, self.diag = [], [], [], []
@@ -86,7 +87,6 @@ class Rig:
         self.aux.create_subscription(JointTrajectory, 'joint_trajectory',
                                      self.windows.append, 50)
         self.aux.create_subscription(DiagnosticArray, '/diagnostics', self.diag.append, 10)
-        self.executor.add_node(self.aux)
         self.params = list(params) + ([Parameter('use_sim_time', value=True)] if sim else [])
         self.namespace, self.cli_args = namespace, cli_args
         self.osc = None
@@ -103,20 +103,14 @@ class Rig:
             kwargs['namespace'] = self.namespace
         if self.cli_args:
             kwargs['cli_args'] = self.cli_args
-        self.osc = CpgOscillator(**kwargs)
-        self.executor.add_node(self.osc)
+        self.osc = self.add(CpgOscillator(**kwargs))
         if self.sim:
             self.clock_pub.publish(Clock(clock=time_msg(self.now)))
             assert self.spin_until(lambda: self.osc.get_clock().now().nanoseconds >= self.now)
         return self.osc
 
     def spin_until(self, predicate, timeout=3.0):
-        deadline = time.monotonic() + timeout
-        while not predicate():
-            if time.monotonic() > deadline:
-                return False
-            self.executor.spin_once(timeout_sec=0.005)
-        return True
+        return super().spin_until(predicate, timeout)
 
     def publish_gait(self, msg, accept=True):
         before = self.osc.counters['gaits_received'] if self.osc else 0
@@ -146,12 +140,6 @@ class Rig:
         rows = self.js[since:]
         return (np.array([r[0] for r in rows]) / NS, np.array([r[1] for r in rows]),
                 np.array([r[2] for r in rows]))
-
-    def close(self):
-        self.executor.shutdown()
-        if self.osc is not None:
-            self.osc.destroy_node()
-        self.aux.destroy_node()
 
 
 @pytest.fixture
@@ -568,9 +556,7 @@ def test_events_executor_streams_too(rig_factory):
 
 
 def test_console_entry_point_exits_cleanly_on_sigint_and_sigterm(ros_context):
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [os.path.dirname(os.path.dirname(os.path.abspath(__file__)))]
-        + os.environ.get('PYTHONPATH', '').split(os.pathsep)))
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     planner = rclpy.create_node('fake_planner', namespace='/entry_point_test',
                                 context=ros_context)
     got = []
@@ -584,21 +570,19 @@ def test_console_entry_point_exits_cleanly_on_sigint_and_sigterm(ros_context):
     try:
         for sig, extra in ((signal.SIGINT, []), (signal.SIGTERM, ['--executor=single'])):
             got.clear()
-            proc = subprocess.Popen(
-                [sys.executable, '-m', 'rectifier_ros.nodes.cpg_oscillator', *extra,
-                 '--ros-args', '-r', '__ns:=/entry_point_test'], env=env,
-                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            proc = NodeProcess('cpg_oscillator', namespace='/entry_point_test', args=extra,
+                               root=root)
             try:
                 deadline = time.monotonic() + 10.0
                 while len(got) < 20 and time.monotonic() < deadline:
                     executor.spin_once(timeout_sec=0.02)
                 assert len(got) >= 20
-                proc.send_signal(sig)
-                out, err = proc.communicate(timeout=10)
+                rc = proc.stop(sig, timeout=10)
             finally:
-                if proc.poll() is None:
-                    proc.kill()
-            assert proc.returncode == 0, err
+                proc.close()
+            err = proc.stderr()
+            assert not proc.timed_out, err
+            assert rc == 0, err
             assert 'Traceback' not in err and 'FATAL' not in err, err
     finally:
         executor.shutdown()

@@ -29,13 +29,10 @@ from pathlib import Path
 import threading
 import time
 
-from conftest import spin_until
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist
 import numpy as np
 import pytest
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rectifier_ros.core.errors import RectifierValueError
@@ -44,10 +41,8 @@ from rectifier_ros.nodes.gait_planner import _SolverThread, GaitPlanner, NODE_PA
 from rectifier_ros.nodes.gait_planner import PlanOutcome, STATUSES
 from rectifier_ros.nodes.messages import gait_to_trajectory
 from rectifier_ros.nodes.messages import MAX_JOINTS, MAX_POINTS
-from rectifier_ros.nodes.ros_util import LATCHED_QOS, parameter_values
+from rectifier_ros.nodes.ros_util import parameter_values
 from rectifier_ros.scenarios import PLANNING_PARAMETERS, read_parameters
-from std_srvs.srv import Trigger
-from trajectory_msgs.msg import JointTrajectory
 
 CONFIG = Path(__file__).resolve().parent.parent / 'config'
 SMR = CONFIG / 'smr.yaml'
@@ -94,69 +89,6 @@ def diag_values(array_msg, node_name):
         if status.hardware_id == node_name:
             return status, {kv.key: kv.value for kv in status.values}
     return None, None
-
-
-class Harness:
-    """A planner plus a probe node (client, subscriptions) on one executor."""
-
-    def __init__(self, context, params_file=None, cli=(), overrides=(), namespace=None):
-        args = ['--ros-args']
-        if params_file is not None:
-            args += ['--params-file', str(params_file)]
-        kwargs = {'context': context, 'cli_args': args + list(cli),
-                  'parameter_overrides': [Parameter(k, value=v) for k, v in overrides]}
-        if namespace:
-            kwargs['namespace'] = namespace
-        self.node = GaitPlanner(**kwargs)
-        self.probe = rclpy.create_node('gait_planner_probe', context=context)
-        self.executor = SingleThreadedExecutor(context=context)
-        self.executor.add_node(self.node)
-        self.executor.add_node(self.probe)
-        self.name = self.node.get_fully_qualified_name()
-        self.client = self.probe.create_client(Trigger, f'{self.name}/plan_gait')
-
-    def spin_until(self, predicate, timeout=10.0):
-        return spin_until(self.executor, predicate, timeout)
-
-    def spin_for(self, seconds):
-        spin_until(self.executor, lambda: False, seconds)
-
-    def subscribe(self, topic='/gait', msg_type=JointTrajectory, qos=LATCHED_QOS):
-        box = []
-        self.probe.create_subscription(msg_type, topic, box.append, qos)
-        return box
-
-    def call_plan(self, timeout=60.0):
-        assert self.spin_until(self.client.service_is_ready, 10.0), 'plan_gait not found'
-        future = self.client.call_async(Trigger.Request())
-        assert self.spin_until(future.done, timeout), 'plan_gait did not answer'
-        response = future.result()
-        return response.success, json.loads(response.message)
-
-    def set_params(self, values):
-        params = [Parameter(k, value=v) for k, v in values.items()]
-        return self.node.set_parameters_atomically(params)
-
-    def value(self, name):
-        return self.node.get_parameter(name).value
-
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.probe.destroy_node()
-
-
-@pytest.fixture
-def planner(ros_context):
-    made = []
-
-    def make(**kwargs):
-        made.append(Harness(ros_context, **kwargs))
-        return made[-1]
-
-    yield make
-    for h in made:
-        h.close()
 
 
 NO_START = ['-p', 'plan_on_start:=false']

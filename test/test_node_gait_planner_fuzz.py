@@ -25,7 +25,9 @@ that CI runs the same sequence each time.
 
 import json
 import math
+from pathlib import Path
 
+from geometry_msgs.msg import Twist
 from hypothesis import given, HealthCheck, Phase, settings
 from hypothesis import strategies as st
 import pytest
@@ -35,8 +37,9 @@ from rectifier_ros.core.objectives import OBJECTIVES
 from rectifier_ros.nodes.gait_planner import STATUSES
 from rectifier_ros.nodes.ros_util import parameter_values
 from std_srvs.srv import Trigger
-from test_node_gait_planner import Harness, NO_START, SMR, twist
 
+SMR = Path(__file__).resolve().parent.parent / 'config' / 'smr.yaml'
+NO_START = ['-p', 'plan_on_start:=false']
 #: A met speed constraint: the gait is scaled to hit the target exactly (round-off only;
 #: 1e-6 leaves room for the badly conditioned extreme models the fuzzer builds).
 RTOL_SPEED = 1e-6
@@ -86,19 +89,6 @@ RANGES = st.one_of(st.just((0.0, 0.0)), st.just((0.0, 0.0)),
                    st.tuples(st.floats(0.01, 20), st.floats(0.01, 20)),
                    st.tuples(_specials, st.floats(0.01, 20)))
 GROUPS = [(name,) for name in sorted(VALUES)] + [RANGE] * 4
-
-
-@pytest.fixture
-def planner(ros_context):
-    made = []
-
-    def make(**kwargs):
-        made.append(Harness(ros_context, **kwargs))
-        return made[-1]
-
-    yield make
-    for h in made:
-        h.close()
 
 
 def _parameter(name, value, empty_type):
@@ -188,7 +178,7 @@ def test_fuzzed_parameter_sets_through_the_parameter_services(planner):
 
 def test_fuzzed_cmd_vel_keeps_the_node_serving(planner):
     h = planner(params_file=SMR, cli=['-p', 'cmd_vel_min_interval:=0.05'])
-    pub = h.probe.create_publisher(type(twist(0.0)), '/cmd_vel', 10)
+    pub = h.probe.create_publisher(Twist, '/cmd_vel', 10)
     assert h.spin_until(lambda: h.node.gait is not None, 10.0)
     assert h.spin_until(lambda: pub.get_subscription_count() > 0, 5.0)
 
@@ -198,7 +188,9 @@ def test_fuzzed_cmd_vel_keeps_the_node_serving(planner):
     def burst(values):
         received = h.node.counts['cmd_vel_received']     # bursts fit the depth-10 queue
         for x in values:
-            pub.publish(twist(x))
+            msg = Twist()
+            msg.linear.x = float(x)
+            pub.publish(msg)
         assert h.spin_until(
             lambda: h.node.counts['cmd_vel_received'] == received + len(values), 10.0)
         h.spin_for(0.1)                                   # let a trailing plan run

@@ -22,14 +22,17 @@ plan, and the RSS must stay flat: less than 5 MB growth between the end of the w
 """
 
 import json
+from pathlib import Path
 import signal
 
-from conftest import spin_until
 import psutil
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
+from rectifier_ros.testing.harness import spin_until
+from rectifier_ros.testing.processes import START_TIMEOUT
 from std_srvs.srv import Trigger
-from test_node_gait_planner_process import ROOT, START_TIMEOUT
+
+ROOT = Path(__file__).resolve().parent.parent
 
 CLIENTS = 4
 CALLS = 1000

@@ -16,9 +16,10 @@
 The gait_planner as a separate process (``python -m rectifier_ros.nodes.gait_planner``).
 
 The test process talks to it over DDS (shared memory, localhost, the test run's domain;
-see conftest.py), then stops it with SIGTERM or SIGINT: exit status 0 and no traceback,
-also while a slow plan is being computed (a 250-link chain: its frequency search takes
-several seconds, so the signal deterministically arrives mid-solve).
+see rectifier_ros/testing/dds.py), then stops it with SIGTERM or SIGINT: exit status 0
+and no traceback, also while a slow plan is being computed (a 250-link chain: its
+frequency search takes several seconds, so the signal deterministically arrives
+mid-solve).
 """
 
 import json
@@ -26,17 +27,16 @@ from pathlib import Path
 import signal
 import subprocess
 
-from conftest import spin_until
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rectifier_ros.nodes.ros_util import LATCHED_QOS
+from rectifier_ros.testing.harness import spin_until
+from rectifier_ros.testing.processes import START_TIMEOUT
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 ROOT = Path(__file__).resolve().parent.parent
-#: Bound on start-up waits (s): generous, because two cores are shared with other test runs.
-START_TIMEOUT = 60.0
 
 
 def test_plan_over_dds_then_sigterm_exits_cleanly(ros_context, planner_process):
@@ -85,10 +85,8 @@ def test_invalid_startup_parameters_exit_with_status_2(planner_process):
     p = planner_process('--params-file', str(ROOT / 'config' / 'smr.yaml'),
                         '-p', 'speed:=0.0')
     try:
-        rc = p.proc.wait(timeout=START_TIMEOUT)
+        rc = p.wait(timeout=START_TIMEOUT)
     except subprocess.TimeoutExpired:
         pytest.fail('planner with invalid parameters kept running')
-    for t in p._readers:
-        t.join(timeout=5.0)
     assert rc == 2
     assert 'speed must be nonzero' in p.text() and 'Traceback' not in p.text()

@@ -16,9 +16,8 @@
 
 import math
 import os
+from pathlib import Path
 import signal
-import subprocess
-import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -32,10 +31,13 @@ from rectifier_ros.core.errors import InvalidArgumentError
 from rectifier_ros.core.model import BilinearRectifier
 from rectifier_ros.models.registry import ModelBundle
 from rectifier_ros.nodes.plant_sim import engage_velocity_time, MAX_LAG, PlantSim
+from rectifier_ros.testing.harness import NodeHarness
+from rectifier_ros.testing.processes import NodeProcess
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
+ROOT = Path(__file__).resolve().parent.parent
 ROT = np.array([[0.0, 1.0], [-1.0, 0.0]])
 OMEGA = 2 * math.pi
 RADIUS = 0.6
@@ -76,40 +78,30 @@ def circle_speed():
     return OMEGA * RADIUS ** 2 / (RADIUS ** 2 + 0.2)
 
 
-class Harness:
-    """A PlantSim and a probe node on one executor in a private context."""
+class PlantHarness(NodeHarness):
+    """A PlantSim on the test bundles, and a probe recording its outputs."""
 
-    def __init__(self, context, spin_until, params=None, cli_args=None, probe_ns=None):
-        self.context, self.spin_until = context, spin_until
+    def __init__(self, context, params=None, cli_args=None, probe_ns=None):
         overrides = [Parameter(k, value=v) for k, v in (params or {}).items()]
-        self.node = PlantSim(bundle_loader=loader, context=context,
-                             parameter_overrides=overrides, cli_args=cli_args)
-        self.probe = Node('probe', context=context, namespace=probe_ns or '/')
-        self.executor = SingleThreadedExecutor(context=context)
-        self.executor.add_node(self.node)
-        self.executor.add_node(self.probe)
-        self.states, self.odoms, self.clocks, self.diags = [], [], [], []
-        self.probe.create_subscription(JointState, 'joint_states', self.states.append, 100)
-        self.probe.create_subscription(Odometry, 'odom', self.odoms.append, 100)
-        self.probe.create_subscription(Clock, '/clock', self.clocks.append, 100)
-        self.probe.create_subscription(DiagnosticArray, '/diagnostics', self.diags.append, 10)
+        node = PlantSim(bundle_loader=loader, context=context,
+                        parameter_overrides=overrides, cli_args=cli_args)
+        super().__init__(context, [node], probe_name='probe', probe_namespace=probe_ns or '/')
+        self.states = self.subscribe('joint_states', JointState, 100)
+        self.odoms = self.subscribe('odom', Odometry, 100)
+        self.clocks = self.subscribe('/clock', Clock, 100)
+        self.diags = self.subscribe('/diagnostics', DiagnosticArray, 10)
         self.commands = self.probe.create_publisher(JointState, 'joint_commands', 10)
 
     def spin(self, predicate, timeout=10.0):
-        return self.spin_until(self.executor, predicate, timeout)
-
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.probe.destroy_node()
+        return self.spin_until(predicate, timeout)
 
 
 @pytest.fixture
-def harness(ros_context, spin_until):
+def harness(ros_context):
     made = []
 
     def make(**kw):
-        h = Harness(ros_context, spin_until, **kw)
+        h = PlantHarness(ros_context, **kw)
         made.append(h)
         return h
     yield make
@@ -606,14 +598,7 @@ def test_namespace_and_remapping(harness):
 
 # -- as a process ---------------------------------------------------------------------------
 def _start(args, ns):
-    env = dict(os.environ)
-    env['PYTHONPATH'] = os.pathsep.join(
-        [os.path.dirname(os.path.dirname(os.path.abspath(__file__)))] +
-        [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
-    cmd = [sys.executable, '-m', 'rectifier_ros.nodes.plant_sim', '--ros-args',
-           '-p', 'scenario:=smr', '-r', f'__ns:={ns}'] + args
-    return subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+    return NodeProcess('plant_sim', {'scenario': 'smr'}, ns, root=ROOT, ros_args=args)
 
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
@@ -626,24 +611,26 @@ def test_process_exits_cleanly_on_signal(ros_context, spin_until, sig):
     states = []
     probe.create_subscription(JointState, f'{ns}/joint_states', states.append, 10)
     try:
-        assert spin_until(executor, lambda: states or proc.poll() is not None, 30.0)
-        assert proc.poll() is None, proc.communicate()
-        proc.send_signal(sig)
-        out, err = proc.communicate(timeout=20)
+        assert spin_until(executor, lambda: states or not proc.alive, 30.0)
+        assert proc.alive, proc.text()
+        rc = proc.stop(sig, timeout=20)
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
+        proc.close()
         executor.shutdown()
         probe.destroy_node()
-    assert proc.returncode == 0, err
-    assert 'Traceback' not in err and 'Traceback' not in out
+    assert not proc.timed_out, proc.text()
+    assert rc == 0, proc.stderr()
+    assert 'Traceback' not in proc.text()
 
 
 def test_process_reports_bad_configuration_without_traceback():
     proc = _start(['-p', 'dynamics:=chaotic'], f'/bad{os.getpid()}')
-    out, err = proc.communicate(timeout=30)
-    assert proc.returncode == 2
+    try:
+        rc = proc.wait(timeout=30)
+    finally:
+        proc.close()
+    err = proc.stderr()
+    assert rc == 2
     assert 'error: dynamics must be one of bilinear, nonlinear' in err
     assert 'Traceback' not in err
 

@@ -12,13 +12,16 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The shared test fixtures (conftest.py) and the environment of scripts/env.sh."""
+"""The fixtures of conftest.py, the local DDS settings and the environment of scripts/env.sh."""
 
 import os
+from pathlib import Path
+import re
 import subprocess
 
-from conftest import dds_environment_problems
 import pytest
+from rectifier_ros.testing.dds import LOCAL_DDS, problems as dds_environment_problems
+from rectifier_ros.testing.dds import RUN_DEFAULTS
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -30,6 +33,9 @@ def test_env_sh_keeps_dds_local_and_pins_threads():
                          timeout=30, env={'PATH': os.environ['PATH']}).stdout.decode()
     env = dict(item.split('=', 1) for item in out.split('\0') if '=' in item)
     assert dds_environment_problems(env) == []
+    # env.sh exports exactly the values of rectifier_ros.testing.dds.
+    assert {k: env.get(k) for k in LOCAL_DDS} == LOCAL_DDS
+    assert {k: env.get(k) for k in RUN_DEFAULTS} == RUN_DEFAULTS
     assert env['RMW_IMPLEMENTATION'] == 'rmw_fastrtps_cpp'
     assert env['OPENBLAS_NUM_THREADS'] == env['OMP_NUM_THREADS'] == '1'
     assert env['MPLBACKEND'] == 'Agg'
@@ -137,3 +143,13 @@ def test_ros_context_is_shut_down_afterwards(ros_context):
     # Shutting down early must not break the fixture's own try_shutdown.
     rclpy.shutdown(context=ros_context)
     assert not ros_context.ok()
+
+
+def test_numerical_layers_do_not_import_the_test_scaffolding():
+    package = Path(ROOT) / 'rectifier_ros'
+    importing = re.compile(r'^\s*(from|import)\s+(rectifier_ros\.testing|\.+testing)\b', re.M)
+    layers = [package / name for name in ('core', 'models', 'kernels')
+              if (package / name).is_dir()]
+    offenders = [str(path.relative_to(package)) for layer in layers
+                 for path in sorted(layer.rglob('*.py')) if importing.search(path.read_text())]
+    assert layers and not offenders, offenders
