@@ -224,7 +224,7 @@ def _node_rtf(proc, probe, name, seconds):
     """Median achieved and capacity real-time factors over the diagnostics of a run."""
     values = probe.diagnostic(name, timeout=60.0)      # up and stepping
     if values is None:
-        return {'error': 'no diagnostics within 60 s', 'output': proc.output(800)}
+        return {'error': 'no diagnostics within 60 s', 'output': proc.text(800)}
     achieved, capacity = [], []
     cpu0, t0 = proc.cpu_seconds(), time.monotonic()
     stamp = time.monotonic()
@@ -238,7 +238,7 @@ def _node_rtf(proc, probe, name, seconds):
         capacity.append(float(values['real_time_factor_capacity']))
     cpu = (proc.cpu_seconds() - cpu0) / (time.monotonic() - t0)
     if not achieved:
-        return {'error': 'no diagnostics while stepping', 'output': proc.output(800)}
+        return {'error': 'no diagnostics while stepping', 'output': proc.text(800)}
     return {'rtf_achieved': statistics.median(achieved),
             'rtf_capacity': statistics.median(capacity), 'samples': len(achieved),
             'cpu_share': cpu}

@@ -89,7 +89,7 @@ def _planner_client(caller, planner, ns):
     client = caller.trigger_client(f'{ns}/gait_planner/plan_gait')
     if not caller.wait_for_service(client, 60.0):
         return None, {'error': f'{ns}: plan_gait not available within 60 s',
-                      'output': planner.output(800)}
+                      'output': planner.text(800)}
     for _ in range(3):                     # warm-up: imports, first solve
         caller.call(client, 60.0)
     return client, None
@@ -276,7 +276,7 @@ def stream(group, probe, rates, window_s, rounds, executors=('events', 'single')
                     rec.start()
                     if not probe.wait_for_messages(rec, 20, 90.0):
                         errors.append(f'{ex}: no joint_commands within 90 s: '
-                                      + osc.output(600) + plant.output(300))
+                                      + osc.text(600) + plant.text(300))
                         continue
                     for rate in rates:
                         if not probe.set_parameters(f'{ns}/cpg_oscillator',
@@ -367,7 +367,7 @@ def soak(group, probe, seconds, rate, executor, window_s=10.0, plant_params=None
     try:
         rec.start()
         if not probe.wait_for_messages(rec, 20, 90.0):
-            return {'error': 'no joint_commands within 90 s', 'output': osc.output(600)}
+            return {'error': 'no joint_commands within 90 s', 'output': osc.text(600)}
         threading.Event().wait(5.0)            # the CPG fades in (transition_time 2 s)
         end = time.monotonic() + seconds
         while time.monotonic() < end:
@@ -418,7 +418,8 @@ def main(argv=None):
     """Compare planners' round trips: ``--variant NAME=ROOT[,NODE_ARG...]`` (repeatable)."""
     import argparse
     import sys
-    from rosproc import check_local_dds, ProcessGroup, ROOT
+    from common import check_local_dds, ROOT
+    from rectifier_ros.testing.processes import ProcessGroup
     from rosprobe import Probe
     parser = argparse.ArgumentParser(description=main.__doc__)
     parser.add_argument('--calls', type=int, default=100, help='calls per variant')
@@ -435,7 +436,7 @@ def main(argv=None):
     check_local_dds()
     probe = Probe()
     try:
-        with ProcessGroup() as group:
+        with ProcessGroup(root=ROOT) as group:
             out = service_compare(group, probe, opts.calls, variants, opts.client)
     finally:
         probe.close()

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Shared helpers of the benchmark suite: timing, statistics, machine facts."""
+"""Shared helpers of the benchmark suite: timing, statistics, machine facts, local DDS."""
 
 import os
 import platform
@@ -20,6 +20,21 @@ import statistics
 import time
 
 import numpy as np
+from rectifier_ros.testing import dds
+
+#: The source tree the benchmarks run from (node processes start from it).
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def check_local_dds():
+    """
+    Complete the environment of a run (rectifier_ros.testing.dds); refuse non-local DDS.
+
+    Missing variables get the values of ``scripts/env.sh``; values that would let DDS leave
+    the machine raise ``RuntimeError``.
+    """
+    dds.run_environment(os.environ)
+    dds.require_local(os.environ)
 
 
 def machine():

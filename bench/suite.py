@@ -48,8 +48,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import bench_plant  # noqa: E402
 import bench_ros  # noqa: E402
-from common import machine, speed_probe  # noqa: E402
-from rosproc import check_local_dds, peak_rss_mb, ProcessGroup, ROOT  # noqa: E402
+from common import check_local_dds, machine, ROOT, speed_probe  # noqa: E402
+from rectifier_ros.testing.processes import peak_rss_mb, ProcessGroup  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DEFAULT_OUT = os.path.join(HERE, 'results', 'latest.json')
@@ -136,7 +136,7 @@ def main(argv=None):
     from rosprobe import Probe
     probe = Probe()
     try:
-        with ProcessGroup() as group:
+        with ProcessGroup(root=ROOT) as group:
             for name in sections:
                 t0 = time.monotonic()
                 print(f'suite: {name} ...', file=sys.stderr, flush=True)
