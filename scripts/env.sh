@@ -4,7 +4,10 @@
 #
 # DDS must never leave this machine: shared-memory transport only, discovery on localhost only,
 # and a per-run ROS domain (1..100, derived from the PID; other engineers use 100..200 by hand).
-# Set RECTIFIER_ROS_DOMAIN_ID to choose the domain yourself.
+# Set RECTIFIER_ROS_DOMAIN_ID to choose the domain yourself. The values are those of
+# rectifier_ros/testing/dds.py (LOCAL_DDS, RUN_DEFAULTS), which the Python side uses; they are
+# written out here so that sourcing this file needs no Python. test/test_skeleton.py checks
+# that the two agree.
 export FASTDDS_BUILTIN_TRANSPORTS=SHM
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export ROS_STATIC_PEERS=

@@ -34,7 +34,6 @@ import math
 import os
 from pathlib import Path
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
@@ -51,6 +50,8 @@ from .ros_util import LATCHED_QOS, STREAM_SUB_QOS
 from ..core.errors import RectifierValueError
 from ..core.threads import limit_blas_threads
 from ..scenarios import find_scenario, load_scenario
+from ..testing import dds
+from ..testing.processes import ProcessGroup
 
 
 class Monitor(Node):
@@ -209,36 +210,12 @@ def _in_process(args, scenario_path, params, context):
     return nodes, []
 
 
-def _processes(args, scenario_path, params, env):
-    # Logs go to files: an unread pipe fills up and blocks the node that writes to it.
-    logdir = Path(tempfile.mkdtemp(prefix='rectifier_demo_'))
-    procs = []
-    for name, module in (('plant_sim', 'plant_sim'), ('cpg_oscillator', 'cpg_oscillator'),
-                         ('gait_planner', 'gait_planner')):
-        cmd = [sys.executable, '-m', f'rectifier_ros.nodes.{module}', '--ros-args',
-               '--params-file', str(scenario_path)]
-        for key, value in params[name].items():
-            text = str(value).lower() if isinstance(value, bool) else str(value)
-            cmd += ['-p', f'{key}:={text}']
-        log = open(logdir / f'{name}.log', 'wb')
-        proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=log)
-        proc.log_path = log.name
-        log.close()
-        procs.append(proc)
-    return procs
-
-
-def _stop(procs, timeout=10.0):
-    for p in procs:
-        if p.poll() is None:
-            p.send_signal(2)
-    deadline = time.monotonic() + timeout
-    for p in procs:
-        try:
-            p.wait(max(0.1, deadline - time.monotonic()))
-        except subprocess.TimeoutExpired:
-            p.kill()
-            p.wait()
+def _processes(scenario_path, params):
+    """Start the three nodes as processes; their output goes to files in a fresh directory."""
+    group = ProcessGroup(log_dir=Path(tempfile.mkdtemp(prefix='rectifier_demo_')))
+    for name in ('plant_sim', 'cpg_oscillator', 'gait_planner'):
+        group.start(name, params[name], params_file=scenario_path)
+    return group
 
 
 def run(args):
@@ -250,11 +227,11 @@ def run(args):
     params = node_parameters(args, scenario_path)
     context = rclpy.Context()
     rclpy.init(context=context)
-    nodes, procs = [], []
+    nodes, group = [], None
     executor = SingleThreadedExecutor(context=context)
     try:
         if args.processes:
-            procs = _processes(args, scenario_path, params, dict(os.environ))
+            group = _processes(scenario_path, params)
         else:
             nodes, _ = _in_process(args, scenario_path, params, context)
         monitor = Monitor(context=context, parameter_overrides=[
@@ -277,9 +254,8 @@ def run(args):
             if time.monotonic() > deadline:
                 raise RuntimeError(f'the closed loop reached only t = {monitor.sim_time:.2f} s '
                                    f'of {t_end:.2f} s simulated in {args.timeout:g} s')
-            if any(p.poll() is not None for p in procs):
-                errs = [Path(p.log_path).read_text(errors='replace')[-2000:] for p in procs
-                        if p.poll() is not None]
+            if group is not None and any(not p.alive for p in group.procs):
+                errs = [p.stderr()[-2000:] for p in group.procs if not p.alive]
                 raise RuntimeError('a node process exited early:\n' + '\n'.join(errs))
             executor.spin_once(timeout_sec=0.05)
         vx, vy = average_speed(monitor.samples, settle, t_end)
@@ -293,18 +269,19 @@ def run(args):
                                 for _, times in streams]) if args.processes else ())
         clean = undisturbed_speed(monitor.samples, settle, period, args.periods, gaps)
     except BaseException:
-        if procs:
-            print(f'rectifier_demo: node logs kept in {Path(procs[0].log_path).parent}',
+        if group is not None:
+            print(f'rectifier_demo: node logs kept in {group.defaults["log_dir"]}',
                   file=sys.stderr)
         raise
     else:
-        if procs:
-            shutil.rmtree(Path(procs[0].log_path).parent, ignore_errors=True)
+        if group is not None:
+            shutil.rmtree(group.defaults['log_dir'], ignore_errors=True)
     finally:
         executor.shutdown()
         for node in nodes:
             node.destroy_node()
-        _stop(procs)
+        if group is not None:
+            group.stop_all(timeout=10.0)
         rclpy.try_shutdown(context=context)
     wall = time.perf_counter() - t_wall
 
@@ -377,8 +354,7 @@ def build_parser():
 def main(argv=None):
     """Entry point of ``rectifier_demo``."""
     limit_blas_threads(1)
-    os.environ.setdefault('FASTDDS_BUILTIN_TRANSPORTS', 'SHM')
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    dds.keep_local(os.environ)
     args = build_parser().parse_args(argv)
     if args.periods < 1 or args.rate <= 0 or args.transition_time <= 0:
         print('rectifier_demo: error: --periods, --rate and --transition-time must be positive',
