@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Baselines the planner is measured against (issue 5), written the obvious way.
+Baselines the planner is measured against, written the obvious way.
 
 * :func:`eig_loop` -- a straightforward per-frequency loop.  At each frequency:
   form the Lemma 1 pencil (X, Y), call general ``scipy.linalg.eig(X, Y)``, and

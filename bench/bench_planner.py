@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Planner-core benchmark: prints one JSON object (issue 5, section 1).
+Planner-core benchmark: prints one JSON object (the suite's ``planner`` section).
 
 For each case: median time of one fixed-frequency solve and of the global
 search, frequency evaluations, and, run in the same process, the ratio to a

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Plant benchmark (issue 5, section 4): right-hand side and RK4 step, numpy vs compiled.
+Plant benchmark (the suite's ``plant`` section): right-hand side and RK4 step, numpy vs compiled.
 
 In process, for the leech-like link chain of n links (``config/leech.yaml`` with
 ``n_links`` overridden, total mass and length kept), bilinear (2.6) and

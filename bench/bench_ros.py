@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-ROS benchmarks (issue 5, sections 2, 3 and 5, and the soak): nodes as processes.
+ROS benchmarks (service, stream, memory and soak sections): nodes as processes.
 
 * **service**: round-trip latency of ``~/plan_gait`` (std_srvs/Trigger) of a
   ``gait_planner`` on the leech, from a node that only calls it

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-More planner-core cases (issue 5, section 1) on top of ``bench_planner.py``'s list.
+More planner-core cases (the ``planner`` section) on top of ``bench_planner.py``'s list.
 
 Prints one JSON object like ``bench_planner.py``: random bilinear rectifiers of
 n = 36, 72, 144 (input power), the largest shipped batoid grid (by n), and a

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-The benchmark suite of issue 5 in one command: JSON to a file, a short summary on stdout.
+The benchmark suite in one command: JSON to a file, a short summary on stdout.
 
 Sections (each a median over repeated runs, ratios against baselines run in
 the same process, the machine and its load average noted):
@@ -127,7 +127,7 @@ def main(argv=None):
     check_local_dds()
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     started = time.monotonic()
-    report = {'suite': 'rectifier_ros benchmarks (issue 5)', 'quick': args.quick,
+    report = {'suite': 'rectifier_ros benchmarks', 'quick': args.quick,
               'machine': machine(), 'sections': {}}
     report['machine']['speed_probe_ms'] = speed_probe()
     results = report['sections']

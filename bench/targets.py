@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-The targets of issue 5 and their evaluation against a suite report.
+The benchmark targets and their evaluation against a suite report.
 
 Each target becomes ``{'target', 'limit', 'measured', 'unit', 'met'}`` where
 ``met`` is True, False, or None when the section did not run (or errored).

@@ -18,8 +18,9 @@ The eig-loop baseline of ``bench/baselines.py`` equals the solver at fixed frequ
 The straightforward loop (general ``scipy.linalg.eig`` of the Lemma 1 pencil,
 then the largest eigenvalue with X - lambda Y >= 0) must give the solver's
 fixed-frequency cost (Lemma 2) to 1e-6 relative: on the leech for the three
-objectives, at frequencies where the old selection returned negative shape-rate
-costs, and on the 72-link chain, which it declared infeasible everywhere.
+objectives, at frequencies where picking the eigenvalue without the X - lambda Y >= 0
+test gives negative shape-rate costs, and on the 72-link chain, which that selection
+declares infeasible everywhere.
 """
 
 import os

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-CI smoke test of the benchmark suite: ``bench/suite.py --quick`` runs and writes its JSON.
+Smoke test of the benchmark suite: ``bench/suite.py --quick`` runs and writes its JSON.
 
 Only that it runs end to end (planner, plant, service, stream and memory
 sections, node processes started and stopped) and that the report is well

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Property-based tests of the numerical core under bad input (issue 6), no ROS.
+Property-based tests of the numerical core under bad input, no ROS.
 
 1. Every defect of a model (shape, NaN/Inf, asymmetry, sign, definiteness, rank,
    names) raises :class:`InvalidModelError` naming the field; every bad solver
@@ -30,7 +30,8 @@ Tolerances: 1e-8 relative is four orders above the solver's own refinement
 (1e-10 on omega, Newton-polished eigenvectors) and below any modelling effect;
 the models are kept in a well-conditioned range (speeds 1e-3..10 m/s, frequency
 ranges inside 1e-3..1e4 rad/s).  What happens outside that range is pinned by
-the targeted tests at the end (bugs found by this fuzzing, fixed in the core).
+the targeted tests at the end (inputs at the edge of validation that the core must
+handle).
 """
 
 import re
@@ -487,7 +488,7 @@ def test_amplitude_bound_is_met_or_reported(model, objective, speed, fraction, m
         assert 'amplitude bound' in tight.message
 
 
-# -- inputs the validators once accepted but the solver did not handle (fixed) -------------
+# -- inputs at the validators' edge that the solver must handle ----------------------------
 def test_complex_matrix_is_rejected():
     fields = _fields(random_model(n=2, seed=3))
     fields['K'] = np.array(fields['K']) * (1 + 1e-3j)

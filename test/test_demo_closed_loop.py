@@ -44,17 +44,17 @@ def test_bilinear_closed_loop_reaches_planned_speed(processes, tmp_path):
 
     5 % covers the averaging error of (3.3)-(4.10) (the offline bilinear
     simulation is 0.9 % fast) plus the servo's tracking and command latency.
-    The heading is unactuated and unstable at this speed (+11.7 1/s), so the
-    lateral drift depends on timing jitter: measured 0.0001-0.012 m/s across
-    processes on the wall clock, hence a 15 % bound on it.
+    The heading is unactuated and unstable at this speed (+11.7 1/s): on the
+    simulated clock the run is repeatable and the lateral speed is bounded by
+    15 % of the target; across processes it depends on timing jitter, so only
+    the speed along the track is asserted there.
 
     Across processes on the wall clock a descheduled node stops the loop: the
     plant holds its shape and re-engages, which costs about twice the stall in
-    travel (measured: the oscillator stopped for 0.15 s by SIGSTOP cost 0.30 s
-    of travel; a CI run on a loaded machine once came in 6 % short over 8
-    periods).  That is the machine, not the loop: there the 5 % bound applies
-    to the whole periods no stream gap disturbed (at least 8 of 12), and the
-    whole window's speed is reported.
+    travel (bench/RESULTS.md), and on a loaded machine that can take several
+    per cent off a whole window.  That is the machine, not the loop: there the
+    5 % bound applies to the whole periods no stream gap disturbed (at least 8
+    of 12), and the whole window's speed is reported.
     """
     periods = 12 if processes else 8
     args = ['--dynamics', 'bilinear', '--periods', str(periods), '--out', str(tmp_path)]
@@ -76,8 +76,8 @@ def test_bilinear_closed_loop_reaches_planned_speed(processes, tmp_path):
         assert out['speed_achieved'] == pytest.approx(out['speed_target'], rel=0.05), report
     if not processes:
         # On the simulated clock the run is repeatable; across processes the unstable
-        # heading turns by an amount that depends on timing jitter (0.0001-0.026 m/s
-        # of lateral drift seen), so only the speed along the track is asserted there.
+        # heading turns by an amount that depends on timing jitter, so only the speed
+        # along the track is asserted there.
         assert abs(out['lateral_speed_achieved']) < 0.15 * abs(out['speed_target']), out
     for path in out['figures']:
         assert Path(path).is_file() and Path(path).stat().st_size > 10_000

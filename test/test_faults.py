@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Faults of the closed loop, the three nodes as separate processes (issue 6).
+Faults of the closed loop, the three nodes as separate processes.
 
 Each test starts ``plant_sim``, ``cpg_oscillator`` and ``gait_planner`` with
 ``python -m rectifier_ros.nodes.<name> --ros-args --params-file config/leech.yaml`` in a
@@ -122,8 +122,8 @@ def diagnostics_after(loop, node, since, predicate=lambda d: True, timeout=30.0)
     """
     Wait for a /diagnostics status of ``node`` received after ``since`` that matches.
 
-    (1 Hz statuses; 30 s because a CI rehearsal once saw none that matched within 10 s
-    on a loaded machine -- the failure now shows the last status received.)
+    (1 Hz statuses; 30 s leaves room for a machine loaded by other test runs; a failure
+    shows the last status received.)
     """
     def find():
         d = loop.monitor.last_diagnostics(node, since)
@@ -182,7 +182,7 @@ def test_plant_killed_oscillator_unaffected_restart_resumes_from_reset(loop):
     power = start_loop(loop)
     speed = 0.157                                   # |speed| of config/leech.yaml (m/s)
     # Far enough that a restart from reset is told apart from a continuation even when
-    # discovery hides the new plant's first seconds of odometry (seen: 2.6 s).
+    # discovery hides the new plant's first seconds of odometry (up to a few seconds).
     loop.wait(lambda: m.odom and m.odom[-1][2] < -0.8, 40.0, 'the leech swimming 80 cm')
     x_before = m.odom[-1][2]
     t_kill = loop.kill('plant_sim')
@@ -301,8 +301,8 @@ def test_torque_mode_releases_to_zero_input_after_the_timeout(loop_factory):
     The plant in torque mode: after command_timeout the input is exactly zero.
 
     On the disk-mass rectifier (config/smr.yaml): the leech chain has no joint stiffness,
-    so under open-loop torques its joint angles drift (bilinear model, measured: 4 rad in
-    2.5 s, non-finite at 3.9 s) -- torque mode is for plants with a restoring stiffness.
+    so under open-loop torques its joint angles drift (bilinear model: 4 rad in 2.5 s,
+    non-finite at 3.9 s) -- torque mode is for plants with a restoring stiffness.
     """
     smr = loop_factory(ROOT / 'config' / 'smr.yaml')
     m = smr.monitor
@@ -353,11 +353,11 @@ def test_plant_engages_a_restarted_stream_over_engage_time(loop):
     it after engage_time.  Then ``~/start`` fades the gait in: the plant follows
     the continuing stream without a jump (joint speeds within 2.5x the commanded).
 
-    (The old form of this test restarted the oscillator fading in at once: when the
-    plant discovered it late -- 4.4 s in a failing run -- it joined the stream at full
-    speed, and the stream's own motion, 0.5 rad in 50 ms, was counted as the engage.
-    The commands of that join also arrived in bursts between two integrator ticks; see
-    test_restarted_stream_is_engaged_whatever_the_pause_and_burst.)
+    (An oscillator that faded in at once could be discovered by the plant seconds late,
+    at full speed: the stream's own motion, 0.5 rad in 50 ms, would count as the engage.
+    Joining a stream in motion, with its commands in bursts between two integrator ticks,
+    is test_restarted_stream_is_engaged_whatever_the_pause_and_burst in
+    test_node_plant_sim.py.)
     """
     from rectifier_ros.nodes.messages import gait_to_trajectory
     from rectifier_ros.scenarios import load_scenario

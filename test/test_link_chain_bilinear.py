@@ -223,8 +223,8 @@ def test_thrust_agrees_to_second_order_as_amplitude_vanishes():
 
 def test_torque_driven_plants_agree_at_small_amplitude():
     # (d) Open-loop torque input from rest: at a small amplitude the nonlinear and bilinear
-    # chains swim at the same average speed (measured 2e-6 relative at 3% of the optimal
-    # input; required 1e-3), and the mismatch shrinks with the amplitude.
+    # chains swim at the same average speed (2e-6 relative at 3% of the optimal input;
+    # required 1e-3), and the mismatch shrinks with the amplitude.
     sc = load_scenario('leech')
     gait = sc.plan(objective='power').gait
     mismatch = []

@@ -76,9 +76,9 @@ def test_leech_search_takes_few_batched_calls(leech, objective, monkeypatch):
     So the search batches: one grid call, the continuation sweep of the points
     whose shift failed in one call per round, each densification level in one
     call cutting an interval into as many pieces as its bound needs, the vertex
-    and both secant starts in one call.  Measured: power 7 calls, torque and
-    shape rate 6 (15 / 11 / 12 before).  The bound guards the design, not a
-    wall-clock time; the optimum checked is the same to 1e-9.
+    and both secant starts in one call: power takes 7 calls, torque and shape
+    rate 6.  The bound guards the design, not a wall-clock time; the optimum
+    checked is the same to 1e-9.
     """
     from rectifier_ros.core import solver
     calls = []
@@ -281,7 +281,7 @@ class JointAngleFormulation:
 @pytest.mark.parametrize('n', [36, 72, 144])
 def test_long_chains_against_a_second_formulation(n):
     # Same total mass and length.  The solver's optimum (its default shape basis) and the
-    # joint-angle formulation agree to 1e-6 in frequency and cost (measured: ~1e-13).
+    # joint-angle formulation agree to 1e-6 in frequency and cost (they differ by ~1e-13).
     # Lemma 1 as printed (basis='input') is not used: X, Y = P^* (.) P square the condition
     # number of P = Z^-1 B (cond P = 1e5, 1.6e6, 2.6e7 for n = 36, 72, 144), so the pencil
     # loses all digits for long chains (its optimum is off by 3.5%, 9% and 80% in omega).

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Load (issue 6): 100 parameter updates per second for 10 s while the oscillator streams.
+Load: 100 parameter updates per second for 10 s while the oscillator streams.
 
 ``cpg_oscillator`` (100 Hz) and ``gait_planner`` run as separate processes on
 config/leech.yaml (harness: faults_util.py; no plant: the oscillator's deadline is what
@@ -36,7 +36,7 @@ commands per period; ``speed`` 0).  Checked:
 * no plan failure, no crash, clean SIGTERM; the oscillator's RSS growth is printed.
 
 ``RECTIFIER_LOAD_RATE`` / ``RECTIFIER_LOAD_SECONDS`` / ``RECTIFIER_LOAD_PLANNER_NICE``
-change the load (longer or heavier runs); the defaults are the CI version.
+change the load (longer or heavier runs); the defaults are the suite's.
 """
 
 import os
@@ -57,8 +57,8 @@ RATE = float(os.environ.get('RECTIFIER_LOAD_RATE', '100'))
 SECONDS = float(os.environ.get('RECTIFIER_LOAD_SECONDS', '10'))
 #: The planner is a background solver: run it at a lower priority than the 100 Hz stream,
 #: as a deployment would (``nice``).  At equal priority on two shared cores the planner's
-#: work (a model build per accepted speed, a re-plan every 0.2 s) cost the oscillator
-#: 2-5 % of its ticks in our runs (94.97-98.1 Hz), 12 % with 100 updates/s on each node.
+#: work (a model build per accepted speed, a re-plan every 0.2 s) costs the oscillator a
+#: few per cent of its ticks, which brings the rate to the 95 % bound (bench/RESULTS.md).
 PLANNER_NICE = int(os.environ.get('RECTIFIER_LOAD_PLANNER_NICE', '10'))
 #: Ticks per period the oscillator needs (cpg_oscillator.MIN_TICKS_PER_PERIOD) at 100 Hz.
 TOP_OMEGA = 2 * np.pi * OSCILLATOR_PARAMS['rate_hz'] / 4
@@ -114,7 +114,7 @@ def test_hundred_parameter_updates_per_second_while_streaming(loop):
         sent.append((node, name, value, valid, clients[node].call_async(request)))
     t1 = time.monotonic()
     loop.check_alive()
-    # Once, on a machine loaded by other test runs, not all answers came within 60 s.
+    # 120 s: on a machine loaded by other test runs the answers can take over 60 s.
     wait_for(lambda: all(f.done() for *_, f in sent), 120.0, 'every parameter answer')
     t_answered = time.monotonic() - t1
     rss1 = psutil.Process(osc.proc.pid).memory_info().rss

@@ -216,7 +216,7 @@ def test_rate_and_stamps_on_the_wall_clock(rig_factory):
     rig.start_oscillator()
     rig.spin_until(lambda: False, 1.5)
     stamps = np.array([r[0] for r in rig.js])
-    # Liveness, not timing: 1.5 s at 200 Hz is 300 commands; a loaded 2-core CI
+    # Liveness, not timing: 1.5 s at 200 Hz is 300 commands; a loaded 2-core
     # machine must still deliver a third of them.  Stamps strictly increase.
     assert len(stamps) >= 100
     assert np.all(np.diff(stamps) > 0)

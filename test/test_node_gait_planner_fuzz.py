@@ -13,14 +13,14 @@
 # limitations under the License.
 
 """
-Fuzz the planner's parameters through the real parameter services (issue 6).
+Fuzz the planner's parameters through the real parameter services.
 
 Each example sends one random ``set_parameters_atomically`` request through an
 ``AsyncParameterClient`` (valid and invalid values, wrong types, read-only names),
 then calls ``~/plan_gait``.  A rejected set must leave every parameter as it was; an
 accepted one must hold the values sent; every plan must answer with a documented status,
 and a successful one must meet its speed constraint.  The examples are derandomized so
-that CI runs the same sequence each time.
+that every run replays the same sequence.
 """
 
 import json

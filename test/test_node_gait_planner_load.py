@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Load (issue 6): 1,000 ``~/plan_gait`` calls from 4 concurrent clients.
+Load: 1,000 ``~/plan_gait`` calls from 4 concurrent clients.
 
 The planner runs as a separate process (SMR scenario, a few ms per plan) so that its
 resident memory can be read with psutil.  Every call must be answered with a successful

@@ -220,7 +220,7 @@ def test_shape_mode_streams_gait_to_predicted_speed(harness):
     # angle, its rate the (4.10) speed, exact on a circle.  In this single-executor loop a
     # command reaches the plant two publish intervals (20 ms) after its stamp; it is
     # extrapolated to second order over omega tau ~ 0.13-0.19 rad and blended in, which
-    # leaves ~1e-3 position error and a speed bias of ~0.5 % (measured): tolerance 1.5 %.
+    # leaves ~1e-3 position error and a speed bias of ~0.5 %: tolerance 1.5 %.
     # Transient time constant J / (a + c r^2) = 0.36 s: average over t in [3, 5] s.
     h = harness(params={'scenario': 'disk', 'input_mode': 'shape', 'real_time_factor': 0.0,
                         'publish_clock': True})
@@ -266,7 +266,7 @@ def test_joint_states_and_clock_stamps_follow_integrator(harness):
 
 def test_clock_runs_faster_than_wall_time_with_rtf_0(harness):
     # RTF 0 = as fast as possible.  A 5 ms step on the 2-DOF disk costs ~0.2 ms, so the
-    # capacity is ~10-20x real time even on a loaded machine; we only require > 1x.
+    # capacity is well above real time even on a loaded machine; the bound is > 1x.
     h = harness(params={'scenario': 'disk', 'real_time_factor': 0.0, 'publish_clock': True,
                         'step_size': 0.005, 'publish_rate': 20.0})
     assert h.spin(lambda: h.clocks, 10.0)
@@ -456,15 +456,15 @@ def test_restarted_stream_is_engaged_whatever_the_pause_and_burst(ros_context, p
     """
     A stream that resumes after a pause is joined smoothly, over engage_time (or the pause).
 
-    Regression (the intermittent fault test): 100 Hz commands, the stream stops for
-    ``pause`` s -- past the 0.5 s command_timeout, or short of it -- and resumes where it
-    would be by then (the plant found it late: full speed, 6 rad/s).  ``burst`` commands of
-    the resumed stream arrive before the integrator steps again (one tick is late, as seen
-    on a loaded machine).  Exactly, the plant follows the stream plus the offset from its
-    held shape, faded out by the cubic Hermite blend over engage_time (after a timeout) or
-    over the pause (shorter).  The old node joined a stream resuming within the timeout in
-    one command interval (all of the gap within 20 ms), and let a burst shift the stream
-    under the engage offset by the burst's 20 ms (0.12 rad at once).
+    100 Hz commands, the stream stops for ``pause`` s -- past the 0.5 s command_timeout,
+    or short of it -- and resumes where it would be by then (the plant finds it late: full
+    speed, 6 rad/s).  ``burst`` commands of the resumed stream arrive before the integrator
+    steps again (one tick is late, as on a loaded machine).  Exactly, the plant follows the
+    stream plus the offset from its held shape, faded out by the cubic Hermite blend over
+    engage_time (after a timeout) or over the pause (shorter).  Joining a stream that
+    resumes within the timeout in one command interval (all of the gap within 20 ms), or
+    letting a burst shift the stream under the engage offset by the burst's 20 ms
+    (0.12 rad at once), fails it.
     """
     node = realtime_chain(ros_context)
     try:
@@ -505,12 +505,13 @@ def test_commands_at_nearly_the_same_time_are_not_differenced(ros_context, veloc
     """
     Two commands whose integrator times nearly coincide give no runaway reference.
 
-    A loaded CI run: one overrun (the pacing re-anchored to the starved integrator), and
-    the bilinear leech's state became non-finite 3.4 s later.  A re-anchor between two
-    commands can map the second to just after the first; differencing their velocities
-    (or positions) over that interval gave accelerations of ~1e6 rad/s^2, extrapolated
-    into the servo's reference.  Here the pacing is shifted so that the next command lands
-    1e-6 s after the previous one: the reference must stay within the stream's range.
+    On a loaded machine the integrator can overrun, and the pacing re-anchors to it.  A
+    re-anchor between two commands can map the second to just after the first;
+    differencing their velocities (or positions) over that interval would give
+    accelerations of ~1e6 rad/s^2, extrapolated into the servo's reference (the bilinear
+    leech's state turns non-finite within seconds).  Here the pacing is shifted so that
+    the next command lands 1e-6 s after the previous one: the reference must stay within
+    the stream's range.
     """
     node = realtime_chain(ros_context)
     try:
@@ -549,8 +550,8 @@ def test_a_stall_during_the_engage_does_not_hasten_it(ros_context):
     The stream is at rest (the restarted oscillator, stopped): after a timeout it is
     joined, stalls for 60 ms 30 ms into the engage, and resumes.  Re-engaging what is
     left over what is left of engage_time is the same cubic, so the joints follow the
-    one Hermite blend over 0.5 s.  (Seen in the fault test: re-engaged over the 60 ms
-    pause, the whole gap was covered within 50 ms.)
+    one Hermite blend over 0.5 s.  (Re-engaging over the 60 ms pause instead would cover
+    the whole gap within 50 ms.)
     """
     node = realtime_chain(ros_context)
     try:
@@ -688,14 +689,13 @@ def test_commands_queued_during_a_stall_give_no_runaway_reference(ros_context, s
     """
     A burst of old commands after the plant was descheduled keeps the reference in range.
 
-    Two fault-test runs diverged or jerked after the plant process stalled (one overrun,
-    0.34 s lost; non-finite 0.5 s later).  After a stall the commands queued meanwhile
-    arrive at once, up to ``stall`` old: each was extrapolated (position, velocity and the
-    differenced acceleration) across its whole age, a quadratic extrapolation of the
-    sinusoid over a third of a period -- several rad -- and the blends between them passed
-    that to the servo.  Here the integrator catches up ``stall`` s on the last command
-    (0.35 s: past MAX_LAG, the pacing re-anchors instead), then the commands of the stall
-    arrive in order.
+    After a stall of the plant process the commands queued meanwhile arrive at once, up to
+    ``stall`` old.  Extrapolating each (position, velocity and the differenced
+    acceleration) across its whole age would be a quadratic extrapolation of the sinusoid
+    over a third of a period -- several rad -- that the blends between them pass to the
+    servo: the chain jerks or diverges.  Here the integrator catches up ``stall`` s on the
+    last command (0.35 s: past MAX_LAG, the pacing re-anchors instead), then the commands
+    of the stall arrive in order.
     """
     node = realtime_chain(ros_context)
     try:

@@ -129,7 +129,7 @@ def test_ros_context_round_trip(ros_context, spin_until):
             pub.publish(String(data='hello'))
             return received
 
-        # 20 s: discovery plus delivery take milliseconds here; the margin is for a loaded CI.
+        # 20 s: discovery plus delivery take milliseconds here; the margin is for a loaded machine.
         assert spin_until(executor, delivered, timeout=20.0), 'no message in 20 s'
         assert received[0] == 'hello'
     finally:
