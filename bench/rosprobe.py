@@ -33,13 +33,12 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
-import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rectifier_ros.testing.harness import SpinningNode
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
@@ -89,39 +88,12 @@ class StreamRecorder:
 EXECUTORS = {'single': SingleThreadedExecutor, 'events': EventsExecutor}
 
 
-class _Spinner:
+class _Spinner(SpinningNode):
     """A node in its own context, spun by a background thread (``start()``)."""
 
     def __init__(self, name, executor='single'):
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = Node(name, context=self.context)
+        super().__init__(name, executor=EXECUTORS[executor], period=0.1)
         self.executor_name = executor
-        self.executor = EXECUTORS[executor](context=self.context)
-        self.executor.add_node(self.node)
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-
-    def start(self):
-        """Start the spin thread."""
-        self._thread.start()
-
-    def _spin(self):
-        # spin_once in a loop: the EventsExecutor's spin() of rclpy 7.1.6 does not
-        # return on shutdown.
-        try:
-            while self.context.ok():
-                self.executor.spin_once(timeout_sec=0.1)
-        except Exception:  # noqa: B902 - the context was shut down under us
-            pass
-
-    def close(self):
-        """Shut the context down and join the spin thread."""
-        try:
-            self.context.try_shutdown()
-        finally:
-            self._thread.join(5.0)
-            self.executor.shutdown()
-            self.node.destroy_node()
 
     # -- waiting ------------------------------------------------------------------------
     @staticmethod

@@ -36,15 +36,13 @@ import math
 import os
 from pathlib import Path
 import signal
-import threading
 import time
 
 import numpy as np
 import pytest
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rectifier_ros.nodes.ros_util import LATCHED_QOS
+from rectifier_ros.testing.harness import SpinningNode
 from rectifier_ros.testing.processes import EXIT_TIMEOUT, NodeProcess
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -161,7 +159,7 @@ def harmonic_fit(rows, omega):
     return np.hypot(coef[1], coef[2]), residual
 
 
-class Monitor:
+class Monitor(SpinningNode):
     """Record the loop's topics in the test process (own Context, spin thread)."""
 
     def __init__(self, namespace):
@@ -170,12 +168,9 @@ class Monitor:
         from nav_msgs.msg import Odometry
         from sensor_msgs.msg import JointState
         from trajectory_msgs.msg import JointTrajectory
+        super().__init__('fault_monitor', namespace=namespace, period=0.05)
         self.namespace = namespace
         self.epoch_ns = time.time_ns()
-        self.context = rclpy.context.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node('fault_monitor', namespace=namespace,
-                                      context=self.context)
         self.commands, self.states = Stream(), Stream()
         self.odom = []            # (recv, stamp, x, y, vx)
         self.gaits = []           # (recv, msg)
@@ -189,18 +184,7 @@ class Monitor:
         n.create_subscription(Odometry, 'odom', self._on_odom, RECORD_QOS)
         n.create_subscription(JointTrajectory, 'gait', self._on_gait, LATCHED_QOS)
         n.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 50)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._thread = threading.Thread(target=self._spin, name='fault_monitor', daemon=True)
-        self._thread.start()
-
-    def _spin(self):
-        while self.context.ok():
-            try:
-                self.executor.spin_once(timeout_sec=0.05)
-            except Exception:  # noqa: B902 - the executor may be shut down under us
-                if self.context.ok():
-                    raise
+        self.start()
 
     def _stamp(self, msg):
         # Seconds since the monitor started: an epoch stamp (~1.8e9 s) as a float64 would
@@ -265,13 +249,6 @@ class Monitor:
             return future.result()
         finally:
             self.node.destroy_client(client)
-
-    def close(self):
-        """Stop spinning and destroy the node and its context."""
-        rclpy.try_shutdown(context=self.context)
-        self._thread.join(timeout=5.0)
-        self.executor.shutdown()
-        self.node.destroy_node()
 
 
 #: Parameters of the closed loop of the fault tests (on top of config/leech.yaml).

@@ -13,14 +13,17 @@
 # limitations under the License.
 
 """
-Nodes under test in-process: the nodes plus a probe node on one executor, bounded spins.
+Nodes in-process: nodes under test plus a probe on one executor; probes spun in a thread.
 
-The caller owns the rclpy context (the ``ros_context`` fixture of test/conftest.py): pass
-it to the nodes (``Node(..., context=context)``) and to :class:`NodeHarness`.  Every wait
-is bounded: :func:`spin_until` returns the predicate's last value, falsy on timeout, so a
-test writes ``assert harness.spin_until(lambda: received, 5.0)``.
+:class:`NodeHarness` spins in the caller's thread, every wait bounded: :func:`spin_until`
+returns the predicate's last value, falsy on timeout, so a test writes
+``assert harness.spin_until(lambda: received, 5.0)``.  The caller owns its rclpy context
+(the ``ros_context`` fixture of test/conftest.py) and passes it to the nodes
+(``Node(..., context=context)``).  :class:`SpinningNode` is a probe in a context of its
+own spun by a background thread, for callers that wait on other processes.
 """
 
+import threading
 import time
 
 import rclpy
@@ -148,6 +151,49 @@ class NodeHarness:
         for node in self.nodes:
             node.destroy_node()
         self.probe.destroy_node()
+
+
+class SpinningNode:
+    """
+    A node in an rclpy context of its own, spun by a background thread.
+
+    For a probe that records or calls while the caller's thread waits on other processes
+    (the monitor of the multi-process tests, the benchmarks' probe).  The thread runs
+    ``spin_once`` (at most ``period`` s each) until the context shuts down: an
+    EventsExecutor's ``spin()`` does not return on shutdown.  Call :meth:`start` once the
+    node's subscriptions exist.
+    """
+
+    def __init__(self, name, namespace=None, executor=SingleThreadedExecutor, period=0.05):
+        """Create the context, the node and its executor; do not spin yet."""
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node(name, namespace=namespace or '', context=self.context)
+        self.executor = executor(context=self.context)
+        self.executor.add_node(self.node)
+        self.period = period
+        self._thread = threading.Thread(target=self._spin, name=name, daemon=True)
+
+    def start(self):
+        """Start the spin thread."""
+        self._thread.start()
+
+    def _spin(self):
+        while self.context.ok():
+            try:
+                self.executor.spin_once(timeout_sec=self.period)
+            except Exception:  # noqa: B902 - the executor may be shut down under us
+                if self.context.ok():
+                    raise
+
+    def close(self):
+        """Shut the context down, join the spin thread, destroy the node."""
+        try:
+            rclpy.try_shutdown(context=self.context)
+        finally:
+            self._thread.join(timeout=5.0)
+            self.executor.shutdown()
+            self.node.destroy_node()
 
 
 class PlannerHarness(NodeHarness):
