@@ -153,3 +153,27 @@ def test_numerical_layers_do_not_import_the_test_scaffolding():
     offenders = [str(path.relative_to(package)) for layer in layers
                  for path in sorted(layer.rglob('*.py')) if importing.search(path.read_text())]
     assert layers and not offenders, offenders
+
+
+def test_run_environment_completes_and_keeps_what_is_set():
+    from rectifier_ros.testing import dds
+    env = dds.run_environment({'OMP_NUM_THREADS': '2'}, pid=4321)
+    assert env['OMP_NUM_THREADS'] == '2'                  # set values are kept
+    assert {k: env[k] for k in LOCAL_DDS} == LOCAL_DDS
+    assert env['ROS_DOMAIN_ID'] == str(4321 % 100 + 1)
+    assert dds.problems(env) == []
+    with pytest.raises(RuntimeError, match='ROS_AUTOMATIC_DISCOVERY_RANGE'):
+        dds.require_local(dict(env, ROS_AUTOMATIC_DISCOVERY_RANGE='SUBNET'))
+
+
+def test_node_command_line():
+    import sys
+    from rectifier_ros.testing.processes import node_command
+    cmd = node_command('plant_sim', '/ns', {'flag': True, 'rate': 100.0, 'names': ['a', 'b'],
+                                            'scenario': 'smr', 'n': 3},
+                       params_file='leech.yaml', args=['--executor=single'],
+                       ros_args=['--log-level', 'warn'])
+    assert cmd == [sys.executable, '-m', 'rectifier_ros.nodes.plant_sim', '--executor=single',
+                   '--ros-args', '-r', '__ns:=/ns', '--params-file', 'leech.yaml',
+                   '-p', 'flag:=true', '-p', 'rate:=100.0', '-p', 'names:=[a,b]',
+                   '-p', 'scenario:=smr', '-p', 'n:=3', '--log-level', 'warn']

@@ -285,10 +285,11 @@ class ProcessGroup:
         self.procs = [p for p in self.procs if p.returncode is None]
 
     def kill_all(self):
-        """SIGKILL and reap every process (cleanup of a test)."""
+        """SIGKILL and reap every process (cleanup of a test); forget the group at exit."""
         for p in self.procs:
             p.close()
         self.procs = []
+        atexit.unregister(self.stop_all)
 
     def __enter__(self):
         """Return the group."""
