@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-The benchmark suite of issue 5 in one command: JSON to a file, a short summary on stdout.
+The benchmark suite in one command: JSON to a file, a short summary on stdout.
 
 Sections (each a median over repeated runs, ratios against baselines run in
 the same process, the machine and its load average noted):
@@ -48,8 +48,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import bench_plant  # noqa: E402
 import bench_ros  # noqa: E402
-from common import machine, speed_probe  # noqa: E402
-from rosproc import check_local_dds, peak_rss_mb, ProcessGroup, ROOT  # noqa: E402
+from common import check_local_dds, machine, ROOT, speed_probe  # noqa: E402
+from rectifier_ros.testing.processes import peak_rss_mb, ProcessGroup  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DEFAULT_OUT = os.path.join(HERE, 'results', 'latest.json')
@@ -127,7 +127,7 @@ def main(argv=None):
     check_local_dds()
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     started = time.monotonic()
-    report = {'suite': 'rectifier_ros benchmarks (issue 5)', 'quick': args.quick,
+    report = {'suite': 'rectifier_ros benchmarks', 'quick': args.quick,
               'machine': machine(), 'sections': {}}
     report['machine']['speed_probe_ms'] = speed_probe()
     results = report['sections']
@@ -136,7 +136,7 @@ def main(argv=None):
     from rosprobe import Probe
     probe = Probe()
     try:
-        with ProcessGroup() as group:
+        with ProcessGroup(root=ROOT) as group:
             for name in sections:
                 t0 = time.monotonic()
                 print(f'suite: {name} ...', file=sys.stderr, flush=True)

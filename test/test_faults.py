@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Faults of the closed loop, the three nodes as separate processes (issue 6).
+Faults of the closed loop, the three nodes as separate processes.
 
 Each test starts ``plant_sim``, ``cpg_oscillator`` and ``gait_planner`` with
 ``python -m rectifier_ros.nodes.<name> --ros-args --params-file config/leech.yaml`` in a
@@ -39,39 +39,20 @@ tests stop them idle or against a stand-in; the planner's mid-solve case is thei
 Figures are printed as ``reliability figures <test>: {json}`` (run with ``-s``).
 """
 
-import json
 import math
 import signal
 import time
 
-from faults_util import (gait_of, harmonic_fit, loop, loop_factory,  # noqa: F401 (fixtures)
-                         max_velocity, OSCILLATOR_PARAMS, ROOT, START_TIMEOUT, stream_figures)
+from faults_util import (gait_of, GAP_BOUND, harmonic_fit, max_velocity, MIN_RATE_HZ, RATE_HZ,
+                         report, ROOT, stream_figures, TRANSITION)
 import numpy as np
 import pytest
 from rectifier_ros.core.cpg import settling_rate
 from rectifier_ros.nodes.plant_sim import ENGAGE_VELOCITY_TIME
+from rectifier_ros.testing.processes import START_TIMEOUT
 
-RATE_HZ = OSCILLATOR_PARAMS['rate_hz']
-#: The benchmark's bound on the command rate: 95 % of nominal.
-MIN_RATE_HZ = 0.95 * RATE_HZ
-#: Largest stamp gap tolerated (s): below the plant's command_timeout (0.5 s), so a gap never
-#: makes the plant drop the stream.  Typical gaps are 10-30 ms; on two cores shared with
-#: other test runs we saw single stalls of ~0.33 s (see docs/reliability.md).
-GAP_BOUND = 0.4
-TRANSITION = OSCILLATOR_PARAMS['transition_time']
 #: Leech gaits of the reference (section 3.2.2): power 22.0 rad/s, shape_rate 16.0 rad/s.
 POWER_OMEGA, SHAPE_RATE_OMEGA = 22.018, 16.006
-
-
-def report(test, **figures):
-    """Print the measured figures of a test on one line (collected for docs/reliability.md)."""
-    def clean(x):
-        if isinstance(x, dict):
-            return {k: clean(v) for k, v in x.items()}
-        if isinstance(x, (float, np.floating)):
-            return float(f'{float(x):.6g}')
-        return x
-    print(f'reliability figures {test}: {json.dumps(clean(figures), sort_keys=True)}')
 
 
 def cpg_speed_bound(fits, transition_time):
@@ -124,7 +105,7 @@ def assert_plays(rows, fit, rtol, what):
     return residual
 
 
-def start_loop(loop, plant=None, oscillator=None, planner=None):  # noqa: F811
+def start_loop(loop, plant=None, oscillator=None, planner=None):
     """Start the three nodes, wait for the gait and both streams, let the fade-in settle."""
     loop.start('plant_sim', **(plant or {}))
     loop.start('cpg_oscillator', **(oscillator or {}))
@@ -137,12 +118,12 @@ def start_loop(loop, plant=None, oscillator=None, planner=None):  # noqa: F811
     return gait_of(m.gaits[-1][1])
 
 
-def diagnostics_after(loop, node, since, predicate=lambda d: True, timeout=30.0):  # noqa: F811
+def diagnostics_after(loop, node, since, predicate=lambda d: True, timeout=30.0):
     """
     Wait for a /diagnostics status of ``node`` received after ``since`` that matches.
 
-    (1 Hz statuses; 30 s because a CI rehearsal once saw none that matched within 10 s
-    on a loaded machine -- the failure now shows the last status received.)
+    (1 Hz statuses; 30 s leaves room for a machine loaded by other test runs; a failure
+    shows the last status received.)
     """
     def find():
         d = loop.monitor.last_diagnostics(node, since)
@@ -153,7 +134,7 @@ def diagnostics_after(loop, node, since, predicate=lambda d: True, timeout=30.0)
         pytest.fail(f'{exc}; last status of {node}: {loop.monitor.last_diagnostics(node)}')
 
 
-def test_planner_killed_stream_continues_then_restart_is_picked_up(loop):  # noqa: F811
+def test_planner_killed_stream_continues_then_restart_is_picked_up(loop):
     m = loop.monitor
     power = start_loop(loop)
     assert power.omega == pytest.approx(POWER_OMEGA, rel=1e-3)
@@ -196,12 +177,12 @@ def test_planner_killed_stream_continues_then_restart_is_picked_up(loop):  # noq
            oscillator_period_max_ms=float(osc['period_max_ms']))
 
 
-def test_plant_killed_oscillator_unaffected_restart_resumes_from_reset(loop):  # noqa: F811
+def test_plant_killed_oscillator_unaffected_restart_resumes_from_reset(loop):
     m = loop.monitor
     power = start_loop(loop)
     speed = 0.157                                   # |speed| of config/leech.yaml (m/s)
     # Far enough that a restart from reset is told apart from a continuation even when
-    # discovery hides the new plant's first seconds of odometry (seen: 2.6 s).
+    # discovery hides the new plant's first seconds of odometry (up to a few seconds).
     loop.wait(lambda: m.odom and m.odom[-1][2] < -0.8, 40.0, 'the leech swimming 80 cm')
     x_before = m.odom[-1][2]
     t_kill = loop.kill('plant_sim')
@@ -265,7 +246,7 @@ def fade_in_excess(rows, fit, transition_time):
     return float(((np.abs(p - fit.offset[None, :]) - envelope) / amp.max()).max())
 
 
-def test_oscillator_killed_plant_holds_then_restart_fades_in(loop):  # noqa: F811
+def test_oscillator_killed_plant_holds_then_restart_fades_in(loop):
     m = loop.monitor
     power = start_loop(loop)
     timeout = 0.5                                   # plant_sim command_timeout (default)
@@ -315,13 +296,13 @@ def test_oscillator_killed_plant_holds_then_restart_fades_in(loop):  # noqa: F81
         last_command_before_kill=last_cmd[1] if last_cmd else None)
 
 
-def test_torque_mode_releases_to_zero_input_after_the_timeout(loop_factory):  # noqa: F811
+def test_torque_mode_releases_to_zero_input_after_the_timeout(loop_factory):
     """
     The plant in torque mode: after command_timeout the input is exactly zero.
 
     On the disk-mass rectifier (config/smr.yaml): the leech chain has no joint stiffness,
-    so under open-loop torques its joint angles drift (bilinear model, measured: 4 rad in
-    2.5 s, non-finite at 3.9 s) -- torque mode is for plants with a restoring stiffness.
+    so under open-loop torques its joint angles drift (bilinear model: 4 rad in 2.5 s,
+    non-finite at 3.9 s) -- torque mode is for plants with a restoring stiffness.
     """
     smr = loop_factory(ROOT / 'config' / 'smr.yaml')
     m = smr.monitor
@@ -358,7 +339,7 @@ def test_torque_mode_releases_to_zero_input_after_the_timeout(loop_factory):  # 
     report('torque_release', release_after_last_command_s=release, omega=power.omega)
 
 
-def test_plant_engages_a_restarted_stream_over_engage_time(loop):  # noqa: F811
+def test_plant_engages_a_restarted_stream_over_engage_time(loop):
     """
     The plant moves from its held shape to a restarted stream over engage_time.
 
@@ -372,11 +353,11 @@ def test_plant_engages_a_restarted_stream_over_engage_time(loop):  # noqa: F811
     it after engage_time.  Then ``~/start`` fades the gait in: the plant follows
     the continuing stream without a jump (joint speeds within 2.5x the commanded).
 
-    (The old form of this test restarted the oscillator fading in at once: when the
-    plant discovered it late -- 4.4 s in a failing run -- it joined the stream at full
-    speed, and the stream's own motion, 0.5 rad in 50 ms, was counted as the engage.
-    The commands of that join also arrived in bursts between two integrator ticks; see
-    test_restarted_stream_is_engaged_whatever_the_pause_and_burst.)
+    (An oscillator that faded in at once could be discovered by the plant seconds late,
+    at full speed: the stream's own motion, 0.5 rad in 50 ms, would count as the engage.
+    Joining a stream in motion, with its commands in bursts between two integrator ticks,
+    is test_restarted_stream_is_engaged_whatever_the_pause_and_burst in
+    test_node_plant_sim.py.)
     """
     from rectifier_ros.nodes.messages import gait_to_trajectory
     from rectifier_ros.scenarios import load_scenario
