@@ -36,7 +36,7 @@ def machine():
         info['scipy'] = scipy.__version__
     except ImportError:
         pass
-    from rectifier_ros.core.jit import numba_module
+    from rectifier_ros.kernels.jit import numba_module
     numba = numba_module()
     info['numba'] = None if numba is None else numba.__version__
     return info

@@ -33,11 +33,12 @@ import numpy as np
 import pytest
 from rectifier_ros.core.errors import InvalidArgumentError
 from rectifier_ros.core.model import BilinearRectifier
-from rectifier_ros.core.plant import as_f64, BilinearPlant, Plant
+from rectifier_ros.core.plant import BilinearPlant, Plant
 from rectifier_ros.core.simulate import BlendedReference, HeldReference, JointServo
 from rectifier_ros.core.simulate import PlantStepper, servo_gains, simulate
 from rectifier_ros.core.simulate import SimulationDivergedError
 from rectifier_ros.core.solver import solve_optimal_gait
+from rectifier_ros.kernels import as_f64
 from rectifier_ros.models.link_chain import LinkChain, LinkChainPlant
 from rectifier_ros.scenarios import load_scenario
 
@@ -124,7 +125,7 @@ def test_compiled_rhs_matches_numpy(plant, backend):
 def test_chain_sweeps_are_the_dense_appendix_matrices(backend):
     # F q and F^T g by sweeps (joint constraints + centre of mass) equal the dense F of
     # appendix 6.2 for a non-uniform chain, and H = F^T M F (the identity the kernel uses).
-    from rectifier_ros.models import link_chain_kernel as lk
+    from rectifier_ros.kernels import link_chain_numba as lk
     chain = random_chain(11, 5)
     rng = np.random.default_rng(5)
     q = rng.normal(size=11) + 1j * rng.normal(size=11)
@@ -276,7 +277,7 @@ def test_numpy_fallback_when_no_backend_is_wanted_or_available(tmp_path):
                RECTIFIER_KERNEL_CACHE=str(tmp_path))
     assert 'c: C compiler false failed' in out
     # numba ruled out: its kernel modules refuse to import.
-    out = _run('try:\n    import rectifier_ros.models.link_chain_kernel\n'
+    out = _run('try:\n    import rectifier_ros.kernels.link_chain_numba\n'
                'except ImportError as exc:\n    print("refused:", exc)\n', RECTIFIER_NUMBA='0')
     assert 'refused: numba is not available' in out
 

@@ -31,126 +31,40 @@ as the reference does for its velocity tables).
 the link chain's fully nonlinear plant (2.3) lives in
 :mod:`rectifier_ros.models.link_chain`.
 
-A plant may also offer a :class:`TorqueKernel` (:meth:`Plant.torque_kernel`):
-compiled, fused RK4 steps of torque mode that
+A plant may also offer a :class:`~rectifier_ros.kernels.TorqueKernel`
+(:meth:`Plant.torque_kernel`): compiled, fused RK4 steps of torque mode that
 :class:`~rectifier_ros.core.simulate.PlantStepper` uses instead of calling
 :meth:`Plant.rhs_torque` from Python four times per step.  Both plants here
-have one when a C compiler or numba is available (:mod:`rectifier_ros.core.jit`).
+have one when a C compiler or numba is available (:mod:`rectifier_ros.kernels`;
+:func:`build_kernel` builds it, and ``as_f64`` is the array layout it takes).
 """
 
 import abc
-import time
 
 import numpy as np
 
 from .errors import InvalidArgumentError
 from .model import BilinearRectifier
+from .. import kernels
+from ..kernels import as_f64, KernelArgumentError, TorqueKernel
 
 
-def as_f64(a):
-    """
-    Return ``a`` as a writeable, C-contiguous float64 array (a copy only if needed).
-
-    Compiled kernels are specialized on array layout and writeability: anything
-    else would trigger a fresh multi-second compilation.
-    """
-    arr = np.asarray(a, dtype=np.float64)
-    if arr.flags.c_contiguous and arr.flags.writeable:
-        return arr
-    return np.array(arr, dtype=np.float64, order='C')
-
-
-class TorqueKernel:
-    """
-    Compiled right-hand side and fused RK4 steps of one plant in torque mode.
-
-    Binds the plant's constants to two compiled functions (C through ctypes or
-    numba, :attr:`backend`) with the contract of
-    :func:`rectifier_ros.models.link_chain_kernel.rk4_run`:
-    ``rk4_run(*constants, x, h, U, G, count, u_out) -> steps taken`` and
-    ``rhs(*constants, x, u, out, *scratch)``.  Construction compiles both (or
-    loads them from the on-disk cache) by a warm-up call; :attr:`compile_seconds`
-    is how long that took (with the C build, when :func:`build_kernel` made it).  Instances are not
-    thread-safe (the right-hand side's scratch is shared).
-    """
-
-    def __init__(self, rk4_run, rhs, constants, scratch, size, n_inputs, backend='numba'):
-        self._run = rk4_run
-        self._rhs = rhs
-        self._constants = tuple(constants)
-        self._scratch = tuple(scratch)
-        self.size = int(size)
-        self.n_inputs = int(n_inputs)
-        self.backend = str(backend)
-        #: A (0, size) gain: no state feedback.
-        self.no_feedback = np.zeros((0, self.size))
-        start = time.perf_counter()
-        x = np.zeros(self.size)
-        self.rhs(x, np.zeros(self.n_inputs))
-        self.run(x, 1e-3, np.zeros((1, self.n_inputs)), self.no_feedback, 0,
-                 np.zeros(self.n_inputs))
-        self.compile_seconds = time.perf_counter() - start
-
-    def rhs(self, x, u):
-        """Return ``dx/dt`` (a new array) at state ``x`` under input ``u``."""
-        x, u = as_f64(x), as_f64(u)
-        if x.shape != (self.size,) or u.shape != (self.n_inputs,):
-            raise InvalidArgumentError(f'kernel rhs: x must be ({self.size},) and u '
-                                       f'({self.n_inputs},), got {x.shape} and {u.shape}')
-        out = np.empty(self.size)
-        self._rhs(*self._constants, x, u, out, *self._scratch)
-        return out
-
-    def run(self, x, h, U, G, count, u_out):
-        """
-        Advance ``x`` (float64, C-contiguous, writeable) in place; see the class docstring.
-
-        ``U`` is (1, l) (held) or (2 count + 1, l) (inputs at t, t + h/2, t + h,
-        ...), ``G`` (l, m) with ``u = U[row] - G @ x[:m]`` or :attr:`no_feedback`;
-        ``u_out`` (l,) receives the last stage's input.  Returns the number of
-        steps taken (fewer than ``count`` if the next state was not finite).
-        Shapes are checked (the compiled code trusts them).
-        """
-        count = int(count)
-        ell = self.n_inputs
-        if not (_ok(x, (self.size,)) and _ok(u_out, (ell,)) and _ok(U) and _ok(G)
-                and U.shape[1] == ell and U.shape[0] in (1, 2 * count + 1)
-                and (G.shape[0] == 0 or (G.shape[0] == ell and G.shape[1] <= self.size))):
-            raise InvalidArgumentError(
-                f'kernel run: x ({self.size},), U (1 or 2 count + 1, {ell}), G (0 or {ell}, '
-                f'<= {self.size}), u_out ({ell},) float64 C-contiguous writeable; got '
-                f'{np.shape(x)}, {np.shape(U)}, {np.shape(G)}, {np.shape(u_out)}')
-        return int(self._run(*self._constants, x, float(h), U, G, count, u_out))
-
-
-def _ok(a, shape=None):
-    return (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.flags.c_contiguous
-            and a.flags.writeable and (shape is None and a.ndim == 2 or a.shape == shape))
+__all__ = ['as_f64', 'BilinearPlant', 'build_kernel', 'Plant', 'TorqueKernel']
 
 
 def build_kernel(builders, size, n_inputs, backend=None):
     """
-    Return ``(TorqueKernel or None, problems)`` from the first backend that builds.
+    Return ``(TorqueKernel or None, problems)``: :func:`rectifier_ros.kernels.build_kernel`.
 
     ``builders`` maps ``'c'`` / ``'numba'`` to a function returning ``(rk4_run,
-    rhs, constants, scratch)``, raising ImportError when its backend is
-    unavailable; the order comes from :func:`rectifier_ros.core.jit.backend_order`
-    (``backend``: one of its keys, default the ``RECTIFIER_KERNEL`` environment).
-    ``problems`` lists why each backend tried before failed.
+    rhs, data)``; ``backend`` is a key of :data:`rectifier_ros.kernels.BACKENDS`
+    (default: the ``RECTIFIER_KERNEL`` environment).  An unknown backend name
+    raises InvalidArgumentError naming it.
     """
-    from .jit import backend_order
-    problems = []
-    for name in backend_order(backend):
-        start = time.perf_counter()
-        try:
-            parts = builders[name]()
-        except ImportError as exc:
-            problems.append(f'{name}: {exc}')
-            continue
-        kern = TorqueKernel(*parts, size, n_inputs, backend=name)
-        kern.compile_seconds = time.perf_counter() - start
-        return kern, problems
-    return None, problems
+    try:
+        return kernels.build_kernel(builders, size, n_inputs, backend)
+    except KernelArgumentError as exc:
+        raise InvalidArgumentError(str(exc)) from None
 
 
 class Plant(abc.ABC):
@@ -181,7 +95,7 @@ class Plant(abc.ABC):
 
     def torque_kernel(self, backend=None):
         """
-        Return a :class:`TorqueKernel` (compiled fused RK4 steps) or None.
+        Return a :class:`~rectifier_ros.kernels.TorqueKernel` (compiled fused RK4 steps) or None.
 
         None (the default) means: integrate :meth:`rhs_torque` in Python.
         ``backend`` chooses the compiled form (see :func:`build_kernel`).
@@ -260,26 +174,26 @@ class BilinearPlant(Plant):
 
     def torque_kernel(self, backend=None):
         """
-        Return the compiled :class:`TorqueKernel` of (2.6), or None (numpy only).
+        Return the compiled :class:`~rectifier_ros.kernels.TorqueKernel` of (2.6), or None.
 
-        ``backend``: ``'auto'``, ``'c'``, ``'numba'`` or ``'numpy'`` (default: the
-        ``RECTIFIER_KERNEL`` environment, see :mod:`rectifier_ros.core.jit`).
-        Built (or loaded from the cache) on the first call for that backend.
+        ``backend``: ``'auto'``, ``'c'`` (:mod:`rectifier_ros.kernels.bilinear_c`),
+        ``'numba'`` (:mod:`rectifier_ros.kernels.bilinear_numba`) or ``'numpy'``
+        (None); default the ``RECTIFIER_KERNEL`` environment.  Built (or loaded
+        from the cache) on the first call for that backend.
         """
         key = backend or 'default'
         if key not in self._kernels:
             m, n, p = self.model, self.n, self.p
-            arrays = (self._J_inv, m.B, m.D, m.K, m.Lambda, m.A0, m.Q0, m.Q1, m.Q2, self.eta)
+            args = (self._J_inv, m.B, m.D, m.K, m.Lambda, m.A0, m.Q0, m.Q1, m.Q2, self.eta,
+                    float(m.m))
 
             def c_parts():
-                from . import bilinear_ckernel
-                return bilinear_ckernel.make_kernel(*arrays, float(m.m))
+                from ..kernels import bilinear_c
+                return bilinear_c.make_kernel(*args)
 
             def numba_parts():
-                from . import bilinear_kernel as bk
-                constants = tuple(as_f64(a) for a in arrays) + (float(m.m),)
-                scratch = (np.zeros((p, n)), np.zeros(n), np.zeros((p, p)), np.zeros(n))
-                return bk.rk4_run, bk.rhs, constants, scratch
+                from ..kernels import bilinear_numba
+                return bilinear_numba.make_kernel(*args)
 
             self._kernels[key], self.kernel_problems = build_kernel(
                 {'c': c_parts, 'numba': numba_parts}, 2 * n + 2 * p, self.n_actuators, backend)

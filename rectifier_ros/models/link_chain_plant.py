@@ -37,7 +37,8 @@ drag.  One right-hand side is about fifteen small numpy calls and one LAPACK
 Cholesky solve (the per-call overhead, ~0.5-1 us, dominates at n = 18).
 
 :meth:`LinkChainPlant.torque_kernel` is the same right-hand side compiled, in
-O(n) (C: :mod:`.link_chain_ckernel`, or numba: :mod:`.link_chain_kernel`), with
+O(n) (C: :mod:`rectifier_ros.kernels.link_chain_c`, or numba:
+:mod:`rectifier_ros.kernels.link_chain_numba`), with
 fused RK4 steps: what :class:`~rectifier_ros.core.simulate.PlantStepper`
 integrates in torque mode when a C compiler or numba is available.
 """
@@ -47,7 +48,7 @@ from scipy.linalg import lapack
 
 from .link_chain_model import LinkChain
 from ..core.errors import InvalidModelError
-from ..core.plant import as_f64, build_kernel, Plant
+from ..core.plant import build_kernel, Plant
 
 _POSV = lapack.get_lapack_funcs('posv', dtype=np.float64)
 
@@ -158,11 +159,12 @@ class LinkChainPlant(Plant):
 
     def torque_kernel(self, backend=None):
         """
-        Return the compiled O(n) :class:`~rectifier_ros.core.plant.TorqueKernel`, or None.
+        Return the compiled O(n) :class:`~rectifier_ros.kernels.TorqueKernel`, or None.
 
-        ``backend``: ``'auto'``, ``'c'`` (:mod:`.link_chain_ckernel`), ``'numba'``
-        (:mod:`.link_chain_kernel`) or ``'numpy'`` (None); default the
-        ``RECTIFIER_KERNEL`` environment (:mod:`rectifier_ros.core.jit`).  Built,
+        ``backend``: ``'auto'``, ``'c'`` (:mod:`rectifier_ros.kernels.link_chain_c`),
+        ``'numba'`` (:mod:`rectifier_ros.kernels.link_chain_numba`) or ``'numpy'``
+        (None); default the ``RECTIFIER_KERNEL`` environment
+        (:mod:`rectifier_ros.kernels.backends`).  Built,
         or loaded from the cache, on the first call for that backend (C: well
         under a second the first time on a machine; numba: several seconds).
         """
@@ -177,18 +179,16 @@ class LinkChainPlant(Plant):
                    else np.zeros(0, dtype=np.int64))
             val = (np.concatenate([self._lin[i, r] for i, r in enumerate(rows)]) if ptr[-1]
                    else np.zeros(0))
-            arrays = (c.masses, c.half_lengths, c.inertias, c.ct, c.cn)
+            args = (c.masses, c.half_lengths, c.inertias, c.ct, c.cn, ptr, idx, val,
+                    float(self._m), self.n_actuators)
 
             def c_parts():
-                from . import link_chain_ckernel
-                return link_chain_ckernel.make_kernel(*arrays, ptr, idx, val, self._m,
-                                                      self.n_actuators)
+                from ..kernels import link_chain_c
+                return link_chain_c.make_kernel(*args)
 
             def numba_parts():
-                from . import link_chain_kernel as lk
-                constants = tuple(as_f64(a) for a in arrays) + (ptr, idx, as_f64(val),
-                                                                float(self._m))
-                return lk.rk4_run, lk.rhs, constants, (np.zeros((lk.WORK_ROWS, n)),)
+                from ..kernels import link_chain_numba
+                return link_chain_numba.make_kernel(*args)
 
             self._kernels[key], self.kernel_problems = build_kernel(
                 {'c': c_parts, 'numba': numba_parts}, 2 * n + 4, self.n_actuators, backend)

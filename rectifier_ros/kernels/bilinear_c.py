@@ -15,15 +15,17 @@
 r"""
 The bilinear rectifier's (2.6) right-hand side and fused RK4 steps in C, loaded with ctypes.
 
-Line for line the numba form :mod:`rectifier_ros.core.bilinear_kernel` (see its
-docstring for the equations), built by :mod:`rectifier_ros.core.cbuild`.
+Line for line the numba form :mod:`.bilinear_numba` (see its docstring for the
+equations), with the RK4 driver of :mod:`.rk4`, built by :mod:`.cbuild`.
 :func:`make_kernel` raises ImportError when no C compiler is available.
 """
 
 import ctypes
 
-from .cbuild import Binding, load, rk4_source
-from .plant import as_f64
+from .arrays import as_f64
+from .cbinding import Binding
+from .cbuild import load
+from .rk4 import c_driver
 
 SOURCE = r"""
 #include <math.h>
@@ -90,7 +92,7 @@ void bl_rhs(const bil_t *b, const double *x, const double *u, double *out, doubl
         out[v0 + a] = -e / b->m;
     }
 }
-""" + rk4_source(
+""" + c_driver(
     'bl_rk4', 'bil_t', 'b',
     'const int64_t n = b->n, p = b->p, l = b->l, size = 2 * n + 2 * p;\n'
     '    const int64_t scratch = p * n + n + p * p + n;',
@@ -116,9 +118,9 @@ def _library():
 
 def make_kernel(Jinv, B, D, K, Lam, A0, Q0, Q1, Q2, eta, m):
     """
-    Return ``(rk4_run, rhs, constants, scratch)`` for ``TorqueKernel``.
+    Return ``(rk4_run, rhs, data)`` for ``TorqueKernel``.
 
-    Arrays as in :func:`rectifier_ros.core.bilinear_kernel.rhs`.
+    Arguments as in :func:`.bilinear_numba.make_kernel`.
     """
     lib = _library()
     keep = [as_f64(a) for a in (Jinv, B, D, K, Lam, A0, Q0, Q1, Q2, eta)]

@@ -15,11 +15,11 @@
 r"""
 The link chain's O(n) right-hand side and fused RK4 steps (2.3) in C, loaded with ctypes.
 
-The same algorithm, line for line, as the numba form
-:mod:`rectifier_ros.models.link_chain_kernel` (see its docstring for the
-equations: sweeps along the chain for :math:`Fq`, :math:`F^\top g` and
-:math:`H = F^\top MF`, and the Woodbury / block-tridiagonal solve of
-:math:`J(\theta)\ddot\theta = r`), built by :mod:`rectifier_ros.core.cbuild`.
+The same algorithm, line for line, as the numba form :mod:`.link_chain_numba`
+(see its docstring for the equations: sweeps along the chain for :math:`Fq`,
+:math:`F^\top g` and :math:`H = F^\top MF`, and the Woodbury /
+block-tridiagonal solve of :math:`J(\theta)\ddot\theta = r`), with the RK4
+driver of :mod:`.rk4`, built by :mod:`.cbuild`.
 :func:`make_kernel` raises ImportError when no C compiler is available.
 """
 
@@ -27,8 +27,10 @@ import ctypes
 
 import numpy as np
 
-from ..core.cbuild import Binding, load, rk4_source
-from ..core.plant import as_f64
+from .arrays import as_f64
+from .cbinding import Binding
+from .cbuild import load
+from .rk4 import c_driver
 
 SOURCE = r"""
 #include <math.h>
@@ -227,7 +229,7 @@ int lc_rhs(const chain_t *c, const double *x, const double *u, double *out, doub
     out[2 * n + 3] = -fy / c->m;
     return 1;
 }
-""" + rk4_source(
+""" + c_driver(
     'lc_rk4', 'chain_t', 'c',
     'const int64_t n = c->n, size = 2 * n + 4, l = c->l;\n'
     '    const int64_t scratch = WORK_ROWS * n;',
@@ -254,10 +256,10 @@ def _library():
 def make_kernel(masses, half_lengths, inertias, ct, cn, lin_ptr, lin_idx, lin_val, m,
                 n_inputs):
     """
-    Return ``(rk4_run, rhs, constants, scratch)`` for ``TorqueKernel``.
+    Return ``(rk4_run, rhs, data)`` for ``TorqueKernel``.
 
-    Arrays as in :func:`rectifier_ros.models.link_chain_kernel.rhs`; the returned
-    constants keep them alive.
+    Arguments as in :func:`.link_chain_numba.make_kernel`; the returned data (the
+    :class:`~.cbinding.Binding`) keeps the arrays alive.
     """
     lib = _library()
     arrays = [as_f64(a) for a in (masses, half_lengths, inertias, ct, cn)]

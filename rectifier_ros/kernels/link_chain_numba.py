@@ -13,11 +13,10 @@
 # limitations under the License.
 
 r"""
-Compiled (numba) right-hand side and fused RK4 steps of the nonlinear link chain, O(n).
+The nonlinear link chain's O(n) right-hand side and fused RK4 steps, compiled with numba.
 
-The equations are those of :meth:`LinkChainPlant.rhs_torque
-<rectifier_ros.models.link_chain_plant.LinkChainPlant.rhs_torque>` ((2.3) with
-appendix 6.2 and the drag (3.11)); with :math:`z = e^{j\theta}`,
+The equations are those of ``LinkChainPlant.rhs_torque`` (:mod:`rectifier_ros.models`;
+(2.3) with appendix 6.2 and the drag (3.11)); with :math:`z = e^{j\theta}`,
 :math:`q = z\circ\dot\theta`,
 
 .. math::
@@ -43,15 +42,19 @@ sweep along the chain:
   = U^\top J_o^{-1}r`, a block-tridiagonal SPD system (2 x 2 blocks, one per
   joint) solved by block elimination.
 
-Cost per right-hand side is linear in n.  Importing this module raises
-ImportError without numba (:mod:`rectifier_ros.core.jit`).
+Cost per right-hand side is linear in n.  The kernel data is the tuple
+``(mass, ell, jo, ct, cn, lin_ptr, lin_idx, lin_val, m, W)`` (:func:`make_kernel`;
+``W`` is (:data:`WORK_ROWS`, n) scratch); the RK4 steps are the driver of
+:mod:`.rk4`.  Importing this module raises ImportError without numba (:mod:`.jit`).
 """
 
 import math
 
 import numpy as np
 
-from ..core.jit import kernel
+from .arrays import as_f64
+from .jit import inline, kernel
+from .rk4 import numba_driver
 
 #: Rows of the scratch array (n columns each) used by :func:`rhs`.
 WORK_ROWS = 24
@@ -187,15 +190,16 @@ def solve_inertia(mass, ell, jo, c, s, r, out, W):
     return True
 
 
-@kernel
-def rhs(mass, ell, jo, ct, cn, lin_ptr, lin_idx, lin_val, m, x, u, out, W):
+@inline
+def _rhs(data, x, u, out):
     """
-    Write ``dx/dt`` of (2.3) into ``out``; ``W`` (:data:`WORK_ROWS`, n) is scratch.
+    Write ``dx/dt`` of (2.3) into ``out`` (``data`` as in the module docstring).
 
     ``lin_*`` is ``[-K, -(D + C_n L^2/3), B_a]`` (n x (2n + l)) in CSR form acting
     on ``[theta; theta_dot; u]``.  Returns False (``out`` all NaN) when J(theta)
     is not numerically positive definite, True otherwise.
     """
+    mass, ell, jo, ct, cn, lin_ptr, lin_idx, lin_val, m, W = data
     n = mass.shape[0]
     vx = x[2 * n + 2]
     vy = x[2 * n + 3]
@@ -248,56 +252,24 @@ def rhs(mass, ell, jo, ct, cn, lin_ptr, lin_idx, lin_val, m, x, u, out, W):
     return True
 
 
-@kernel
-def rk4_run(mass, ell, jo, ct, cn, lin_ptr, lin_idx, lin_val, m, x, h, U, G, count, u_out):
-    """
-    Advance ``x`` in place by up to ``count`` classic RK4 steps of size ``h``.
+#: ``rhs(data, x, u, out)``: dx/dt of (2.3), callable from Python.
+rhs = kernel(_rhs)
+#: ``rk4_run(data, x, h, U, G, count, u_out)``: the fused RK4 steps (:mod:`.rk4`).
+rk4_run = numba_driver(_rhs)
 
-    Stage inputs: row 0 of ``U`` at every stage when ``U`` has one row (held),
-    else rows ``2k, 2k+1, 2k+1, 2k+2`` for step ``k`` (times t, t+h/2, t+h/2,
-    t+h); when ``G`` has rows, ``u = U[row] - G @ x_stage[:G.shape[1]]`` (affine
-    state feedback, e.g. a joint PD servo).  ``u_out`` gets the input of the
-    last stage of the last step taken.  Returns the number of steps taken:
-    fewer than ``count`` when the next state was not finite (``x`` then keeps
-    the last finite state).
+
+def make_kernel(masses, half_lengths, inertias, ct, cn, lin_ptr, lin_idx, lin_val, m,
+                n_inputs):
     """
-    n = mass.shape[0]
-    size = x.shape[0]
-    ell_u = U.shape[1]
-    held = U.shape[0] == 1
-    feedback = G.shape[0] > 0
-    W = np.empty((WORK_ROWS, n))
-    K = np.empty((4, size))
-    xs = np.empty(size)
-    us = np.empty(ell_u)
-    for step in range(count):
-        for stage in range(4):
-            if stage == 0:
-                for i in range(size):
-                    xs[i] = x[i]
-            else:
-                a = h if stage == 3 else 0.5 * h
-                for i in range(size):
-                    xs[i] = x[i] + a * K[stage - 1, i]
-            row = 0
-            if not held:
-                row = 2 * step + (0 if stage == 0 else (2 if stage == 3 else 1))
-            for j in range(ell_u):
-                e = U[row, j]
-                if feedback:
-                    for i in range(G.shape[1]):
-                        e -= G[j, i] * xs[i]
-                us[j] = e
-            rhs(mass, ell, jo, ct, cn, lin_ptr, lin_idx, lin_val, m, xs, us, K[stage], W)
-        finite = True
-        for i in range(size):
-            xs[i] = x[i] + (h / 6.0) * (K[0, i] + 2.0 * (K[1, i] + K[2, i]) + K[3, i])
-            if not math.isfinite(xs[i]):
-                finite = False
-        if not finite:
-            return step
-        for i in range(size):
-            x[i] = xs[i]
-        for j in range(ell_u):
-            u_out[j] = us[j]
-    return count
+    Return ``(rk4_run, rhs, data)`` for ``TorqueKernel`` (the C form takes the same arguments).
+
+    Per-link ``masses``, ``half_lengths``, ``inertias``, drag coefficients ``ct``,
+    ``cn`` (n,); ``lin_ptr`` (n + 1), ``lin_idx``, ``lin_val``: the CSR form of
+    ``[-K, -(D + C_n L^2/3), B_a]`` (see :func:`_rhs`); ``m`` the total mass;
+    ``n_inputs`` (l) is implied by the CSR columns here and used by the C form.
+    """
+    arrays = tuple(as_f64(a) for a in (masses, half_lengths, inertias, ct, cn))
+    ints = tuple(np.ascontiguousarray(a, dtype=np.int64) for a in (lin_ptr, lin_idx))
+    n = arrays[0].shape[0]
+    data = arrays + ints + (as_f64(lin_val), float(m), np.zeros((WORK_ROWS, n)))
+    return rk4_run, rhs, data
