@@ -25,6 +25,7 @@ backend this machine has (C needs a compiler, numba the package); the
 numpy fallback test always runs.
 """
 
+import hashlib
 import os
 import subprocess
 import sys
@@ -266,6 +267,42 @@ FALLBACK = (
     '    st.step(u=np.full(4, 1e-7), n=3)\n'
     '    assert st.steps == 3\n'
     '    print("problems:", p.kernel_problems)\n')
+
+
+NUMBA_CACHE = (
+    'from rectifier_ros.core.plant import BilinearPlant\n'
+    'from rectifier_ros.kernels import bilinear_numba, link_chain_numba\n'
+    'from rectifier_ros.scenarios import load_scenario\n'
+    'b = load_scenario("leech", {"n_links": 4}).bundle\n'
+    'for p in (b.nonlinear, BilinearPlant(b.bilinear)):\n'
+    '    assert p.torque_kernel("numba").backend == "numba"\n'
+    'for m in (bilinear_numba, link_chain_numba):\n'
+    '    for f in (m.rk4_run, m.rhs):\n'
+    '        s = f.stats\n'
+    '        print(m.__name__, f.__name__, sum(s.cache_hits.values()),'
+    ' sum(s.cache_misses.values()))\n')
+
+
+@pytest.mark.parametrize('backend', BACKENDS[1:])
+def test_one_numba_rk4_driver_serves_both_plants_from_the_disk_cache(backend, tmp_path):
+    # One loop (kernels/rk4.py) compiled around each plant's right-hand side ...
+    from rectifier_ros.kernels import bilinear_numba, link_chain_numba, rk4
+    code = bilinear_numba.rk4_run.py_func.__code__
+    assert code is link_chain_numba.rk4_run.py_func.__code__
+    assert code.co_filename == rk4.__file__
+    # numba keys its cache on the closure: the right-hand side (by name) and the hash of
+    # its source file, so an edited right-hand side is not loaded stale.
+    for module in (bilinear_numba, link_chain_numba):
+        with open(module.__file__, 'rb') as f:
+            revision = hashlib.sha256(f.read()).hexdigest()
+        cells = [c.cell_contents for c in module.rk4_run.py_func.__closure__]
+        assert module._rhs in cells and revision in cells
+    # ... and cached: a second process (fresh cache directory) compiles nothing.
+    first = _run(NUMBA_CACHE, NUMBA_CACHE_DIR=str(tmp_path)).split()
+    second = _run(NUMBA_CACHE, NUMBA_CACHE_DIR=str(tmp_path)).split()
+    assert len(first) == len(second) == 16
+    assert first[3::4] == ['1'] * 4 and second[2::4] == ['1'] * 4, (first, second)
+    assert second[3::4] == ['0'] * 4, second
 
 
 def test_numpy_fallback_when_no_backend_is_wanted_or_available(tmp_path):
