@@ -207,3 +207,29 @@ def test_a_symlinked_library_is_replaced_not_followed(machine):
     answer, _, log = probe(machine, user_cache)
     assert answer == 42 and 'symbolic link' in log[0]
     assert not os.path.islink(path) and (machine / 'planted.so').exists()
+
+
+NO_C = (
+    'from rectifier_ros.core.plant import BilinearPlant\n'
+    'from rectifier_ros.scenarios import load_scenario\n'
+    'plant = BilinearPlant(load_scenario("leech", {"n_links": 4}).bundle.bilinear)\n'
+    'print(plant.torque_kernel("c"), plant.kernel_problems)\n')
+
+
+@has_cc
+def test_without_any_private_directory_the_c_backend_is_unavailable(machine):
+    # <tmp> itself is world-writable and not sticky: neither <tmp>/rectifier_ros-<uid> nor
+    # a mkdtemp directory in it can be kept from other users; the plant integrates in numpy.
+    (machine / 'tmp').chmod(0o777)
+    with pytest.raises(cbuild.KernelUnavailable, match='no private directory') as info:
+        cache.cache_dir()
+    assert str(info.value).count('lets another user replace it') == 2
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([ROOT, os.environ.get('PYTHONPATH', '')]),
+               TMPDIR=str(machine / 'tmp'), XDG_CACHE_HOME=str(machine / 'file' / 'cache'))
+    env.pop('RECTIFIER_KERNEL_CACHE', None)
+    before = sorted(os.listdir(machine / 'tmp'))
+    proc = subprocess.run([sys.executable, '-c', NO_C], env=env, capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("None ['c: no private directory for compiled kernels")
+    assert sorted(os.listdir(machine / 'tmp')) == before     # its mkdtemp directory is removed

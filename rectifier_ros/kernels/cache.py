@@ -153,15 +153,12 @@ def cache_dir():
         refused.append(f'{path} ({problem})')
     try:
         path = _private_dir()
+        problem = untrusted_directory(path)
     except OSError as exc:
-        refused.append(f'a new temporary directory ({exc.strerror or exc})')
-        path = None
-    problem = 'not made' if path is None else untrusted_directory(path)
-    if problem is None:
-        report_once(f'compiled kernels are kept in {path}, private to this process (removed '
-                    'at exit); refused: ' + '; '.join(refused))
-        return path
-    if path is not None:
-        refused.append(f'{path} ({problem})')
-    raise KernelUnavailable('no private directory for compiled kernels; refused: '
-                            + '; '.join(refused))
+        path, problem = 'a new temporary directory', f'cannot make it ({exc.strerror or exc})'
+    if problem is not None:
+        raise KernelUnavailable('no private directory for compiled kernels; refused: '
+                                + '; '.join(refused + [f'{path} ({problem})']))
+    report_once(f'compiled kernels are kept in {path}, private to this process (removed '
+                'at exit); refused: ' + '; '.join(refused))
+    return path
