@@ -40,8 +40,9 @@ import time
 from common import per_call
 import numpy as np
 from rectifier_ros.core.plant import BilinearPlant
-from rectifier_ros.core.simulate import HeldReference, JointServo, PlantStepper, servo_gains
-from rectifier_ros.core.simulate import SimulationDivergedError
+from rectifier_ros.core.reference import HeldReference
+from rectifier_ros.core.servo import JointServo, servo_gains
+from rectifier_ros.core.stepper import PlantStepper, SimulationDivergedError
 from rectifier_ros.scenarios import find_scenario, load_scenario
 
 DT = 1e-3

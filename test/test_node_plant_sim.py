@@ -28,10 +28,11 @@ import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rectifier_ros.core.command_stream import engage_velocity_time, MAX_LAG
 from rectifier_ros.core.errors import InvalidArgumentError
 from rectifier_ros.core.model import BilinearRectifier
 from rectifier_ros.models.registry import ModelBundle
-from rectifier_ros.nodes.plant_sim import engage_velocity_time, MAX_LAG, PlantSim
+from rectifier_ros.nodes.plant_sim import PlantSim
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -489,7 +490,7 @@ def test_restarted_stream_is_engaged_whatever_the_pause_and_burst(ros_context, p
                 drive.command(t)
                 t += 0.01
             positions.append(drive.tick())
-            commanded.append(node._reference.position(node._stepper.t))
+            commanded.append(node._commands.reference.position(node._stepper.t))
         times = t0 + 0.01 * np.arange(1, 101)
         blend = 0.5 if pause > 0.5 else min(0.5, t0 - t_last)
         p0, v0 = drive.stream(t0)
@@ -533,11 +534,11 @@ def test_commands_at_nearly_the_same_time_are_not_differenced(ros_context, veloc
                 node._on_command(msg)
             drive.command = command
         t = drive.follow(0.0, 100)
-        t_prev = node._last_phi[1]
+        t_prev = node._commands._last[1]
         # The next command (stamped t, delivered 2 ms later) maps to t_prev + 1e-6.
-        node._pace = (t + 0.002, t_prev + 1e-6 + 0.002)
+        node._pacing.anchor(t + 0.002, t_prev + 1e-6 + 0.002)
         drive.command(t)
-        reach = [float(np.abs(node._reference.position(node._stepper.t + dt)).max())
+        reach = [float(np.abs(node._commands.reference.position(node._stepper.t + dt)).max())
                  for dt in np.linspace(0.0, 0.03, 7)]
         assert max(reach) < 1.5 * 0.3, reach
         for _ in range(50):
@@ -723,10 +724,10 @@ def test_commands_queued_during_a_stall_give_no_runaway_reference(ros_context, s
         while t < drive.wall:            # the burst: commands stamped during the stall
             drive.command(t, delay=0.0)
             t += 0.01
-            reach += [float(np.abs(node._reference.position(node._stepper.t + dt)).max())
+            reach += [float(np.abs(node._commands.reference.position(node._stepper.t + dt)).max())
                       for dt in np.linspace(0.0, 0.03, 7)]
         assert max(reach) < 1.5 * 0.3, max(reach)
-        assert node._counts['overruns'] == (1 if stall > MAX_LAG else 0)
+        assert node.statistics()['commands_overruns'] == (1 if stall > MAX_LAG else 0)
         t = drive.follow(t, 100)
         assert np.all(np.isfinite(node._stepper.theta))
         assert np.abs(node._cfg.plant.B.T @ node._stepper.theta).max() < 1.0

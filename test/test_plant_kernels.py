@@ -34,10 +34,11 @@ import pytest
 from rectifier_ros.core.errors import InvalidArgumentError
 from rectifier_ros.core.model import BilinearRectifier
 from rectifier_ros.core.plant import as_f64, BilinearPlant, Plant
-from rectifier_ros.core.simulate import BlendedReference, HeldReference, JointServo
-from rectifier_ros.core.simulate import PlantStepper, servo_gains, simulate
-from rectifier_ros.core.simulate import SimulationDivergedError
+from rectifier_ros.core.reference import BlendedReference, HeldReference
+from rectifier_ros.core.servo import JointServo, servo_gains
+from rectifier_ros.core.simulate import simulate
 from rectifier_ros.core.solver import solve_optimal_gait
+from rectifier_ros.core.stepper import PlantStepper, SimulationDivergedError
 from rectifier_ros.models.link_chain import LinkChain, LinkChainPlant
 from rectifier_ros.scenarios import load_scenario
 
@@ -255,7 +256,7 @@ def _run(code, **env):
 FALLBACK = (
     'import numpy as np\n'
     'from rectifier_ros.core.plant import BilinearPlant\n'
-    'from rectifier_ros.core.simulate import PlantStepper\n'
+    'from rectifier_ros.core.stepper import PlantStepper\n'
     'from rectifier_ros.scenarios import load_scenario\n'
     'b = load_scenario("leech", {"n_links": 5}).bundle\n'
     'for p in (b.nonlinear, BilinearPlant(b.bilinear)):\n'

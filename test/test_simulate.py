@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests of rectifier_ros.core.simulate (no ROS)."""
+"""Tests of rectifier_ros.core.{stepper,simulate,reference,servo} (no ROS)."""
 
 import json
 import math
@@ -23,9 +23,10 @@ from rectifier_ros.core.errors import InvalidArgumentError
 from rectifier_ros.core.gait import Gait
 from rectifier_ros.core.model import BilinearRectifier
 from rectifier_ros.core.plant import BilinearPlant, Plant
-from rectifier_ros.core.simulate import BlendedReference, HeldReference, JointServo
-from rectifier_ros.core.simulate import PlantStepper, rk4_step_limit, servo_gains, simulate
-from rectifier_ros.core.simulate import SimulationDivergedError
+from rectifier_ros.core.reference import BlendedReference, HeldReference
+from rectifier_ros.core.servo import JointServo, servo_gains
+from rectifier_ros.core.simulate import simulate
+from rectifier_ros.core.stepper import PlantStepper, rk4_step_limit, SimulationDivergedError
 from scipy.linalg import expm
 
 ROT = np.array([[0.0, 1.0], [-1.0, 0.0]])

@@ -26,28 +26,20 @@ Input modes:
 
 * ``torque``: ``effort`` is the actuator input u, held between commands.
 * ``shape``: ``position`` (+ ``velocity``; differentiated from successive
-  commands when absent) is the commanded phi, valid at the command's stamp:
-  in the integrator's time when the node owns /clock, else (real time) the
-  stamp's node-clock time mapped to the integrator time the pacing is due
-  at then, so that commands which arrive between two stepping ticks keep
-  their spacing (a stamp more than 1 s off, or at real_time_factor 0: the
-  arrival).  It is extrapolated to the integration steps (second order when
-  velocities are sent: the acceleration is differenced from successive
-  velocities) over the delivery delay plus two command intervals, then
-  held.  Each new command is blended in (position and velocity continuous)
-  over one command interval.  A stream that starts (after start-up,
-  ``~/reset`` or a timeout) is joined over ``engage_time``, one that resumes
-  after the plant held its shape (a pause longer than the extrapolation)
-  over the pause, at most ``engage_time``: an offset from the current
-  reference that decays on its own while the stream beneath it moves on.
-  When the actuators cover the
-  shape (``l == n``, B invertible) the shape is prescribed exactly,
-  theta = B^-T phi, and only (w, v) is integrated.  Otherwise phi does not
+  commands when absent) is the commanded phi, valid at the command's stamp
+  (integrator time when the node owns /clock, else the node clock mapped
+  through the real-time pacing; the arrival at real_time_factor 0).  The
+  :class:`~rectifier_ros.core.command_stream.CommandStream` turns the
+  commands into the reference: extrapolated, blended, and engaged over
+  ``engage_time`` when a stream starts (after start-up, ``~/reset`` or a
+  timeout) or resumes.  When the actuators cover the shape (``l == n``, B
+  invertible) the shape is prescribed exactly, theta = B^-T phi, and only
+  (w, v) is integrated.  Otherwise phi does not
   determine theta (a link chain's global orientation is unactuated), so the
   plant runs in torque mode behind a joint PD servo, like a
   position-controlled robot: u = Kp (phi_r - B^T theta) + Kd (phi_dot_r -
   B^T theta_dot) + effort (feedforward, if sent and ``servo_feedforward``),
-  with gains from :func:`rectifier_ros.core.simulate.servo_gains`
+  with gains from :func:`rectifier_ros.core.servo.servo_gains`
   (``servo_bandwidth``, ``servo_damping``).
 
 A command stream that stops is held for ``command_timeout`` (integrator
@@ -71,10 +63,13 @@ from std_srvs.srv import Trigger
 from .messages import time_msg
 from .ros_util import add_validator, CLOCK_QOS, declare, diagnostic_array, parameter_values
 from .ros_util import executor_from_argv, run_node, stamp, STREAM_QOS, STREAM_SUB_QOS
+from ..core.command_stream import CommandStream, Pacing
 from ..core.errors import InvalidArgumentError
 from ..core.plant import BilinearPlant
-from ..core.simulate import BlendedReference, HeldReference, JointServo, PlantStepper
-from ..core.simulate import rk4_step_limit, servo_gains, SimulationDivergedError
+from ..core.reference import HeldReference
+from ..core.servo import JointServo, servo_gains
+from ..core.stepper import PlantStepper, rk4_step_limit, SimulationDivergedError
+from ..models.registry import ParameterSpec
 
 DYNAMICS = ('bilinear', 'nonlinear')
 INPUT_MODES = ('torque', 'shape')
@@ -83,39 +78,50 @@ DROP_REASONS = ('no_names', 'wrong_joint_count', 'unknown_joint', 'duplicate_joi
                 'bad_length', 'missing_field', 'non_finite')
 #: Wall-time budget of one stepping tick (s): the executor stays responsive.
 TICK_BUDGET = 0.02
-#: Falling behind real_time_factor by more than this (simulated s) re-anchors the pacing.
-MAX_LAG = 0.25
-#: A command stamp further than this (s of integrator time) from the integrator's time is
-#: taken as valid at its arrival (another clock, or a stale stamp).
-MAX_STAMP_SKEW = 1.0
-#: A command is placed at most this far (s) ahead of the integrator (when it waits for its
-#: next tick, or lags); it is extrapolated back to the integrator's time from there.
-MAX_AHEAD = 0.03
-#: A command queued during a stall is extrapolated across at most this much of its
-#: delay (s) behind the integrator, plus two command intervals, and held from there.
-MAX_EXTRAPOLATION = 0.03
-#: When the velocity difference of an engage is large, it is faded within this time (s)
-#: and the position difference over the whole engage (see engage_velocity_time).
-ENGAGE_VELOCITY_TIME = 0.1
+#: The node's parameters (declared with descriptors by :func:`declare_specs`).
+PARAMETERS = (
+    ParameterSpec('scenario', 'leech', 'scenario name (config/<name>.yaml), path of a scenario '
+                  'YAML, or a model family name (its defaults)'),
+    ParameterSpec('dynamics', 'bilinear', 'bilinear (2.6) or nonlinear (2.3) plant',
+                  choices=DYNAMICS),
+    ParameterSpec('input_mode', 'torque', 'torque: effort is the input u; shape: '
+                  'position/velocity is the commanded actuator displacement phi',
+                  choices=INPUT_MODES),
+    ParameterSpec('step_size', 0.001, 'fixed RK4 step (s); must not exceed the stability '
+                  'limit of the plant nor the publish interval', min=1e-6, max=0.1),
+    ParameterSpec('publish_rate', 100.0, 'rate of joint_states / odom / clock in simulated '
+                  'time (Hz); rounded to a whole number of steps', min=0.1, max=10000.0),
+    ParameterSpec('command_timeout', 0.5, 'hold the last command this long after the stream '
+                  'stops (s, integrator time), then zero input / hold shape', min=0.0),
+    ParameterSpec('publish_clock', False, 'publish /clock from the integrator time'),
+    ParameterSpec('real_time_factor', 1.0, 'simulated seconds per wall second; 0 = as fast '
+                  'as possible', min=0.0, max=1000.0),
+    ParameterSpec('joint_names', [], "actuator names in model order; empty = the model's",
+                  kind='string_array'),
+    ParameterSpec('servo_bandwidth', 200.0, 'shape mode joint servo: closed-loop pole '
+                  '(rad/s)', min=1e-3, max=1e6),
+    ParameterSpec('servo_damping', 1.0, 'shape mode joint servo: damping ratio',
+                  min=0.0, max=100.0),
+    ParameterSpec('servo_feedforward', True, 'shape mode joint servo: add the command effort '
+                  'as feedforward'),
+    ParameterSpec('engage_time', 0.5, 'shape mode: blend from the current shape into a '
+                  'command stream that starts (after start-up, ~/reset or a timeout) over '
+                  'this time (s)', min=0.0, max=60.0),
+    ParameterSpec('odom_frame', 'odom', 'Odometry header.frame_id'),
+    ParameterSpec('base_frame', 'base_link', 'Odometry child_frame_id'),
+)
 
 
-def engage_velocity_time(dp, dv, blend):
-    """
-    Return the time over which an engage fades its velocity difference ``dv``.
-
-    The cubic Hermite offset ``h00 dp + T h10 dv`` over T = ``blend`` strays
-    up to 4/27 T |dv| from the stream for the velocity term alone: joining the
-    leech's stream from rest over 0.5 s (|dv| = 11 rad/s) that is 0.85 rad
-    beyond a 0.5 rad stream (a fault test saw the joints 0.2 rad off nominal
-    40 ms after the reset, and the body jerked).  While that excursion stays
-    within half the position gap the one cubic is kept (re-engaging what is
-    left of an engage under way, e.g. after a stall of a stream at rest, is
-    then the same cubic: there it is at most 0.3 of the gap); otherwise the
-    velocity difference fades within ENGAGE_VELOCITY_TIME.
-    """
-    gap = float(np.max(np.abs(dp), initial=0.0))
-    spread = 4.0 / 27.0 * blend * float(np.max(np.abs(dv), initial=0.0))
-    return blend if spread <= 0.5 * gap else min(blend, ENGAGE_VELOCITY_TIME)
+def declare_specs(node, specs):
+    """Declare every :class:`ParameterSpec` of ``specs`` on ``node`` (ros_util.declare)."""
+    for spec in specs:
+        rng = None
+        if spec.min is not None or spec.max is not None:
+            rng = (-math.inf if spec.min is None else spec.min,
+                   math.inf if spec.max is None else spec.max)
+        kind = spec.type_name
+        declare(node, spec.name, spec.default, spec.description, rng, choices=spec.choices,
+                array_type=kind if kind.endswith('_array') else None)
 
 
 def load_bundle(scenario):
@@ -154,7 +160,7 @@ class PlantSim(Node):
         super().__init__('plant_sim', **kwargs)
         self._loader = bundle_loader or load_bundle
         self._bundles = {}
-        self._declare_parameters()
+        declare_specs(self, PARAMETERS)
         self._cfg = None
         self._pending = None
         self._stepper = None
@@ -167,7 +173,8 @@ class PlantSim(Node):
                                       'divergences', 'resets'), 0)
         self._dropped = dict.fromkeys(DROP_REASONS, 0)
         self._fault = ''
-        self._time_lost = 0.0     # simulated s skipped by re-anchoring after overruns
+        self._pacing = Pacing()
+        self._commands = None
         self._commit(self._configure(parameter_values(self)))
         self._js_pub = self.create_publisher(JointState, 'joint_states', STREAM_QOS)
         self._odom_pub = self.create_publisher(Odometry, 'odom', STREAM_QOS)
@@ -182,39 +189,6 @@ class PlantSim(Node):
         self.add_post_set_parameters_callback(self._on_parameters_set)
 
     # -- parameters ---------------------------------------------------------------
-    def _declare_parameters(self):
-        inf = math.inf
-        declare(self, 'scenario', 'leech',
-                'scenario name (config/<name>.yaml), path of a scenario YAML, or a model '
-                'family name (its defaults)')
-        declare(self, 'dynamics', 'bilinear', 'bilinear (2.6) or nonlinear (2.3) plant',
-                choices=DYNAMICS)
-        declare(self, 'input_mode', 'torque',
-                'torque: effort is the input u; shape: position/velocity is the commanded '
-                'actuator displacement phi', choices=INPUT_MODES)
-        declare(self, 'step_size', 0.001, 'fixed RK4 step (s); must not exceed the stability '
-                'limit of the plant nor the publish interval', (1e-6, 0.1))
-        declare(self, 'publish_rate', 100.0, 'rate of joint_states / odom / clock in '
-                'simulated time (Hz); rounded to a whole number of steps', (0.1, 10000.0))
-        declare(self, 'command_timeout', 0.5, 'hold the last command this long after the '
-                'stream stops (s, integrator time), then zero input / hold shape', (0.0, inf))
-        declare(self, 'publish_clock', False, 'publish /clock from the integrator time')
-        declare(self, 'real_time_factor', 1.0, 'simulated seconds per wall second; 0 = as '
-                'fast as possible', (0.0, 1000.0))
-        declare(self, 'joint_names', [], 'actuator names in model order; empty = the '
-                "model's", array_type='string_array')
-        declare(self, 'servo_bandwidth', 200.0, 'shape mode joint servo: closed-loop pole '
-                '(rad/s)', (1e-3, 1e6))
-        declare(self, 'servo_damping', 1.0, 'shape mode joint servo: damping ratio',
-                (0.0, 100.0))
-        declare(self, 'servo_feedforward', True, 'shape mode joint servo: add the command '
-                'effort as feedforward')
-        declare(self, 'engage_time', 0.5, 'shape mode: blend from the current shape into a '
-                'command stream that starts (after start-up, ~/reset or a timeout) over this '
-                'time (s)', (0.0, 60.0))
-        declare(self, 'odom_frame', 'odom', 'Odometry header.frame_id')
-        declare(self, 'base_frame', 'base_link', 'Odometry child_frame_id')
-
     def _bundle(self, scenario):
         if self._cfg is not None and self._cfg.scenario == scenario:
             return self._cfg.bundle
@@ -297,9 +271,15 @@ class PlantSim(Node):
     def _commit(self, cfg):
         old = self._cfg
         self._cfg = cfg
+        self._pacing.rtf = cfg.rtf
+        rest = cfg.plant.B.T @ cfg.plant.eta
+        if self._commands is None:
+            self._commands = CommandStream(rest, **self._stream_settings(cfg))
+        else:
+            self._commands.configure(**self._stream_settings(cfg))
         if old is None or old.plant is not cfg.plant:
             self._stepper = PlantStepper(cfg.plant, cfg.dt, 'shape' if cfg.exact else 'torque')
-            self._clear_commands()
+            self._clear_commands(rest)
             self._fault = ''
         elif (old.dt, old.mode, old.exact) != (cfg.dt, cfg.mode, cfg.exact) or \
                 old.servo is not cfg.servo:
@@ -311,7 +291,7 @@ class PlantSim(Node):
             if old.mode != cfg.mode:
                 self._clear_commands()
             elif cfg.servo is not None:
-                cfg.servo.reference = self._reference
+                cfg.servo.reference = self._commands.reference
         if cfg.publish_clock and self._clock_pub is None:
             self._clock_pub = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS)
         elif not cfg.publish_clock and self._clock_pub is not None:
@@ -325,50 +305,28 @@ class PlantSim(Node):
             self._timer = self.create_timer(period, self._on_tick, clock=self._wall)
         self._anchor()
 
+    def _stream_settings(self, cfg):
+        """Return the CommandStream settings of ``cfg``."""
+        if cfg.publish_clock:
+            time_base = 'integrator'
+        else:
+            time_base = 'paced' if cfg.rtf > 0 else 'arrival'
+        return {'dt': cfg.dt, 'tick': cfg.steps_per_publish * cfg.dt, 'timeout': cfg.timeout,
+                'engage_time': cfg.engage_time, 'mode': cfg.mode, 'time_base': time_base,
+                'pacing': self._pacing, 'clock': lambda: self._clock_now(),
+                'feedforward': cfg.feedforward and not cfg.exact}
+
     def _anchor(self, wall=None):
-        self._pace = (time.perf_counter() if wall is None else wall, self._stepper.t)
+        self._pacing.anchor(time.perf_counter() if wall is None else wall, self._stepper.t)
 
     def _read_clocks(self):
         return time.perf_counter(), self.get_clock().now().nanoseconds
 
-    def _command_time(self, stamp_msg, t):
-        """
-        Return the integrator time a command stamped ``stamp_msg`` is valid at.
-
-        With /clock owned by the node the stamp is integrator time.  In real time
-        the command's age on the node clock is taken back from the integrator time
-        the pacing is due at now (ahead of ``t`` by up to a tick when the
-        integrator waits for its next tick), so that commands which arrive
-        between two ticks keep their spacing.  ``t`` (the arrival) when the stamp
-        is zero, more than MAX_STAMP_SKEW off, or at real_time_factor 0.
-        """
-        cfg = self._cfg
-        stamp_ns = stamp_msg.sec * 1_000_000_000 + stamp_msg.nanosec
-        if stamp_ns <= 0:
-            return t
-        if cfg.publish_clock:
-            t_c = stamp_ns * 1e-9
-        elif cfg.rtf > 0:
-            wall, now_ns = self._clock_now()
-            due = self._pace[1] + cfg.rtf * (wall - self._pace[0])
-            t_c = due - cfg.rtf * (now_ns - stamp_ns) * 1e-9
-        else:
-            return t
-        return t_c if abs(t_c - t) <= MAX_STAMP_SKEW else t
-
     # -- commands -----------------------------------------------------------------
-    def _clear_commands(self):
-        cfg, plant = self._cfg, self._cfg.plant
-        self._u_cmd = None
-        self._t_cmd = None
-        self._last_phi = None
-        self._last_late = None          # delay of the last command behind the integrator
-        self._draining = False          # taking in commands queued during a stall
-        self._stream = None
-        self._engage = None
-        self._reference = HeldReference(plant.B.T @ plant.eta)
-        if cfg.servo is not None:
-            cfg.servo.reference = self._reference
+    def _clear_commands(self, rest=None):
+        self._commands.clear(rest)
+        if self._cfg.servo is not None:
+            self._cfg.servo.reference = self._commands.reference
 
     def _drop(self, reason, detail):
         self._dropped[reason] += 1
@@ -414,147 +372,39 @@ class PlantSim(Node):
         needed = 'effort' if cfg.mode == 'torque' else 'position'
         if needed not in fields:
             return self._drop('missing_field', f'{cfg.mode} mode needs {needed}')
-        if cfg.rtf > 0 and not cfg.publish_clock:
-            # A command that finds the integrator behind by more than MAX_LAG (this
-            # process stood still; the commands queued meanwhile arrive before the next
-            # tick) re-anchors the pacing first, as that tick would: placed through the
-            # old pacing they would lie up to the whole lag ahead of the integrator.
-            self._keep_pace(self._clock_now()[0])
-        t = self._stepper.t
-        t_c = self._command_time(msg.header.stamp, t)
+        stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         self._counts['accepted'] += 1
-        if cfg.mode == 'torque':
-            self._u_cmd, self._t_cmd = fields['effort'], min(t_c, t)
-            return None
-        phi = fields['position']
-        last = self._last_phi
-        interval = None
-        if last is not None and t_c > last[1]:
-            interval = t_c - last[1]
-        # A stream that starts, or resumes after the plant held its shape (this command
-        # comes after the previous one's extrapolation ran out), is engaged; nothing is
-        # differenced across the pause.
-        starting = self._t_cmd is None or self._stream is None
-        resumed = not starting and interval is not None and interval > last[3]
-        # Differences only over at least one integrator step: two commands whose times
-        # nearly coincide (an overrun re-anchored the pacing between them) would give
-        # velocities and accelerations of noise / 1e-6 s.
-        recent = (interval is not None and not resumed
-                  and cfg.dt <= interval <= max(cfg.timeout, cfg.dt))
-        phi_ddot = None
-        if 'velocity' in fields:
-            phi_dot = fields['velocity']
-            if recent and last[2] is not None:
-                phi_ddot = (phi_dot - last[2]) / interval
-        elif recent:
-            phi_dot = (phi - last[0]) / interval
-        else:
-            phi_dot = np.zeros(ell)
-        # Extrapolate at the commanded velocity across the delivery delay plus two
-        # command intervals (a late or lost command), or two publish intervals (the
-        # integrator steps that far before it takes the next command in), never beyond
-        # the timeout.  Commands queued while this process stood still (the delay jumps
-        # by more than two intervals, then drains) are stale, with newer ones behind
-        # them: they are extrapolated across at most MAX_EXTRAPOLATION of it, since a
-        # Taylor extrapolation over a good part of a period is several rad off.  A
-        # steady delivery delay, however long, is extrapolated across as before.
-        tick = cfg.steps_per_publish * cfg.dt
-        spacing = interval if interval is not None else tick
-        late = max(t - t_c, 0.0)
-        previous, self._last_late = self._last_late, late
-        if late <= MAX_EXTRAPOLATION:
-            self._draining = False
-        elif previous is None or late > previous + 2.0 * max(spacing, tick):
-            self._draining = True
-        if self._draining:
-            late = MAX_EXTRAPOLATION
-        hold = min(cfg.timeout, late + 2.0 * max(spacing, tick))
-        u_ff = fields.get('effort') if (cfg.feedforward and not cfg.exact) else None
-        self._last_phi = (phi, t_c, fields.get('velocity'), hold)
-        self._t_cmd = min(t_c, t)
-        fresh = self._held_at(t, phi, phi_dot, min(t_c, t + MAX_AHEAD), hold, u_ff,
-                              phi_ddot)
-        # Successive commands blend into each other over one command interval; a stream
-        # that starts is joined over engage_time (one that resumes: over its pause, at
-        # most engage_time) by an offset from the current reference that decays on its
-        # own while the stream beneath it moves on.  Position and velocity stay
-        # continuous and the velocity is the rate of the path followed.
-        if starting or resumed:
-            blend = cfg.engage_time if starting else min(cfg.engage_time, interval)
-            if self._engage is not None:      # never faster than the engage under way
-                blend = max(blend, self._engage[0] + self._engage[3] - t)
-            self._stream = fresh
-            dp = self._reference.position(t) - fresh.position(t)
-            dv = self._reference.velocity(t) - fresh.velocity(t)
-            blend = max(blend, cfg.dt)
-            self._engage = (t, dp, dv, blend, engage_velocity_time(dp, dv, blend))
-        else:
-            self._stream = BlendedReference(fresh, self._stream, t, max(spacing, cfg.dt))
-        self._reference = self._stream
-        if self._engage is not None:
-            t_s, dp, dv, t_blend, t_v = self._engage
-            if t < t_s + t_blend:
-                self._reference = BlendedReference.offset(self._stream, dp, dv, t_s, t_blend,
-                                                          t_v)
-            else:
-                self._engage = None
+        reference = self._commands.command(self._stepper.t, stamp_ns, **fields)
         if cfg.servo is not None:
-            cfg.servo.reference = self._reference
+            cfg.servo.reference = reference
         return None
-
-    @staticmethod
-    def _held_at(t, phi, phi_dot, t_c, hold, u_ff, phi_ddot):
-        """
-        Return the HeldReference of a command valid at ``t_c``, expanded about ``t``.
-
-        A command ahead of the integrator (``t_c > t``: the integrator waits for its
-        next tick) is re-expanded about ``t``, the same quadratic, so that it is
-        extrapolated back to the integrator's time instead of held until ``t_c``.
-        """
-        ahead = t_c - t
-        if ahead <= 0:
-            return HeldReference(phi, phi_dot, t_c, hold, u_ff, phi_ddot)
-        acc = np.zeros_like(phi) if phi_ddot is None else phi_ddot
-        return HeldReference(phi - ahead * (phi_dot - 0.5 * ahead * acc),
-                             phi_dot - ahead * acc, t, hold + ahead, u_ff, phi_ddot)
 
     # -- stepping -----------------------------------------------------------------
     def _expire_command(self):
         cfg = self._cfg
         self._counts['timeouts'] += 1
-        self._t_cmd = None
-        if cfg.mode == 'torque':
-            self._u_cmd = None
-            what = 'zero input'
-        else:
-            self._reference = self._reference.stopped(self._stepper.t)
-            self._stream = None
-            self._engage = None
-            self._last_phi = None
-            if cfg.servo is not None:
-                cfg.servo.reference = self._reference
-            what = 'holding the shape'
+        self._commands.expire(self._stepper.t)
+        if cfg.servo is not None:
+            cfg.servo.reference = self._commands.reference
+        what = 'zero input' if cfg.mode == 'torque' else 'holding the shape'
         self.get_logger().info(f'command stream stopped for {cfg.timeout} s: {what}')
 
     def _advance(self, steps):
         """Integrate ``steps`` steps, switching at the command timeout instant."""
-        cfg, stepper = self._cfg, self._stepper
+        cfg, stepper, commands = self._cfg, self._stepper, self._commands
         while steps > 0:
-            k = steps
-            if self._t_cmd is not None:
-                left = self._t_cmd + cfg.timeout - stepper.t
-                if left < 0:
-                    self._expire_command()
-                    continue
-                k = min(k, max(1, int(math.ceil(left / cfg.dt - 1e-9))))
+            k = commands.steps_before_timeout(stepper.t, steps)
+            if k == 0:
+                self._expire_command()
+                continue
             if cfg.exact:
-                ref, bit = self._reference, cfg.b_inv_t
+                ref, bit = commands.reference, cfg.b_inv_t
                 stepper.step(theta=lambda t: bit @ ref.position(t),
                              theta_dot=lambda t: bit @ ref.velocity(t), n=k)
             elif cfg.servo is not None:
                 stepper.step(control=cfg.servo, n=k)
             else:
-                stepper.step(u=self._u_cmd, n=k)
+                stepper.step(u=commands.u, n=k)
             steps -= k
 
     def _on_tick(self):
@@ -599,19 +449,10 @@ class PlantSim(Node):
 
         None after an overrun: the integrator lagged by more than MAX_LAG, so the
         pacing is re-anchored to it (the lag is lost, counted in
-        ``time_lost_to_overruns``) and the last command is forgotten (command
-        times before and after a re-anchor are not comparable).
+        ``time_lost_to_overruns``) and the command stream forgets its last command
+        (command times before and after a re-anchor are not comparable).
         """
-        cfg, sim0 = self._cfg, self._stepper.t
-        target = self._pace[1] + cfg.rtf * (wall - self._pace[0])
-        if target - sim0 <= MAX_LAG:
-            return target
-        self._counts['overruns'] += 1
-        self._time_lost += target - sim0
-        self._anchor(wall)
-        self._last_phi = None
-        self._last_late = None
-        return None
+        return self._pacing.keep_pace(wall, self._stepper.t)
 
     # -- output -------------------------------------------------------------------
     def _stamp(self):
@@ -622,7 +463,8 @@ class PlantSim(Node):
         it is the node-clock time the pacing maps the integrator time to, so a
         state published late (the integrator catching up after the process was
         descheduled, in a burst of publishes) carries the time it describes,
-        not the time it was sent; the inverse of :meth:`_command_time`.
+        not the time it was sent; the inverse of the placement of a command
+        (:meth:`CommandStream.command_time`).
         """
         cfg = self._cfg
         if cfg.publish_clock:
@@ -630,8 +472,7 @@ class PlantSim(Node):
         wall, now_ns = self._clock_now()
         if cfg.rtf <= 0:
             return time_msg(now_ns)
-        due = self._pace[1] + cfg.rtf * (wall - self._pace[0])
-        behind = min(max((due - self._stepper.t) / cfg.rtf, 0.0), MAX_LAG / cfg.rtf)
+        behind = self._pacing.behind(wall, self._stepper.t)
         return time_msg(now_ns - int(round(behind * 1e9)))
 
     def _publish(self):
@@ -712,10 +553,11 @@ class PlantSim(Node):
             'step_size': cfg.dt, 'step_limit': cfg.step_limit,
             'real_time_factor_achieved': (sim - sim0) / elapsed if elapsed > 0 else 0.0,
             'real_time_factor_capacity': (sim - sim0) / spent if spent > 0 else 0.0,
-            'time_lost_to_overruns': self._time_lost,
-            'command_active': self._t_cmd is not None,
+            'time_lost_to_overruns': self._pacing.time_lost,
+            'command_active': self._commands.active,
             'fault': self._fault,
         }
+        self._counts['overruns'] = self._pacing.overruns
         out.update({f'commands_{k}': v for k, v in self._counts.items()})
         out.update({f'dropped_{k}': v for k, v in self._dropped.items()})
         return out

@@ -1,0 +1,367 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+r"""
+From a stream of timed joint commands to the reference the plant follows (no ROS).
+
+A command is a stamp, the instant it arrives (the integrator time ``t`` and
+the injected clock), and plain arrays: positions :math:`\phi_c`, velocities
+:math:`\dot\phi_c`, efforts.  :class:`CommandStream` places each command at
+the integrator time its stamp denotes, extrapolates it, blends successive
+commands, engages a stream that starts or resumes, and holds or zeroes the
+input when the stream stops; :class:`Pacing` maps the wall clock to the
+integrator time real-time stepping is due at.
+
+Placing a command (``time_base``):
+
+* ``'integrator'``: the stamp is integrator time (the plant owns /clock);
+* ``'paced'`` (real time): the command's age on the node clock is taken back
+  from the integrator time the pacing is due at now, so that commands which
+  arrive between two stepping ticks keep their spacing;
+* ``'arrival'`` (as fast as possible): valid at its arrival ``t``;
+
+and at ``t`` whenever the stamp is zero or more than :data:`MAX_STAMP_SKEW`
+off.  In shape mode each command becomes a :class:`HeldReference`
+(second order when velocities are sent: the acceleration is differenced
+from successive velocities) over the delivery delay plus two command
+intervals, and is blended into the reference over one command interval
+(:class:`BlendedReference`).  A stream that starts (after start-up, a reset
+or a timeout) is joined over ``engage_time``, one that resumes after the
+plant held its shape (a pause longer than the extrapolation) over the
+pause, at most ``engage_time``: an offset from the current reference that
+decays on its own while the stream beneath it moves on.  In torque mode the
+effort is the input, held until ``timeout`` after the last command.
+"""
+
+import math
+
+import numpy as np
+
+from .errors import InvalidArgumentError
+from .reference import BlendedReference, HeldReference
+
+MODES = ('torque', 'shape')
+TIME_BASES = ('integrator', 'paced', 'arrival')
+#: Falling behind real_time_factor by more than this (simulated s) re-anchors the pacing.
+MAX_LAG = 0.25
+#: A command stamp further than this (s of integrator time) from the integrator's time is
+#: taken as valid at its arrival (another clock, or a stale stamp).
+MAX_STAMP_SKEW = 1.0
+#: A command is placed at most this far (s) ahead of the integrator (when it waits for its
+#: next tick, or lags); it is extrapolated back to the integrator's time from there.
+MAX_AHEAD = 0.03
+#: A command queued during a stall is extrapolated across at most this much of its
+#: delay (s) behind the integrator, plus two command intervals, and held from there.
+MAX_EXTRAPOLATION = 0.03
+#: When the velocity difference of an engage is large, it is faded within this time (s)
+#: and the position difference over the whole engage (see engage_velocity_time).
+ENGAGE_VELOCITY_TIME = 0.1
+
+
+def engage_velocity_time(dp, dv, blend):
+    """
+    Return the time over which an engage fades its velocity difference ``dv``.
+
+    The cubic Hermite offset ``h00 dp + T h10 dv`` over T = ``blend`` strays
+    up to 4/27 T |dv| from the stream for the velocity term alone: joining the
+    leech's stream from rest over 0.5 s (|dv| = 11 rad/s) that is 0.85 rad
+    beyond a 0.5 rad stream.  While that excursion stays within half the
+    position gap the one cubic is kept (re-engaging what is left of an engage
+    under way, e.g. after a stall of a stream at rest, is then the same cubic:
+    there it is at most 0.3 of the gap); otherwise the velocity difference
+    fades within ENGAGE_VELOCITY_TIME.
+    """
+    gap = float(np.max(np.abs(dp), initial=0.0))
+    spread = 4.0 / 27.0 * blend * float(np.max(np.abs(dv), initial=0.0))
+    return blend if spread <= 0.5 * gap else min(blend, ENGAGE_VELOCITY_TIME)
+
+
+def held_at(t, phi, phi_dot, t_c, hold, u_ff, phi_ddot):
+    """
+    Return the HeldReference of a command valid at ``t_c``, expanded about ``t``.
+
+    A command ahead of the integrator (``t_c > t``: the integrator waits for its
+    next tick) is re-expanded about ``t``, the same quadratic, so that it is
+    extrapolated back to the integrator's time instead of held until ``t_c``.
+    """
+    ahead = t_c - t
+    if ahead <= 0:
+        return HeldReference(phi, phi_dot, t_c, hold, u_ff, phi_ddot)
+    acc = np.zeros_like(phi) if phi_ddot is None else phi_ddot
+    return HeldReference(phi - ahead * (phi_dot - 0.5 * ahead * acc),
+                         phi_dot - ahead * acc, t, hold + ahead, u_ff, phi_ddot)
+
+
+class Pacing:
+    r"""
+    Real-time pacing: the integrator time due at a wall time.
+
+    :math:`t_{due}(w) = t_a + \rho\,(w - w_a)` from the anchor
+    :math:`(w_a, t_a)` at the real-time factor :math:`\rho`.  An integrator
+    that lags by more than :data:`MAX_LAG` is an overrun: the pacing is
+    re-anchored to it and the lag is lost (:attr:`time_lost`); command times
+    before and after a re-anchor are not comparable (:attr:`epoch` counts them).
+    """
+
+    def __init__(self, rtf=1.0):
+        self.rtf = float(rtf)
+        self.wall = 0.0
+        self.t = 0.0
+        self.overruns = 0
+        self.time_lost = 0.0
+        self.epoch = 0
+
+    def anchor(self, wall, t):
+        """Anchor the pacing: integrator time ``t`` is due at wall time ``wall``."""
+        self.wall, self.t = float(wall), float(t)
+
+    def due(self, wall):
+        """Return the integrator time due at ``wall``."""
+        return self.t + self.rtf * (wall - self.wall)
+
+    def keep_pace(self, wall, t):
+        """
+        Return the integrator time due at ``wall`` for an integrator at ``t``.
+
+        None after an overrun (the integrator lagged by more than MAX_LAG):
+        the pacing is then re-anchored to ``(wall, t)``.
+        """
+        target = self.due(wall)
+        if target - t <= MAX_LAG:
+            return target
+        self.overruns += 1
+        self.time_lost += target - t
+        self.epoch += 1
+        self.anchor(wall, t)
+        return None
+
+    def behind(self, wall, t):
+        """Return how long (wall s, at most MAX_LAG / rtf) the integrator at ``t`` lags ``wall``."""
+        return min(max((self.due(wall) - t) / self.rtf, 0.0), MAX_LAG / self.rtf)
+
+
+class CommandStream:
+    """
+    The reference (shape mode) or input (torque mode) a stream of joint commands defines.
+
+    Parameters
+    ----------
+    rest : (l,) array_like
+        Actuator position held before the first command (the nominal posture).
+    dt : float
+        Integrator step (s): nothing is differenced over less.
+    tick : float
+        Integrator time stepped per stepping tick (s).
+    timeout : float
+        Hold the last command this long (s, integrator time), then zero the
+        input (torque) or hold the shape (shape).
+    engage_time : float
+        Shape mode: join a stream that starts over this time (s).
+    mode : {'torque', 'shape'}
+    time_base : {'integrator', 'paced', 'arrival'}
+        What a command's stamp denotes (see the module docstring).
+    pacing : Pacing, optional
+        The real-time pacing (time base ``'paced'``).
+    clock : callable, optional
+        ``clock() -> (wall s, node-clock ns)``, read when a command arrives
+        (time base ``'paced'``): the injected clock.
+    feedforward : bool
+        Shape mode: pass the commanded effort on as the reference's ``u_ff``.
+
+    """
+
+    def __init__(self, rest, dt, tick, timeout, engage_time, mode='shape',
+                 time_base='arrival', pacing=None, clock=None, feedforward=False):
+        self.configure(dt, tick, timeout, engage_time, mode, time_base, pacing, clock,
+                       feedforward)
+        self.clear(rest)
+
+    def configure(self, dt, tick, timeout, engage_time, mode='shape', time_base='arrival',
+                  pacing=None, clock=None, feedforward=False):
+        """Change the settings; the stream's state is kept (:meth:`clear` resets it)."""
+        if mode not in MODES:
+            raise InvalidArgumentError(f"`mode` must be 'torque' or 'shape', got {mode!r}")
+        if time_base not in TIME_BASES:
+            raise InvalidArgumentError(f'`time_base` must be one of {", ".join(TIME_BASES)}, '
+                                       f'got {time_base!r}')
+        if time_base == 'paced' and (pacing is None or clock is None):
+            raise InvalidArgumentError("time base 'paced' needs a pacing and a clock")
+        self.dt, self.tick = float(dt), float(tick)
+        self.timeout, self.engage_time = float(timeout), float(engage_time)
+        self.mode, self.time_base = mode, time_base
+        self.pacing, self.clock = pacing, clock
+        self.feedforward = bool(feedforward)
+
+    def clear(self, rest=None):
+        """Forget every command: hold ``rest`` (default: the last rest position), no input."""
+        if rest is not None:
+            self.rest = np.array(rest, dtype=float)
+        self.u = None                   # torque mode: the input, None = zero
+        self.t_cmd = None               # time of the last command (None: no stream)
+        self._last = None               # (phi, t_c, phi_dot sent, hold) of the last command
+        self._epoch = None if self.pacing is None else self.pacing.epoch
+        self._last_late = None          # delay of the last command behind the integrator
+        self._draining = False          # taking in commands queued during a stall
+        self._stream = None
+        self._engage = None
+        self.reference = HeldReference(self.rest)
+
+    @property
+    def active(self):
+        """Return whether a command is in force (not timed out)."""
+        return self.t_cmd is not None
+
+    def steps_before_timeout(self, t, steps):
+        """
+        Return how many of ``steps`` integrator steps from ``t`` run before the timeout.
+
+        0 when the timeout has passed (call :meth:`expire`), ``steps`` when no
+        command is in force; otherwise at least one.
+        """
+        if self.t_cmd is None:
+            return steps
+        left = self.t_cmd + self.timeout - t
+        if left < 0:
+            return 0
+        return min(steps, max(1, int(math.ceil(left / self.dt - 1e-9))))
+
+    def expire(self, t):
+        """End the stream at ``t``: zero the input (torque) or hold the shape (shape)."""
+        self.t_cmd = None
+        if self.mode == 'torque':
+            self.u = None
+            return
+        self.reference = self.reference.stopped(t)
+        self._stream = None
+        self._engage = None
+        self._last = None
+
+    def command_time(self, stamp_ns, t, wall=None, now_ns=None):
+        """
+        Return the integrator time a command stamped ``stamp_ns`` (node clock, ns) is valid at.
+
+        ``t`` is the integrator time at its arrival, ``(wall, now_ns)`` the
+        injected clock read then (time base ``'paced'``).
+        """
+        if stamp_ns <= 0:
+            return t
+        if self.time_base == 'integrator':
+            t_c = stamp_ns * 1e-9
+        elif self.time_base == 'paced':
+            t_c = self.pacing.due(wall) - self.pacing.rtf * (now_ns - stamp_ns) * 1e-9
+        else:
+            return t
+        return t_c if abs(t_c - t) <= MAX_STAMP_SKEW else t
+
+    def command(self, t, stamp_ns, position=None, velocity=None, effort=None):
+        """
+        Take in one command arriving at integrator time ``t``; return the reference or input.
+
+        ``position`` is needed in shape mode, ``effort`` in torque mode (both
+        (l,) arrays in actuator order, finite); ``velocity`` is optional.
+        """
+        wall = now_ns = None
+        if self.time_base == 'paced':
+            wall, now_ns = self.clock()
+            # A command that finds the integrator behind by more than MAX_LAG (the process
+            # stood still; the commands queued meanwhile arrive before the next tick)
+            # re-anchors the pacing first, as that tick would: placed through the old
+            # pacing they would lie up to the whole lag ahead of the integrator.
+            self.pacing.keep_pace(wall, t)
+        t_c = self.command_time(stamp_ns, t, wall, now_ns)
+        if self.mode == 'torque':
+            self.u, self.t_cmd = np.array(effort, dtype=float), min(t_c, t)
+            return self.u
+        self._place(t, t_c, np.array(position, dtype=float),
+                    None if velocity is None else np.array(velocity, dtype=float),
+                    None if effort is None else np.array(effort, dtype=float))
+        return self.reference
+
+    def _place(self, t, t_c, phi, velocity, effort):
+        """Make the command ``phi`` valid at ``t_c`` the reference from ``t`` on."""
+        dt, timeout, tick = self.dt, self.timeout, self.tick
+        epoch = None if self.pacing is None else self.pacing.epoch
+        if epoch != self._epoch:          # the pacing was re-anchored since the last one
+            self._last = self._last_late = None
+            self._epoch = epoch
+        last = self._last
+        interval = None
+        if last is not None and t_c > last[1]:
+            interval = t_c - last[1]
+        # A stream that starts, or resumes after the plant held its shape (this command
+        # comes after the previous one's extrapolation ran out), is engaged; nothing is
+        # differenced across the pause.
+        starting = self.t_cmd is None or self._stream is None
+        resumed = not starting and interval is not None and interval > last[3]
+        # Differences only over at least one integrator step: two commands whose times
+        # nearly coincide (an overrun re-anchored the pacing between them) would give
+        # velocities and accelerations of noise / 1e-6 s.
+        recent = (interval is not None and not resumed
+                  and dt <= interval <= max(timeout, dt))
+        phi_ddot = None
+        if velocity is not None:
+            phi_dot = velocity
+            if recent and last[2] is not None:
+                phi_ddot = (phi_dot - last[2]) / interval
+        elif recent:
+            phi_dot = (phi - last[0]) / interval
+        else:
+            phi_dot = np.zeros_like(phi)
+        # Extrapolate at the commanded velocity across the delivery delay plus two
+        # command intervals (a late or lost command), or two ticks (the integrator steps
+        # that far before it takes the next command in), never beyond the timeout.
+        # Commands queued while the process stood still (the delay jumps by more than two
+        # intervals, then drains) are stale, with newer ones behind them: they are
+        # extrapolated across at most MAX_EXTRAPOLATION of it, since a Taylor
+        # extrapolation over a good part of a period is several rad off.  A steady
+        # delivery delay, however long, is extrapolated across.
+        spacing = interval if interval is not None else tick
+        late = max(t - t_c, 0.0)
+        previous, self._last_late = self._last_late, late
+        if late <= MAX_EXTRAPOLATION:
+            self._draining = False
+        elif previous is None or late > previous + 2.0 * max(spacing, tick):
+            self._draining = True
+        if self._draining:
+            late = MAX_EXTRAPOLATION
+        hold = min(timeout, late + 2.0 * max(spacing, tick))
+        u_ff = effort if self.feedforward else None
+        self._last = (phi, t_c, velocity, hold)
+        self.t_cmd = min(t_c, t)
+        fresh = held_at(t, phi, phi_dot, min(t_c, t + MAX_AHEAD), hold, u_ff, phi_ddot)
+        # Successive commands blend into each other over one command interval; a stream
+        # that starts is joined over engage_time (one that resumes: over its pause, at
+        # most engage_time) by an offset from the current reference that decays on its
+        # own while the stream beneath it moves on.  Position and velocity stay
+        # continuous and the velocity is the rate of the path followed.
+        if starting or resumed:
+            blend = self.engage_time if starting else min(self.engage_time, interval)
+            if self._engage is not None:      # never faster than the engage under way
+                blend = max(blend, self._engage[0] + self._engage[3] - t)
+            self._stream = fresh
+            dp = self.reference.position(t) - fresh.position(t)
+            dv = self.reference.velocity(t) - fresh.velocity(t)
+            blend = max(blend, dt)
+            self._engage = (t, dp, dv, blend, engage_velocity_time(dp, dv, blend))
+        else:
+            self._stream = BlendedReference(fresh, self._stream, t, max(spacing, dt))
+        self.reference = self._stream
+        if self._engage is not None:
+            t_s, dp, dv, t_blend, t_v = self._engage
+            if t < t_s + t_blend:
+                self.reference = BlendedReference.offset(self._stream, dp, dv, t_s, t_blend,
+                                                         t_v)
+            else:
+                self._engage = None

@@ -1,0 +1,206 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+r"""
+Actuator references of the plant node: what a joint servo or a prescribed shape follows.
+
+A reference has ``position(t)``, ``velocity(t)`` (its exact derivative),
+``stopped(t)`` (held where it is at ``t``), an optional feedforward input
+``u_ff`` and, where it can, a vectorized ``sample(times)``:
+
+* :class:`HeldReference`: one command extrapolated (Taylor, to second
+  order) over a hold window, then held;
+* :class:`BlendedReference`: a switch between two references, or a given
+  offset from one, faded out by the cubic Hermite basis.
+
+:func:`sample_reference` samples any of them at many times.
+"""
+
+import numpy as np
+
+
+class HeldReference:
+    r"""
+    A commanded actuator trajectory between commands: extrapolate, then hold.
+
+    After a command :math:`(\phi_c, \dot\phi_c, \ddot\phi_c)` valid at
+    :math:`t_c` and for :math:`s = \min(\max(t - t_c, 0), h)`,
+
+    .. math::
+
+        \phi(t) = \phi_c + \dot\phi_c s + \tfrac12\ddot\phi_c s^2, \qquad
+        \dot\phi(t) = \dot\phi_c + \ddot\phi_c s \text{ for } t - t_c < h,
+        \text{ else } 0,
+
+    so the reference follows the commanded motion (a Taylor extrapolation)
+    through the hold window ``h`` (delivery delay plus a command interval or
+    two) and then holds its position: continuous in position.  ``u_ff`` is
+    an optional feedforward input.
+    """
+
+    def __init__(self, phi, phi_dot=None, t_c=0.0, hold=0.0, u_ff=None, phi_ddot=None):
+        self.phi = np.array(phi, dtype=float)
+        zero = np.zeros_like(self.phi)
+        self.phi_dot = zero if phi_dot is None else np.array(phi_dot, dtype=float)
+        self.phi_ddot = zero if phi_ddot is None else np.array(phi_ddot, dtype=float)
+        self.t_c = float(t_c)
+        self.hold = max(float(hold), 0.0)
+        self.u_ff = None if u_ff is None else np.array(u_ff, dtype=float)
+        self._zero = zero
+
+    def position(self, t):
+        """Return the reference position at ``t``."""
+        s = min(max(t - self.t_c, 0.0), self.hold)
+        return self.phi + s * (self.phi_dot + (0.5 * s) * self.phi_ddot)
+
+    def velocity(self, t):
+        """Return the reference velocity at ``t``."""
+        s = t - self.t_c
+        if s >= self.hold:
+            return self._zero
+        return self.phi_dot + max(s, 0.0) * self.phi_ddot
+
+    def stopped(self, t):
+        """Return the reference held at its position at ``t``, with no feedforward."""
+        return HeldReference(self.position(t), None, t, 0.0, None)
+
+    def sample(self, times):
+        """Return ``(positions, velocities)``, (T, l) each, at the times ``times`` (T,)."""
+        d = np.asarray(times, dtype=float)[:, None] - self.t_c
+        s = np.clip(d, 0.0, self.hold)
+        pos = self.phi + s * (self.phi_dot + (0.5 * s) * self.phi_ddot)
+        vel = np.where(d >= self.hold, 0.0, self.phi_dot + np.maximum(d, 0.0) * self.phi_ddot)
+        return pos, vel
+
+
+class BlendedReference:
+    r"""
+    Switch from one reference to another with position and velocity continuous.
+
+    At the switch time :math:`t_s` the new reference ``new`` and the old one
+    differ by :math:`\Delta p, \Delta v`; over the blend time :math:`T_b`
+    the difference is faded out with the cubic Hermite basis
+    (:math:`\sigma = (t - t_s)/T_b`)
+
+    .. math::
+
+        r(t) = r_{new}(t) + h_{00}(\sigma)\Delta p + T_b h_{10}(\sigma)\Delta v,
+        \quad h_{00} = 2\sigma^3 - 3\sigma^2 + 1,\; h_{10} = \sigma^3 - 2\sigma^2 + \sigma,
+
+    and the velocity is its exact derivative, so that a prescribed shape
+    stays consistent with its own rate (the thrust term of (2.6),
+    :math:`A(\vartheta)^\top\dot\vartheta`, then integrates the path that is
+    actually followed, without the jumps of a piecewise extrapolation).
+    The velocity term may fade over a shorter time :math:`T_v \le T_b`
+    (:math:`T_v h_{10}((t - t_s)/T_v)\Delta v`): its excursion is
+    :math:`\tfrac{4}{27}T_v|\Delta v|`, which over a long engage blend can
+    exceed the stream's own amplitude.
+    """
+
+    def __init__(self, new, old, t_s, blend):
+        self.new = new
+        self.t_s = float(t_s)
+        self.blend = max(float(blend), 1e-12)
+        self.vblend = self.blend
+        self.dp = old.position(t_s) - new.position(t_s)
+        self.dv = old.velocity(t_s) - new.velocity(t_s)
+        self.u_ff = new.u_ff
+
+    @classmethod
+    def offset(cls, new, dp, dv, t_s, blend, velocity_blend=None):
+        """
+        Return ``new`` plus a given difference ``(dp, dv)`` at ``t_s``, faded out over ``blend``.
+
+        The plant's engage blend keeps one such offset while the stream beneath
+        it keeps changing, so a restarted stream is joined over the whole blend;
+        ``velocity_blend`` (at most ``blend``) fades the velocity difference faster.
+        """
+        ref = cls.__new__(cls)
+        ref.new = new
+        ref.t_s = float(t_s)
+        ref.blend = max(float(blend), 1e-12)
+        ref.vblend = ref.blend if velocity_blend is None else min(
+            max(float(velocity_blend), 1e-12), ref.blend)
+        ref.dp = np.array(dp, dtype=float)
+        ref.dv = np.array(dv, dtype=float)
+        ref.u_ff = new.u_ff
+        return ref
+
+    def position(self, t):
+        """Return the reference position at ``t``."""
+        s = (t - self.t_s) / self.blend
+        if s >= 1.0:
+            return self.new.position(t)
+        s = max(s, 0.0)
+        out = self.new.position(t) + (2 * s ** 3 - 3 * s ** 2 + 1) * self.dp
+        v = max((t - self.t_s) / self.vblend, 0.0)
+        if v < 1.0:
+            out = out + (self.vblend * (v ** 3 - 2 * v ** 2 + v)) * self.dv
+        return out
+
+    def velocity(self, t):
+        """Return the reference velocity at ``t`` (the derivative of :meth:`position`)."""
+        s = (t - self.t_s) / self.blend
+        if s >= 1.0:
+            return self.new.velocity(t)
+        s = max(s, 0.0)
+        out = self.new.velocity(t) + ((6 * s ** 2 - 6 * s) / self.blend) * self.dp
+        v = max((t - self.t_s) / self.vblend, 0.0)
+        if v < 1.0:
+            out = out + (3 * v ** 2 - 4 * v + 1) * self.dv
+        return out
+
+    def stopped(self, t):
+        """Return a reference held at the position at ``t``, with no feedforward."""
+        return HeldReference(self.position(t), None, t, 0.0, None)
+
+    def sample(self, times):
+        """Return ``(positions, velocities)``, (T, l) each, at the times ``times`` (T,)."""
+        times = np.asarray(times, dtype=float)
+        pos, vel = sample_reference(self.new, times)
+        s = (times - self.t_s) / self.blend
+        if s[0] >= 1.0 and np.all(s >= 1.0):
+            return pos, vel
+        # Hermite basis in Horner form; s >= 1 rows get zero weights (the blend is over).
+        on = s < 1.0
+        s = np.where(on, np.maximum(s, 0.0), 1.0)
+        b, bv = self.blend, self.vblend
+        v = (times - self.t_s) / bv
+        von = v < 1.0
+        v = np.where(von, np.maximum(v, 0.0), 1.0)
+        h = np.empty((4, s.size))
+        h[0] = (2.0 * s - 3.0) * s * s + 1.0          # h00
+        h[1] = bv * ((v - 2.0) * v + 1.0) * v         # T_v h10
+        h[2] = (6.0 * s - 6.0) * s / b                # h00'
+        h[3] = (3.0 * v - 4.0) * v + 1.0              # T_v h10' / T_v
+        h[0, ~on] = 0.0
+        h[2, ~on] = 0.0
+        h[1, ~von] = 0.0
+        h[3, ~von] = 0.0
+        dpdv = np.stack((self.dp, self.dv))
+        pos += h[:2].T @ dpdv
+        vel += h[2:].T @ dpdv
+        return pos, vel
+
+
+def sample_reference(reference, times):
+    """Positions and velocities (T, l) of any reference at ``times`` (vectorized if it can)."""
+    sample = getattr(reference, 'sample', None)
+    if callable(sample):
+        pos, vel = sample(times)
+        return np.array(pos, dtype=float), np.array(vel, dtype=float)
+    pos = np.array([reference.position(t) for t in times], dtype=float)
+    vel = np.array([reference.velocity(t) for t in times], dtype=float)
+    return pos, vel

@@ -1,0 +1,462 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+r"""
+Fixed-step classic Runge-Kutta (RK4) integration of a plant (:mod:`rectifier_ros.core.plant`).
+
+Two input modes, as in (2.3)/(2.6):
+
+* ``'torque'``: the input :math:`u(t)` drives the full state
+  ``x = [theta, theta_dot, w, v]`` (first and second equation);
+* ``'shape'``: :math:`\theta(t)` is prescribed and only ``[w, v]`` is
+  integrated through the second equation, as the reference does when it
+  imposes an observed motion (section 4.2.1).
+
+:class:`PlantStepper` steps a plant for real-time use (the plant node) and
+for :func:`~rectifier_ros.core.simulate.simulate`; :func:`rk4_step_limit`
+estimates the largest stable step from the linearized right-hand side.
+"""
+
+import math
+
+import numpy as np
+
+from .errors import InvalidArgumentError
+from .plant import as_f64
+
+MODES = ('torque', 'shape')
+
+
+class SimulationDivergedError(FloatingPointError):
+    """
+    The integrated state became non-finite (NaN or Inf).
+
+    The integrator keeps the last finite state; a smaller step (see
+    :func:`rk4_step_limit`) or a smaller input usually cures it.
+    """
+
+
+# -- input checks (scipy.integrate style: short, naming the argument) -----------
+def _check_vector(value, name, size):
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidArgumentError(f'`{name}` must be a real numeric array') from None
+    if arr.shape != (size,):
+        raise InvalidArgumentError(f'`{name}` must have shape ({size},), got {arr.shape}')
+    if not np.all(np.isfinite(arr)):
+        raise InvalidArgumentError(f'`{name}` must be finite')
+    return arr
+
+
+def _check_step(dt, name='dt'):
+    try:
+        h = float(dt)
+    except (TypeError, ValueError):
+        raise InvalidArgumentError(f'`{name}` must be a real number, got {dt!r}') from None
+    if not math.isfinite(h) or h <= 0:
+        raise InvalidArgumentError(f'`{name}` must be positive and finite, got {h}')
+    return h
+
+
+def _check_mode(mode):
+    if mode not in MODES:
+        raise InvalidArgumentError(f"`mode` must be 'torque' or 'shape', got {mode!r}")
+    return mode
+
+
+def _check_count(value, name, minimum):
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise InvalidArgumentError(f'`{name}` must be an integer, got {value!r}')
+    if value < minimum:
+        raise InvalidArgumentError(f'`{name}` must be >= {minimum}, got {value}')
+    return int(value)
+
+
+def _diverged(t, where):
+    return SimulationDivergedError(
+        f'state became non-finite at t = {t:.6g} s ({where}): the step is beyond the '
+        'stability limit of the plant (see rk4_step_limit) or the input is too large')
+
+
+# -- classic RK4 steps --------------------------------------------------------
+def _rk4_torque(f, t, x, h, ua, ub, uc):
+    """One RK4 step of ``x' = f(t, x, u)`` with ``u`` given at t, t+h/2, t+h."""
+    k1 = f(t, x, ua)
+    k2 = f(t + 0.5 * h, x + (0.5 * h) * k1, ub)
+    k3 = f(t + 0.5 * h, x + (0.5 * h) * k2, ub)
+    k4 = f(t + h, x + h * k3, uc)
+    return x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+
+
+def _rk4_feedback(f, control, t, x, h):
+    """One RK4 step with ``u = control(t, x)`` evaluated at every stage."""
+    ua = control(t, x)
+    k1 = f(t, x, ua)
+    tm = t + 0.5 * h
+    xb = x + (0.5 * h) * k1
+    k2 = f(tm, xb, control(tm, xb))
+    xc = x + (0.5 * h) * k2
+    k3 = f(tm, xc, control(tm, xc))
+    xd = x + h * k3
+    uc = control(t + h, xd)
+    k4 = f(t + h, xd, uc)
+    return x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4), uc
+
+
+def _rk4_shape(f, t, y, h, sa, sb, sc):
+    """One RK4 step of ``y' = f(t, y, theta, theta_dot)``; ``s* = (theta, theta_dot)``."""
+    k1 = f(t, y, *sa)
+    k2 = f(t + 0.5 * h, y + (0.5 * h) * k1, *sb)
+    k3 = f(t + 0.5 * h, y + (0.5 * h) * k2, *sb)
+    k4 = f(t + h, y + h * k3, *sc)
+    return y + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+
+
+class PlantStepper:
+    """
+    Fixed-step classic RK4 integrator of a :class:`~rectifier_ros.core.plant.Plant`.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant; its state is ``x = [theta (n), theta_dot (n), w (p), v (p)]``.
+    dt : float
+        Step size in s (> 0).  Explicit RK4 is stable only for
+        ``dt <= rk4_step_limit(plant, mode)``; a step that produces a
+        non-finite state raises :class:`SimulationDivergedError` and leaves
+        the state at its last finite value.
+    mode : {'torque', 'shape'}
+        ``'torque'`` integrates (2.3)/(2.6) under an input ``u``;
+        ``'shape'`` takes a prescribed ``theta(t)`` and integrates ``w, v``.
+    x0 : (2n + 2p,) array_like, optional
+        Initial state; default the nominal posture at rest.
+    compiled : bool or str
+        Torque mode: use the plant's compiled fused RK4 steps
+        (:meth:`~rectifier_ros.core.plant.Plant.torque_kernel`) when it has
+        them -- held inputs, inputs ``u(t)`` and a :class:`JointServo` then
+        run without a Python call per stage; other ``control`` callables, and
+        plants without a kernel, use :meth:`Plant.rhs_torque` in Python.  The
+        kernel is compiled (or loaded from cache) here, not at the first step.
+        A string picks the backend (``'c'``, ``'numba'``, ``'auto'``; see
+        :mod:`rectifier_ros.core.jit`); True uses the ``RECTIFIER_KERNEL`` choice.
+
+    """
+
+    def __init__(self, plant, dt, mode='torque', x0=None, compiled=True):
+        self.plant = plant
+        self.dt = _check_step(dt)
+        self.mode = _check_mode(mode)
+        self._n, self._p, self._l = int(plant.n), int(plant.p), int(plant.n_actuators)
+        self._size = 2 * self._n + 2 * self._p
+        self._f_torque = plant.rhs_torque
+        self._f_shape = plant.rhs_shape
+        get_kernel = getattr(plant, 'torque_kernel', None)
+        self._kernel = None
+        if compiled and self.mode == 'torque' and callable(get_kernel):
+            self._kernel = get_kernel() if compiled is True else get_kernel(compiled)
+        self.reset(x0)
+
+    @property
+    def compiled(self):
+        """Return whether torque-mode steps run in the plant's compiled kernel."""
+        return self._kernel is not None
+
+    @property
+    def backend(self):
+        """Return the compiled backend of the steps (``'c'``, ``'numba'``) or ``'numpy'``."""
+        return 'numpy' if self._kernel is None else self._kernel.backend
+
+    # -- state ------------------------------------------------------------------
+    def reset(self, x0=None, t0=0.0):
+        """Reset time to ``t0`` and the state to ``x0`` (default: nominal posture at rest)."""
+        x = (self.plant.initial_state() if x0 is None
+             else _check_vector(x0, 'x0', self._size))
+        t0 = float(t0)
+        if not math.isfinite(t0):
+            raise InvalidArgumentError('`t0` must be finite')
+        self._x = np.array(x, dtype=float)
+        self._t0 = t0
+        self._k = 0
+        self._u = np.zeros(self._l)
+
+    @property
+    def t(self):
+        """Return the current time in s (``t0 + steps * dt``, no accumulated rounding)."""
+        return self._t0 + self._k * self.dt
+
+    @property
+    def steps(self):
+        """Return the number of steps taken since the last reset."""
+        return self._k
+
+    @property
+    def x(self):
+        """Copy of the state ``[theta, theta_dot, w, v]``."""
+        return self._x.copy()
+
+    @property
+    def theta(self):
+        """Shape and orientation variables (n,), nominal posture included."""
+        return self._x[:self._n].copy()
+
+    @property
+    def theta_dot(self):
+        """Shape velocity (n,)."""
+        return self._x[self._n:2 * self._n].copy()
+
+    @property
+    def w(self):
+        """Centre-of-mass position (p,)."""
+        return self._x[2 * self._n:2 * self._n + self._p].copy()
+
+    @property
+    def v(self):
+        """Centre-of-mass velocity (p,)."""
+        return self._x[2 * self._n + self._p:].copy()
+
+    @property
+    def u(self):
+        """Input applied at the end of the last torque-mode step (l,)."""
+        return self._u.copy()
+
+    # -- stepping -----------------------------------------------------------------
+    def step(self, u=None, theta=None, theta_dot=None, n=1, control=None):
+        """
+        Advance ``n`` steps and return the new state (a copy).
+
+        Torque mode: ``u`` is ``None`` (zero input), an (l,) array held over
+        the ``n`` steps, or a callable ``u(t)`` evaluated at the RK4 stages;
+        alternatively ``control(t, x) -> u`` is state feedback evaluated at
+        every stage (e.g. a joint servo).
+
+        Shape mode: ``theta`` and ``theta_dot`` are callables of ``t``
+        (evaluated at the stages) or (n,) values; values are held at
+        constant velocity over the ``n`` steps, ``theta(t) = theta +
+        (t - t_start) theta_dot`` (``theta_dot`` defaults to zero).
+
+        Raises :class:`SimulationDivergedError` if the state becomes
+        non-finite; the state then stays at the last finite step.
+        """
+        n = _check_count(n, 'n', 0)
+        if self.mode == 'torque':
+            if theta is not None or theta_dot is not None:
+                raise InvalidArgumentError('`theta`/`theta_dot` are inputs of shape mode only')
+            if self._kernel is None or not self._step_compiled(u, control, n):
+                # Overflow on the way to a non-finite state is reported by _accept instead.
+                with np.errstate(over='ignore', invalid='ignore'):
+                    self._step_torque(u, control, n)
+        else:
+            if u is not None or control is not None:
+                raise InvalidArgumentError('`u`/`control` are inputs of torque mode only')
+            with np.errstate(over='ignore', invalid='ignore'):
+                self._step_shape(theta, theta_dot, n)
+        return self._x.copy()
+
+    def _step_compiled(self, u, control, n):
+        """Torque-mode steps in the plant's kernel; False if the input needs Python stages."""
+        if control is not None:
+            if u is not None:
+                raise InvalidArgumentError('give either `u` or `control`, not both')
+            affine = getattr(control, 'affine', None)
+            if not callable(affine):
+                return False
+            U, G = affine(self._stage_times(max(n, 1)), self._size)
+            U = as_f64(U)
+            if U.shape != (2 * max(n, 1) + 1, self._l) or not np.isfinite(U).all():
+                raise InvalidArgumentError(
+                    f'`control.affine` must give finite inputs of shape ({2 * max(n, 1) + 1}, '
+                    f'{self._l}), got {U.shape}')
+            self._kernel_run(U, G, n)
+        elif callable(u):
+            _check_vector(u(self.t), 'u(t)', self._l)
+            times = self._stage_times(n)
+            U = np.empty((times.size, self._l))
+            for i, t in enumerate(times):
+                U[i] = u(t)
+            self._kernel_run(U, None, n)
+        else:
+            uu = np.zeros(self._l) if u is None else _check_vector(u, 'u', self._l)
+            self._kernel_run(as_f64(uu.reshape(1, self._l)), None, n)
+            self._u = uu.copy()
+        return True
+
+    def _step_torque(self, u, control, n):
+        f, h, x = self._f_torque, self.dt, self._x
+        if control is not None:
+            if u is not None:
+                raise InvalidArgumentError('give either `u` or `control`, not both')
+            if not callable(control):
+                raise InvalidArgumentError('`control` must be callable as control(t, x)')
+            _check_vector(control(self.t, x), 'control(t, x)', self._l)
+            for _ in range(n):
+                t = self.t
+                xn, uc = _rk4_feedback(f, control, t, x, h)
+                x = self._accept(xn, t + h)
+                self._u = uc
+            return
+        if callable(u):
+            _check_vector(u(self.t), 'u(t)', self._l)
+            for _ in range(n):
+                t = self.t
+                ua, ub, uc = u(t), u(t + 0.5 * h), u(t + h)
+                x = self._accept(_rk4_torque(f, t, x, h, ua, ub, uc), t + h)
+                self._u = np.asarray(uc, dtype=float)
+            return
+        uu = np.zeros(self._l) if u is None else _check_vector(u, 'u', self._l)
+        for _ in range(n):
+            t = self.t
+            x = self._accept(_rk4_torque(f, t, x, h, uu, uu, uu), t + h)
+        self._u = uu.copy()
+
+    def _stage_times(self, n):
+        """Return the RK4 stage times of the next ``n`` steps: t, t + h/2, ..., t + n h."""
+        return self._t0 + (self._k + 0.5 * np.arange(2 * n + 1)) * self.dt
+
+    def _kernel_run(self, U, G, n):
+        """Take ``n`` compiled steps with stage inputs ``U`` and feedback gain ``G``."""
+        if n == 0:
+            return
+        x = self._x.copy()
+        u_last = self._u.copy()
+        G = self._kernel.no_feedback if G is None else as_f64(G)
+        done = self._kernel.run(x, self.dt, as_f64(U), G, n, u_last)
+        self._x = x
+        self._k += done
+        if done < n:
+            raise _diverged(self.t + self.dt, f'step {self._k + 1}, dt = {self.dt:.3g} s')
+        self._u = u_last
+
+    def _step_shape(self, theta, theta_dot, n):
+        nn = self._n
+        h = self.dt
+        if callable(theta):
+            if not callable(theta_dot):
+                raise InvalidArgumentError('a callable `theta` needs a callable `theta_dot`')
+            _check_vector(theta(self.t), 'theta(t)', nn)
+            _check_vector(theta_dot(self.t), 'theta_dot(t)', nn)
+            th, thd = theta, theta_dot
+        else:
+            if theta is None:
+                raise InvalidArgumentError('shape mode needs `theta`')
+            th0 = _check_vector(theta, 'theta', nn)
+            thd0 = (np.zeros(nn) if theta_dot is None
+                    else _check_vector(theta_dot, 'theta_dot', nn))
+            ts = self.t
+
+            def th(t):
+                return th0 + (t - ts) * thd0
+
+            def thd(t):
+                return thd0
+        for _ in range(n):
+            self._shape_one(th, thd, h)
+
+    def _shape_one(self, th, thd, h):
+        t = self.t
+        sa = (th(t), thd(t))
+        sb = (th(t + 0.5 * h), thd(t + 0.5 * h))
+        sc = (th(t + h), thd(t + h))
+        self._shape_staged(sa, sb, sc)
+
+    def _shape_staged(self, sa, sb, sc):
+        nn, h, t = self._n, self.dt, self.t
+        y = self._x[2 * nn:]
+        yn = _rk4_shape(self._f_shape, t, y, h, sa, sb, sc)
+        xn = np.concatenate((sc[0], sc[1], yn))
+        self._accept(xn, t + h)
+
+    def _torque_staged(self, ua, ub, uc):
+        t = self.t
+        self._accept(_rk4_torque(self._f_torque, t, self._x, self.dt, ua, ub, uc), t + self.dt)
+        self._u = uc
+
+    def _torque_rows(self, U):
+        """Take ``(len(U) - 1) // 2`` steps with inputs ``U`` at t, t + h/2, t + h, ..."""
+        if self._kernel is not None:
+            self._kernel_run(U, None, (len(U) - 1) // 2)
+            return
+        for a in range(0, len(U) - 1, 2):
+            self._torque_staged(U[a], U[a + 1], U[a + 2])
+
+    def _accept(self, xn, t_new):
+        if not np.isfinite(xn).all():
+            raise _diverged(t_new, f'step {self._k + 1}, dt = {self.dt:.3g} s')
+        self._x = xn
+        self._k += 1
+        return xn
+
+
+# -- stability of the explicit step -----------------------------------------------
+def _rk4_radius(direction):
+    """Largest ``r`` with ``|R(r * direction)| <= 1`` for the RK4 polynomial R."""
+    lo, hi = 0.0, 4.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        z = mid * direction
+        if abs(1 + z + z * z / 2 + z ** 3 / 6 + z ** 4 / 24) <= 1.0 + 1e-12:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+def rk4_step_limit(plant, mode='torque', x=None, u=None, control=None):
+    r"""
+    Estimate the largest stable RK4 step of ``plant`` near the state ``x``.
+
+    The right-hand side is linearized by central differences at ``x``
+    (default: nominal posture at rest) and input ``u`` (default zero) or,
+    in torque mode, the state feedback ``u = control(0, x)`` (closed loop); for
+    every eigenvalue :math:`\lambda` with :math:`\Re\lambda < 0` the step
+    :math:`h` must keep :math:`|R(h\lambda)| \le 1` with
+    :math:`R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24`.  Returns the smallest
+    such bound in s (``inf`` if the linearization has no decaying mode).
+    For a nonlinear plant this is a local estimate: stay well below it.
+    """
+    mode = _check_mode(mode)
+    n, p, ell = int(plant.n), int(plant.p), int(plant.n_actuators)
+    x = plant.initial_state() if x is None else _check_vector(x, 'x', 2 * n + 2 * p)
+    u = np.zeros(ell) if u is None else _check_vector(u, 'u', ell)
+    if mode == 'torque' and control is not None:
+        def f(z):
+            return plant.rhs_torque(0.0, z, control(0.0, z))
+        z0 = np.array(x, dtype=float)
+    elif mode == 'torque':
+        def f(z):
+            return plant.rhs_torque(0.0, z, u)
+        z0 = np.array(x, dtype=float)
+    else:
+        theta, theta_dot = x[:n], x[n:2 * n]
+
+        def f(z):
+            return plant.rhs_shape(0.0, z, theta, theta_dot)
+        z0 = np.array(x[2 * n:], dtype=float)
+    jac = np.empty((z0.size, z0.size))
+    for i in range(z0.size):
+        eps = 1e-6 * max(1.0, abs(z0[i]))
+        zp, zm = z0.copy(), z0.copy()
+        zp[i] += eps
+        zm[i] -= eps
+        jac[:, i] = (f(zp) - f(zm)) / (2 * eps)
+    if not np.all(np.isfinite(jac)):
+        raise _diverged(0.0, 'linearization for the step limit')
+    eig = np.linalg.eigvals(jac)
+    scale = max(np.max(np.abs(eig)), np.finfo(float).tiny)
+    limit = math.inf
+    for lam in eig:
+        if lam.real < -1e-9 * scale:
+            limit = min(limit, _rk4_radius(lam / abs(lam)) / abs(lam))
+    return limit
