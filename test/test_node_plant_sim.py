@@ -28,9 +28,12 @@ import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rectifier_ros.core.command_stream import engage_velocity_time, MAX_LAG
+from rectifier_ros.core.command_stream import CommandStream, MAX_LAG, Pacing
 from rectifier_ros.core.errors import InvalidArgumentError
 from rectifier_ros.core.model import BilinearRectifier
+from rectifier_ros.core.reference import HeldReference
+from rectifier_ros.core.servo import JointServo, servo_gains
+from rectifier_ros.core.stepper import PlantStepper
 from rectifier_ros.models.registry import ModelBundle
 from rectifier_ros.nodes.plant_sim import PlantSim
 from rosgraph_msgs.msg import Clock
@@ -447,138 +450,72 @@ def realtime_chain(context):
         Parameter('engage_time', value=0.5)])
 
 
-def hermite_offset(dp, dv, tau, blend):
+def test_node_follows_the_core_command_stream_exactly(ros_context):
     """
-    Return the engage offset h00(tau/T) dp + T_v h10(tau/T_v) dv, ``tau`` s into the blend.
+    The node's shape-mode path is the core's: CommandStream + servo + stepper, step for step.
 
-    T = ``blend``; T_v is the plant's engage_velocity_time (T, or 0.1 s when the
-    velocity difference would carry the offset far past the position gap).
-    """
-    tv = engage_velocity_time(dp, dv, blend)
-    s = np.clip(tau / blend, 0.0, 1.0)[:, None]
-    v = np.clip(tau / tv, 0.0, 1.0)[:, None]
-    return (2 * s ** 3 - 3 * s ** 2 + 1) * dp + tv * (v ** 3 - 2 * v ** 2 + v) * dv
-
-
-@pytest.mark.parametrize('pause, burst', [(1.0, 1), (1.0, 3), (0.3, 1), (0.3, 3)])
-def test_restarted_stream_is_engaged_whatever_the_pause_and_burst(ros_context, pause, burst):
-    """
-    A stream that resumes after a pause is joined smoothly, over engage_time (or the pause).
-
-    Regression (the intermittent fault test): 100 Hz commands, the stream stops for
-    ``pause`` s -- past the 0.5 s command_timeout, or short of it -- and resumes where it
-    would be by then (the plant found it late: full speed, 6 rad/s).  ``burst`` commands of
-    the resumed stream arrive before the integrator steps again (one tick is late, as seen
-    on a loaded machine).  Exactly, the plant follows the stream plus the offset from its
-    held shape, faded out by the cubic Hermite blend over engage_time (after a timeout) or
-    over the pause (shorter).  The old node joined a stream resuming within the timeout in
-    one command interval (all of the gap within 20 ms), and let a burst shift the stream
-    under the engage offset by the burst's 20 ms (0.12 rad at once).
+    The same commands (a stream, a pause past the timeout, a resumed burst, a stall past
+    MAX_LAG) go to a real-time PlantSim on a fake clock and to the core objects built from
+    its parameters; the joint positions agree to rounding and the counters match.
     """
     node = realtime_chain(ros_context)
     try:
         drive = RealTimeDriver(node, ['joint_1', 'joint_2'])
-        t = drive.follow(0.0, 150)                # 1.5 s of the stream: tracked
-        t_last = t - 0.01
-        for _ in range(int(round(pause / 0.01))):
-            held = drive.tick()
-        t = t0 = node._stepper.t                  # the stream went on meanwhile
-        assert node.statistics()['commands_timeouts'] == (1 if pause > 0.5 else 0)
-        positions, commanded = [], []
-        for k in range(100):
-            for _ in range(burst if k == 0 else 1):
-                drive.command(t)
-                t += 0.01
-            positions.append(drive.tick())
-            commanded.append(node._commands.reference.position(node._stepper.t))
-        times = t0 + 0.01 * np.arange(1, 101)
-        blend = 0.5 if pause > 0.5 else min(0.5, t0 - t_last)
-        p0, v0 = drive.stream(t0)
-        want = np.array([drive.stream(x)[0] for x in times]) + hermite_offset(
-            held - p0, -v0, times - t0, blend)
-        assert np.abs(held - p0).max() > 0.1
-        # The servo's reference follows the law up to the extrapolation of the commands
-        # (the first of a resumed stream to first order: omega^2 A (10 ms)^2 / 2 = 6e-3
-        # rad); the joints lag it by the servo's error (poles at -200 1/s: 9e-3 rad in
-        # steady tracking at 6 rad/s).
-        ref_err = np.abs(np.array(commanded) - want).max(axis=1)
-        assert ref_err.max() < 0.01, (ref_err.max(), int(ref_err.argmax()))
-        err = np.abs(np.array(positions) - want).max(axis=1)
-        assert err.max() < 0.03, (err.max(), int(err.argmax()))
-    finally:
-        node.destroy_node()
+        cfg = node._cfg
+        pacing = Pacing(1.0)
+        pacing.anchor(0.0, 0.0)
+        rest = cfg.plant.B.T @ cfg.plant.eta
+        kp, kd = servo_gains(cfg.plant.model.J, cfg.plant.B, cfg.plant.model.D, 200.0, 1.0)
+        servo = JointServo(cfg.plant.B, kp, kd, cfg.plant.n, HeldReference(rest))
+        stepper = PlantStepper(cfg.plant, cfg.dt, 'torque')
+        stream = CommandStream(rest, cfg.dt, 0.01, 0.5, 0.5, time_base='paced', pacing=pacing,
+                               clock=node._clock_now, feedforward=True)
 
+        def command(t, delay=0.002):
+            drive.command(t, delay)
+            p, v = drive.stream(t)
+            servo.reference = stream.command(stepper.t, drive.BASE_NS + int(round(t * 1e9)),
+                                             position=p, velocity=v)
 
-@pytest.mark.parametrize('velocity', [True, False], ids=['position+velocity', 'position'])
-def test_commands_at_nearly_the_same_time_are_not_differenced(ros_context, velocity):
-    """
-    Two commands whose integrator times nearly coincide give no runaway reference.
+        def tick():
+            steps = 10
+            while steps > 0:
+                k = stream.steps_before_timeout(stepper.t, steps)
+                if k == 0:
+                    stream.expire(stepper.t)
+                    servo.reference = stream.reference
+                    continue
+                stepper.step(control=servo, n=k)
+                steps -= k
+            phi = drive.tick()
+            np.testing.assert_allclose(phi, cfg.plant.B.T @ stepper.theta, atol=1e-12)
 
-    A loaded CI run: one overrun (the pacing re-anchored to the starved integrator), and
-    the bilinear leech's state became non-finite 3.4 s later.  A re-anchor between two
-    commands can map the second to just after the first; differencing their velocities
-    (or positions) over that interval gave accelerations of ~1e6 rad/s^2, extrapolated
-    into the servo's reference.  Here the pacing is shifted so that the next command lands
-    1e-6 s after the previous one: the reference must stay within the stream's range.
-    """
-    node = realtime_chain(ros_context)
-    try:
-        drive = RealTimeDriver(node, ['joint_1', 'joint_2'])
-        if not velocity:
-            def command(t, delay=0.002):
-                p, _ = drive.stream(t)
-                drive.wall = max(drive.wall, t + delay)
-                ns = drive.BASE_NS + int(round(t * 1e9))
-                msg = JointState(name=drive.names, position=p.tolist())
-                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
-                node._on_command(msg)
-            drive.command = command
-        t = drive.follow(0.0, 100)
-        t_prev = node._commands._last[1]
-        # The next command (stamped t, delivered 2 ms later) maps to t_prev + 1e-6.
-        node._pacing.anchor(t + 0.002, t_prev + 1e-6 + 0.002)
-        drive.command(t)
-        reach = [float(np.abs(node._commands.reference.position(node._stepper.t + dt)).max())
-                 for dt in np.linspace(0.0, 0.03, 7)]
-        assert max(reach) < 1.5 * 0.3, reach
-        for _ in range(50):
-            t += 0.01
-            drive.command(t)
-            drive.tick()
-        assert np.all(np.isfinite(node._stepper.theta))
-        assert np.abs(node._cfg.plant.B.T @ node._stepper.theta).max() < 1.0
-    finally:
-        node.destroy_node()
-
-
-def test_a_stall_during_the_engage_does_not_hasten_it(ros_context):
-    """
-    A stream that stalls just after it was joined still reaches the plant over engage_time.
-
-    The stream is at rest (the restarted oscillator, stopped): after a timeout it is
-    joined, stalls for 60 ms 30 ms into the engage, and resumes.  Re-engaging what is
-    left over what is left of engage_time is the same cubic, so the joints follow the
-    one Hermite blend over 0.5 s.  (Seen in the fault test: re-engaged over the 60 ms
-    pause, the whole gap was covered within 50 ms.)
-    """
-    node = realtime_chain(ros_context)
-    try:
-        drive = RealTimeDriver(node, ['joint_1', 'joint_2'])
-        drive.follow(0.0, 100)
+        t = 0.0
         for _ in range(100):
-            held = drive.tick()
-        drive.amp = np.zeros(2)                  # the restarted stream: at rest, at 0
-        t0 = node._stepper.t
-        positions = []
-        for k in range(100):
-            if not 3 <= k < 9:
-                drive.command(node._stepper.t)
-            positions.append(drive.tick())
-        times = t0 + 0.01 * np.arange(1, 101)
-        want = hermite_offset(held, np.zeros(2), times - t0, 0.5)
-        assert np.abs(held).max() > 0.1
-        err = np.abs(np.array(positions) - want).max()
-        assert err < 0.01 * np.abs(held).max(), err
+            command(t)
+            t += 0.01
+            tick()
+        for _ in range(80):                     # past the 0.5 s timeout
+            tick()
+        t = node._stepper.t
+        for _ in range(3):                      # a burst before the next tick
+            command(t)
+            t += 0.01
+        for _ in range(50):
+            tick()
+            command(t)
+            t += 0.01
+        drive.wall += 0.35                      # a stall past MAX_LAG
+        while t < drive.wall:
+            command(t, delay=0.0)
+            t += 0.01
+        for _ in range(50):
+            tick()
+            command(t)
+            t += 0.01
+        stats = node.statistics()
+        assert stats['commands_timeouts'] == 1
+        assert stats['commands_overruns'] == pacing.overruns == 1
     finally:
         node.destroy_node()
 
@@ -695,56 +632,3 @@ def test_states_published_late_carry_the_time_they_describe(ros_context):
         assert (ns - drive.BASE_NS) * 1e-9 == pytest.approx(0.19, abs=1e-9)
     finally:
         node.destroy_node()
-
-
-@pytest.mark.parametrize('stall', [0.2, 0.35])
-def test_commands_queued_during_a_stall_give_no_runaway_reference(ros_context, stall):
-    """
-    A burst of old commands after the plant was descheduled keeps the reference in range.
-
-    Two fault-test runs diverged or jerked after the plant process stalled (one overrun,
-    0.34 s lost; non-finite 0.5 s later).  After a stall the commands queued meanwhile
-    arrive at once, up to ``stall`` old: each was extrapolated (position, velocity and the
-    differenced acceleration) across its whole age, a quadratic extrapolation of the
-    sinusoid over a third of a period -- several rad -- and the blends between them passed
-    that to the servo.  Here the integrator catches up ``stall`` s on the last command
-    (0.35 s: past MAX_LAG, the pacing re-anchors instead), then the commands of the stall
-    arrive in order.
-    """
-    node = realtime_chain(ros_context)
-    try:
-        drive = RealTimeDriver(node, ['joint_1', 'joint_2'])
-        t = drive.follow(0.0, 100)
-        if stall > MAX_LAG:              # the first command of the burst re-anchors
-            drive.wall += stall
-        else:                            # catching up on the held reference
-            for _ in range(int(round(stall / 0.01))):
-                drive.tick()
-        reach = []
-        while t < drive.wall:            # the burst: commands stamped during the stall
-            drive.command(t, delay=0.0)
-            t += 0.01
-            reach += [float(np.abs(node._commands.reference.position(node._stepper.t + dt)).max())
-                      for dt in np.linspace(0.0, 0.03, 7)]
-        assert max(reach) < 1.5 * 0.3, max(reach)
-        assert node.statistics()['commands_overruns'] == (1 if stall > MAX_LAG else 0)
-        t = drive.follow(t, 100)
-        assert np.all(np.isfinite(node._stepper.theta))
-        assert np.abs(node._cfg.plant.B.T @ node._stepper.theta).max() < 1.0
-    finally:
-        node.destroy_node()
-
-
-def test_engage_velocity_time_keeps_one_cubic_unless_the_velocity_would_carry_it_away():
-    # Joining the leech's stream from rest (0.53 rad away, 11.5 rad/s): the cubic's
-    # velocity term alone would stray 4/27 x 0.5 x 11.5 = 0.85 rad; faded within 0.1 s.
-    assert engage_velocity_time([0.53, -0.2], [11.5, 3.0], 0.5) == pytest.approx(0.1)
-    assert engage_velocity_time([0.2], [0.0], 0.5) == 0.5      # a stream at rest
-    assert engage_velocity_time([0.2], [30.0], 0.05) == 0.05   # never longer than the blend
-    # Re-engaging what is left of an engage under way (a stall of a stream at rest) is
-    # the same cubic wherever the stall falls.
-    T, dp0 = 0.5, np.array([0.06, 0.21])
-    for s in np.linspace(0.01, 0.99, 50):
-        dp = (2 * s ** 3 - 3 * s ** 2 + 1) * dp0
-        dv = (6 * s ** 2 - 6 * s) / T * dp0
-        assert engage_velocity_time(dp, dv, (1 - s) * T) == pytest.approx((1 - s) * T)

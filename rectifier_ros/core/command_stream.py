@@ -148,7 +148,7 @@ class Pacing:
         return None
 
     def behind(self, wall, t):
-        """Return how long (wall s, at most MAX_LAG / rtf) the integrator at ``t`` lags ``wall``."""
+        """Return how long (wall s, at most MAX_LAG / rtf) the integrator at ``t`` lags."""
         return min(max((self.due(wall) - t) / self.rtf, 0.0), MAX_LAG / self.rtf)
 
 

@@ -33,7 +33,7 @@ the link chain's fully nonlinear plant (2.3) lives in
 
 A plant may also offer a :class:`TorqueKernel` (:meth:`Plant.torque_kernel`):
 compiled, fused RK4 steps of torque mode that
-:class:`~rectifier_ros.core.simulate.PlantStepper` uses instead of calling
+:class:`~rectifier_ros.core.stepper.PlantStepper` uses instead of calling
 :meth:`Plant.rhs_torque` from Python four times per step.  Both plants here
 have one when a C compiler or numba is available (:mod:`rectifier_ros.core.jit`).
 """

@@ -38,7 +38,7 @@ Cholesky solve (the per-call overhead, ~0.5-1 us, dominates at n = 18).
 
 :meth:`LinkChainPlant.torque_kernel` is the same right-hand side compiled, in
 O(n) (C: :mod:`.link_chain_ckernel`, or numba: :mod:`.link_chain_kernel`), with
-fused RK4 steps: what :class:`~rectifier_ros.core.simulate.PlantStepper`
+fused RK4 steps: what :class:`~rectifier_ros.core.stepper.PlantStepper`
 integrates in torque mode when a C compiler or numba is available.
 """
 
