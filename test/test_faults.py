@@ -48,8 +48,8 @@ from faults_util import (gait_of, harmonic_fit, loop, loop_factory,  # noqa: F40
                          max_velocity, OSCILLATOR_PARAMS, ROOT, START_TIMEOUT, stream_figures)
 import numpy as np
 import pytest
+from rectifier_ros.core.command_stream import ENGAGE_VELOCITY_TIME
 from rectifier_ros.core.cpg import settling_rate
-from rectifier_ros.nodes.plant_sim import ENGAGE_VELOCITY_TIME
 
 RATE_HZ = OSCILLATOR_PARAMS['rate_hz']
 #: The benchmark's bound on the command rate: 95 % of nominal.
