@@ -47,8 +47,8 @@ from faults_util import (gait_of, GAP_BOUND, harmonic_fit, max_velocity, MIN_RAT
                          report, ROOT, stream_figures, TRANSITION)
 import numpy as np
 import pytest
+from rectifier_ros.core.command_stream import ENGAGE_VELOCITY_TIME
 from rectifier_ros.core.cpg import settling_rate
-from rectifier_ros.nodes.plant_sim import ENGAGE_VELOCITY_TIME
 from rectifier_ros.testing.processes import START_TIMEOUT
 
 #: Leech gaits of the reference (section 3.2.2): power 22.0 rad/s, shape_rate 16.0 rad/s.

@@ -39,7 +39,7 @@ Cholesky solve (the per-call overhead, ~0.5-1 us, dominates at n = 18).
 :meth:`LinkChainPlant.torque_kernel` is the same right-hand side compiled, in
 O(n) (C: :mod:`rectifier_ros.kernels.link_chain_c`, or numba:
 :mod:`rectifier_ros.kernels.link_chain_numba`), with
-fused RK4 steps: what :class:`~rectifier_ros.core.simulate.PlantStepper`
+fused RK4 steps: what :class:`~rectifier_ros.core.stepper.PlantStepper`
 integrates in torque mode when a C compiler or numba is available.
 """
 
