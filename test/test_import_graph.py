@@ -43,8 +43,17 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ROS_TOPS = ('rclpy', 'rcl_interfaces', 'builtin_interfaces', 'std_msgs', 'geometry_msgs',
             'sensor_msgs', 'nav_msgs', 'diagnostic_msgs', 'visualization_msgs', 'tf2_ros',
             'launch', 'launch_ros', 'ament_index_python')
-#: Layer -> the layers of rectifier_ros it may import (itself included).
-ALLOWED = {'kernels': ('kernels',), 'core': ('core', 'kernels')}
+#: Layer -> the layers of rectifier_ros it may import (itself included); docs/architecture.md.
+_NUMERICS = ('core', 'kernels')
+ALLOWED = {
+    'kernels': ('kernels',),
+    'core': _NUMERICS,
+    'models': ('models',) + _NUMERICS,
+    'scenarios': ('scenarios', 'models') + _NUMERICS,
+    'plots': ('plots', 'scenarios', 'models') + _NUMERICS,
+    'commands': ('commands', 'plots', 'scenarios', 'models') + _NUMERICS,
+    'cli': ('cli', 'commands', 'scenarios', 'models') + _NUMERICS,
+}
 NUMERICAL = ('core', 'kernels', 'models')
 
 
@@ -257,7 +266,7 @@ def test_no_import_cycles(graph):
     assert not cycles, 'import cycles:\n' + '\n'.join(cycles)
 
 
-def test_kernels_and_core_import_only_lower_layers(graph):
+def test_each_layer_imports_only_the_layers_below_it(graph):
     modules, edges, _ = graph
     bad = layer_violations(edges, modules)
     assert not bad, 'imports across layers:\n' + '\n'.join(bad)
