@@ -38,7 +38,7 @@ setup(
     maintainer_email='rectifier-ros@example.com',
     description='Globally optimal sinusoidal gaits for mechanical rectifiers, with ROS 2 nodes.',
     license='Apache-2.0',
-    extras_require={'test': ['pytest']},
+    extras_require={'test': ['pytest'], 'dask': ['dask[distributed]>=2026.8.0']},
     entry_points={
         'console_scripts': [
             'gait_planner = rectifier_ros.nodes.gait_planner:main',

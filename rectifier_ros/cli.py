@@ -37,6 +37,8 @@ import yaml
 
 from .core.errors import RectifierValueError
 from .core.threads import limit_blas_threads
+from .sweep.command import add_parser as add_sweep_parser
+from .sweep.progress import busy, wanted
 
 EXIT_OK, EXIT_PROBLEM, EXIT_INVALID = 0, 1, 2
 
@@ -132,7 +134,8 @@ def _unit(scenario):
 
 def cmd_plan(args, scenario):
     """Plan the optimal gait of a scenario."""
-    result = scenario.plan()
+    with busy(f'planning {scenario.name}', wanted(args.json)):
+        result = scenario.plan()
     payload = {'scenario': scenario.name, **result.summary()}
     metrics = scenario.gait_metrics(result.gait)
     if metrics:
@@ -153,7 +156,8 @@ def cmd_simulate(args, scenario):
     """Plan, then simulate the gait on the bilinear or nonlinear dynamics."""
     from .core import simulate as sim
     from .core.plant import BilinearPlant
-    result = scenario.plan()
+    with busy(f'planning {scenario.name}', wanted(args.json)):
+        result = scenario.plan()
     if result.gait is None:
         payload = {'scenario': scenario.name, **result.summary()}
         _emit(args, payload, f'{scenario.name}: {result.status} -- {result.message}')
@@ -284,6 +288,7 @@ def build_parser():
     _common(p)
     p.add_argument('--out', default='out', help='output directory')
     p.set_defaults(func=cmd_figures)
+    add_sweep_parser(sub, _common)
     return parser
 
 

@@ -1,0 +1,138 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+``rectifier-gait sweep``: plan every case of a grid or a Latin hypercube, one row each.
+
+    rectifier-gait sweep leech --grid n_links=12,18,24 --grid speed=-0.1,-0.157 \
+        --out out/leech.parquet --plot out/
+    rectifier-gait sweep leech --samples 200 --grid speed=-0.3:-0.05 --executor dask \
+        --out out/lhs.csv
+"""
+
+import json
+import os
+import time
+
+from ..core.errors import RectifierValueError
+from . import grid as grids
+from . import progress
+from . import report
+from . import results
+from . import run
+
+
+def add_parser(sub, common):
+    """Register the ``sweep`` subcommand on the subparsers ``sub``."""
+    p = sub.add_parser('sweep', help='plan a grid or Latin hypercube of parameter values')
+    common(p, planning=False)
+    p.add_argument('--grid', action='append', metavar='NAME=V1,V2,...',
+                   help='values of a parameter (repeatable: the Cartesian product); with '
+                        '--samples: NAME=LO:HI ranges')
+    p.add_argument('--samples', type=int, help='Latin hypercube of N cases over the ranges')
+    p.add_argument('--seed', type=int, default=0, help='seed of the Latin hypercube')
+    p.add_argument('--objective', help='objective for every case (or sweep it with --grid)')
+    p.add_argument('--refine', choices=('none',), default='none',
+                   help='refinement of each plan (none: the bilinear optimum)')
+    p.add_argument('--executor', default='local', metavar='local|dask[://SCHEDULER]')
+    p.add_argument('--workers', type=int, default=os.cpu_count() or 1,
+                   help='local processes, or LocalCluster workers for --executor dask')
+    p.add_argument('--out', required=True, help='result table (.parquet or .csv)')
+    p.add_argument('--resume', action='store_true', help='skip the cases already in --out')
+    p.add_argument('--plot', metavar='DIR', help='write the sweep figure to DIR')
+    p.set_defaults(func=cmd_sweep)
+    return p
+
+
+def build_cases(args):
+    """(index, case) pairs of the sweep described by the arguments."""
+    if args.samples is not None:
+        cases = grids.latin_hypercube(grids.parse_ranges(args.grid), args.samples, args.seed)
+    else:
+        if not args.grid:
+            raise RectifierValueError('sweep needs --grid NAME=V1,V2,... or --samples N')
+        cases = grids.cartesian(grids.parse_grid(args.grid))
+    return list(enumerate(cases))
+
+
+def _base_overrides(args):
+    from ..cli import _parse_set
+    base = _parse_set(args.set)
+    if args.objective:
+        base['objective'] = args.objective
+    return base
+
+
+def cmd_sweep(args, scenario):
+    """Run the sweep; the scenario argument checks the base parameters before any case."""
+    if args.workers < 1:
+        raise RectifierValueError('--workers must be at least 1')
+    kind, address = run.parse_executor(args.executor)
+    jobs = build_cases(args)
+    inputs = list(jobs[0][1]) if jobs else []
+    base = _base_overrides(args)
+    journal = results.Journal(args.out, resume=args.resume)
+    done = {r['case'] for r in journal.rows}
+    todo = [(i, c) for i, c in jobs if i not in done]
+    bar = progress.bar(len(jobs), f'sweep {scenario.name}',
+                       progress.wanted(getattr(args, 'json', False)))
+    bar.update(len(jobs) - len(todo))
+    client = cluster = None
+    interrupted = False
+    t0 = time.perf_counter()
+    try:
+        if kind == 'dask':
+            client, cluster = run.dask_client(address, args.workers)
+            rows = run.run_dask(args.scenario, base, todo, client)
+        else:
+            rows = run.run_local(args.scenario, base, todo, args.workers)
+        for row in rows:
+            journal.append(row)
+            bar.update(1)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        wall = time.perf_counter() - t0
+        bar.close()
+        journal.close()
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    table = results.write_table(args.out, journal.rows)
+    if not interrupted:
+        results.remove_journal(args.out)
+    summary = report.summarize(journal.rows, [run.input_column(n) for n in inputs])
+    figures = []
+    if args.plot and not interrupted:
+        figures = report.plot_sweep(journal.rows, [run.input_column(n) for n in inputs],
+                                    scenario.name, args.plot)
+    finished = len(journal.rows) - (len(jobs) - len(todo))
+    payload = {'scenario': scenario.name, 'executor': args.executor, 'workers': args.workers,
+               'out': table, 'cases_total': len(jobs), 'cases_skipped': len(jobs) - len(todo),
+               'cases_run': finished, 'interrupted': interrupted, 'wall_time': wall,
+               'plans_per_second': finished / wall if wall > 0 else None,
+               'figures': figures, **summary}
+    if getattr(args, 'json', False):
+        print(json.dumps(payload, indent=None if args.compact else 2, default=str))
+    else:
+        text = report.summary_text(summary, scenario.name)
+        text += f'\n  {finished} run, {payload["cases_skipped"]} resumed, {wall:.1f} s; ' \
+                f'table: {table}'
+        if interrupted:
+            text += ' (interrupted: --resume continues)'
+        if figures:
+            text += '\n  figures: ' + ', '.join(figures)
+        print(text)
+    return 130 if interrupted else 0
