@@ -27,7 +27,8 @@ the same process, the machine and its load average noted):
 4. ``plant``: RHS and RK4 step cost vs n, numpy vs compiled, and the plant
    node's real-time factor (``bench_plant``);
 5. ``memory``: peak RSS of every node process seen in 2-4;
-6. ``soak`` (``--soak`` only): the closed loop for 10 minutes.
+6. ``sweep``: ``rectifier-gait sweep`` throughput per executor (``bench_sweep.py``);
+7. ``soak`` (``--soak`` only): the closed loop for 10 minutes.
 
 ``--quick`` is the CI smoke version (well under a minute: one rate, short
 windows, n = 18 only).  Node processes are always stopped (SIGINT, then
@@ -53,7 +54,7 @@ from rosproc import check_local_dds, peak_rss_mb, ProcessGroup, ROOT  # noqa: E4
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DEFAULT_OUT = os.path.join(HERE, 'results', 'latest.json')
-SECTIONS = ('planner', 'plant', 'service', 'stream', 'soak')
+SECTIONS = ('planner', 'plant', 'service', 'stream', 'sweep', 'soak')
 
 
 def run_script(name, args, timeout):
@@ -180,6 +181,8 @@ def run_section(name, args, group, probe):
     if name == 'stream':
         rates = (500,) if quick else (100, 250, 500, 1000)
         return bench_ros.stream(group, probe, rates, 2.0 if quick else 15.0, 1 if quick else 2)
+    if name == 'sweep':
+        return run_script('bench_sweep.py', ['--quick'] if quick else [], 900)
     if name == 'soak':
         # The better executor of this run's stream section, else the oscillator's default.
         best = (args.results.get('stream') or {}).get('best_executor') or 'events'

@@ -133,31 +133,57 @@ def run_inline(scenario, base_overrides, jobs):
         yield evaluate_case(scenario, base_overrides, case, index)
 
 
+class LocalPool:
+    """A pool of ``workers`` spawned processes (BLAS pinned), reusable across sweeps."""
+
+    def __init__(self, workers):
+        self.workers = int(workers)
+        self._pool = concurrent.futures.ProcessPoolExecutor(
+            max_workers=self.workers, mp_context=multiprocessing.get_context('spawn'),
+            initializer=pin_blas)
+
+    def rows(self, scenario, base_overrides, jobs):
+        """Evaluate ``jobs`` ((index, case) pairs); yield rows as they finish."""
+        queue = iter(jobs)
+        pending = set()
+
+        def submit():
+            job = next(queue, None)
+            if job is not None:
+                pending.add(self._pool.submit(evaluate_case, scenario, base_overrides,
+                                              job[1], job[0]))
+            return job is not None
+
+        while len(pending) < 4 * self.workers and submit():
+            pass
+        try:
+            while pending:
+                done, pending = concurrent.futures.wait(
+                    pending, return_when=concurrent.futures.FIRST_COMPLETED)
+                for future in done:
+                    yield future.result()
+                    submit()
+        finally:
+            for future in pending:
+                future.cancel()
+
+    def close(self):
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
 def run_local(scenario, base_overrides, jobs, workers):
-    """Evaluate on a pool of ``workers`` processes; yield rows as they finish."""
+    """Evaluate on a new pool of ``workers`` processes; yield rows as they finish."""
     jobs = list(jobs)
     if not jobs:
         return
-    context = multiprocessing.get_context('spawn')
-    pool = concurrent.futures.ProcessPoolExecutor(max_workers=int(workers), mp_context=context,
-                                                  initializer=pin_blas)
-    pending, queue = set(), iter(jobs)
-    try:
-        for index, case in queue:
-            pending.add(pool.submit(evaluate_case, scenario, base_overrides, case, index))
-            if len(pending) >= 4 * workers:
-                break
-        while pending:
-            done, pending = concurrent.futures.wait(
-                pending, return_when=concurrent.futures.FIRST_COMPLETED)
-            for future in done:
-                yield future.result()
-                nxt = next(queue, None)
-                if nxt is not None:
-                    pending.add(pool.submit(evaluate_case, scenario, base_overrides, nxt[1],
-                                            nxt[0]))
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+    with LocalPool(workers) as pool:
+        yield from pool.rows(scenario, base_overrides, jobs)
 
 
 def dask_client(address=None, workers=2):
