@@ -1,0 +1,152 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Marker and path messages of nodes/markers.py against the link chain's geometry.
+
+The forward kinematics is checked independently of ``LinkChain.link_positions``: link i
+runs from point i to point i + 1 with length 2 l_i along its angle theta_i, and the
+mass-weighted mean of the link centres is the centre of mass w (the definition of w in
+(2.3)).  The markers must carry exactly those points, in the frame and with the stamp given.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip('visualization_msgs')
+
+from rectifier_ros.models.link_chain_shapes import gait_shapes  # noqa: E402
+from rectifier_ros.nodes import markers  # noqa: E402
+from visualization_msgs.msg import Marker  # noqa: E402
+
+NS = 1_000_000_000
+
+
+@pytest.fixture(scope='module')
+def leech():
+    from rectifier_ros.scenarios import load_scenario
+    scenario = load_scenario('leech')
+    result = scenario.plan(objective='power')
+    assert result.status == 'ok'
+    return scenario.bundle.nonlinear, result.gait
+
+
+def marker_xyz(marker):
+    return np.array([[p.x, p.y, p.z] for p in marker.points])
+
+
+def check_chain_geometry(chain, theta, w, points):
+    seg = np.diff(points, axis=0)
+    np.testing.assert_allclose(np.linalg.norm(seg, axis=1), 2 * chain.half_lengths, rtol=1e-12)
+    np.testing.assert_allclose(np.arctan2(seg[:, 1], seg[:, 0]),
+                               np.angle(np.exp(1j * np.asarray(theta))), atol=1e-12)
+    centres = 0.5 * (points[:-1] + points[1:])
+    np.testing.assert_allclose(chain.masses @ centres / chain.masses.sum(), w, atol=1e-15)
+
+
+def test_body_markers_carry_the_forward_kinematics_of_the_plant_state(leech):
+    plant, _ = leech
+    rng = np.random.default_rng(4)
+    x = plant.initial_state(theta=rng.normal(0.0, 0.6, plant.n), w=(0.03, -0.02))
+    theta, _, w, _ = plant.split(x)
+    points = plant.link_positions(theta, w)
+    check_chain_geometry(plant.chain, theta, w, points)
+    stamp = 12 * NS + 345
+    msg = markers.body_markers(points, stamp, frame_id='odom')
+    strip, head = msg.markers
+    assert (strip.type, head.type) == (Marker.LINE_STRIP, Marker.SPHERE)
+    assert (strip.ns, strip.id, head.id) == ('body', 0, 1)
+    for m in msg.markers:
+        assert m.header.frame_id == 'odom'
+        assert (m.header.stamp.sec, m.header.stamp.nanosec) == (12, 345)
+        assert m.action == Marker.ADD and m.pose.orientation.w == 1.0
+    xyz = marker_xyz(strip)
+    assert xyz.shape == (plant.n + 1, 3)
+    np.testing.assert_array_equal(xyz[:, :2], points)
+    assert np.all(xyz[:, 2] == 0.0)
+    head_xy = [head.pose.position.x, head.pose.position.y]
+    np.testing.assert_array_equal(head_xy, points[0])
+    length = plant.chain.length
+    assert strip.scale.x == pytest.approx(0.01 * length, rel=1e-12)
+    assert head.scale.x == head.scale.y == head.scale.z == pytest.approx(0.04 * length)
+
+
+def test_base_link_frame_puts_the_centre_of_mass_at_the_origin(leech):
+    plant, _ = leech
+    theta = np.linspace(0.3, -0.4, plant.n) + 1.0
+    w = np.array([0.5, -0.2])
+    points = plant.link_positions(theta, w)
+    yaw = 1.0
+    local = markers.to_frame(points, w, yaw)
+    check_chain_geometry(plant.chain, theta - yaw, np.zeros(2), local)
+    np.testing.assert_allclose(markers.to_frame(w[None], w, yaw), [[0.0, 0.0]], atol=0)
+
+
+def test_gait_envelope_is_the_body_at_equally_spaced_phases(leech):
+    plant, gait = leech
+    shapes = gait_shapes(plant.chain, gait, count=4)
+    assert shapes.shape == (4, plant.n + 1, 2)
+    for k, shape in enumerate(shapes):
+        theta = gait.sample(k * gait.period / 4)['theta']
+        check_chain_geometry(plant.chain, theta, np.zeros(2), shape)
+    msg = markers.envelope_markers(shapes, 7 * NS, frame_id='base_link')
+    assert [m.id for m in msg.markers] == [0, 1, 2, 3]
+    alphas = [m.color.a for m in msg.markers]
+    assert alphas[0] == pytest.approx(1.0) and alphas[-1] == pytest.approx(1.0 / 3.0)
+    assert all(a > b for a, b in zip(alphas, alphas[1:]))
+    for m, shape in zip(msg.markers, shapes):
+        np.testing.assert_array_equal(marker_xyz(m)[:, :2], shape)
+        assert m.header.frame_id == 'base_link' and m.header.stamp.sec == 7
+
+
+def test_path_grows_to_its_bound_then_drops_the_oldest():
+    trail = markers.PathTrail(100, frame_id='odom')
+    assert trail.message().poses == [] and len(trail) == 0
+    dt = NS // 30
+    for k in range(250):
+        trail.append(NS + k * dt, 0.001 * k, -0.002 * k, yaw=0.01 * k)
+        assert len(trail) == min(k + 1, 100)
+    msg = trail.message()
+    assert len(msg.poses) == 100
+    stamps = [p.header.stamp.sec * NS + p.header.stamp.nanosec for p in msg.poses]
+    assert stamps[0] == NS + 150 * dt and stamps[-1] == NS + 249 * dt
+    assert all(b > a for a, b in zip(stamps, stamps[1:]))
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (
+        msg.poses[-1].header.stamp.sec, msg.poses[-1].header.stamp.nanosec)
+    last = msg.poses[-1].pose
+    assert (last.position.x, last.position.y) == pytest.approx((0.249, -0.498))
+    yaw = 2 * math.atan2(last.orientation.z, last.orientation.w)
+    assert yaw == pytest.approx(2.49)
+    assert all(p.header.frame_id == 'odom' for p in msg.poses)
+    with pytest.raises(ValueError):
+        markers.PathTrail(0)
+
+
+def test_wing_grid_as_points_or_triangles_and_bad_input_is_refused():
+    grid = np.array([[0.0, 0.0, 0.0], [0.1, 0.0, 0.01], [0.0, 0.1, -0.01], [0.1, 0.1, 0.02]])
+    pts = markers.wing_markers(grid, NS).markers[0]
+    assert pts.type == Marker.POINTS
+    np.testing.assert_array_equal(marker_xyz(pts), grid)
+    tri = markers.wing_markers(grid, NS, triangles=[[0, 1, 2], [1, 3, 2]]).markers[0]
+    assert tri.type == Marker.TRIANGLE_LIST
+    np.testing.assert_array_equal(marker_xyz(tri), grid[[0, 1, 2, 1, 3, 2]])
+    for bad in (np.zeros((3, 4)), np.array([[0.0, np.nan]]), np.zeros(3)):
+        with pytest.raises(ValueError):
+            markers.wing_markers(bad, NS)
+    with pytest.raises(ValueError):
+        markers.wing_markers(grid, NS, triangles=[[0, 1, 4]])
+    with pytest.raises(ValueError):
+        markers.body_markers(np.zeros((1, 2)), NS)
