@@ -17,9 +17,10 @@ Sweep throughput: plans per second for the leech and the largest batoid, per exe
 
 In one process and one run: a plain loop over ``evaluate_case`` (no pool), the local
 process pool with 1 and 2 workers and a 2-worker Dask LocalCluster (when distributed is
-installed), each on the same cases.  Pools and clusters are started and warmed up (one case
-per worker) before the clock starts, so the figures are the steady throughput of a long
-sweep; pool start-up is reported separately.  Prints one JSON object.
+installed), each on the same cases and taking turns in every round.  Pools and clusters
+are started and warmed up (workers prepared, two cases per worker) before the clock
+starts, so the figures are the steady throughput of a long sweep; start-up is reported
+apart.  Prints one JSON object.
 
     .venv/bin/python bench/bench_sweep.py [--quick]
 """
@@ -51,44 +52,72 @@ def _timed(rows_iter):
     return rows, time.perf_counter() - t0
 
 
-def measure(scenario, cases, warm_cases):
-    """Plans per second of each executor on ``cases`` (after ``warm_cases`` per worker)."""
+class _Loop:
+    workers = 1
+
+    def rows(self, scenario, base, jobs):
+        return run.run_inline(scenario, base, jobs)
+
+
+class _Dask:
+    workers = 2
+
+    def __init__(self, client):
+        self.client = client
+
+    def rows(self, scenario, base, jobs):
+        return run.run_dask(scenario, base, jobs, self.client)
+
+
+def measure(scenario, cases, warm_cases, rounds):
+    """
+    Plans per second of each executor on ``cases``, best and median of ``rounds``.
+
+    The executors take turns within each round, so that a change of the machine's load
+    (other processes) hits all of them alike; the best round is the least disturbed.
+    """
     jobs = list(enumerate(cases))
-    out = {'scenario': scenario, 'cases': len(cases)}
-    rows, wall = _timed(run.run_inline(scenario, {}, jobs))
-    ok = sum(r['status'] == 'ok' for r in rows)
-    out['loop'] = {'wall_s': wall, 'plans_per_s': len(jobs) / wall, 'ok': ok,
-                   'median_case_ms': 1e3 * sorted(r['solve_time'] for r in rows)[len(rows) // 2]}
-    reference = sorted((r['case'], r['cost']) for r in rows)
-    for workers in (1, 2):
-        t0 = time.perf_counter()
-        with run.LocalPool(workers) as pool:
-            list(pool.rows(scenario, {}, list(enumerate(warm_cases[:workers]))))
-            start = time.perf_counter() - t0
-            rows, wall = _timed(pool.rows(scenario, {}, jobs))
-        assert sorted((r['case'], r['cost']) for r in rows) == reference
-        out[f'local_{workers}'] = {'wall_s': wall, 'plans_per_s': len(jobs) / wall,
-                                   'per_worker': len(jobs) / wall / workers,
-                                   'startup_s': start}
+    executors = {'loop': _Loop()}
+    t0 = time.perf_counter()
+    executors['local_1'] = run.LocalPool(1)
+    executors['local_2'] = run.LocalPool(2)
+    startup = {'local': time.perf_counter() - t0}
     try:
+        t0 = time.perf_counter()
         client, cluster = run.dask_client(None, 2)
+        startup['dask'] = time.perf_counter() - t0
+        executors['dask_2'] = _Dask(client)
     except Exception as exc:  # noqa: B902 - no distributed: report it, keep the rest
-        out['dask_2'] = {'error': str(exc)}
-    else:
-        try:
-            client.wait_for_workers(2)
-            list(run.run_dask(scenario, {}, list(enumerate(warm_cases[:2])), client))
-            rows, wall = _timed(run.run_dask(scenario, {}, jobs, client))
-            assert sorted((r['case'], r['cost']) for r in rows) == reference
-            out['dask_2'] = {'wall_s': wall, 'plans_per_s': len(jobs) / wall,
-                             'per_worker': len(jobs) / wall / 2}
-        finally:
+        client = cluster = None
+        startup['dask_error'] = str(exc)
+    out = {'scenario': scenario, 'cases': len(cases), 'rounds': rounds, 'startup_s': startup}
+    try:
+        for ex in executors.values():
+            list(ex.rows(scenario, {}, list(enumerate(warm_cases[:2 * ex.workers]))))
+        walls = {name: [] for name in executors}
+        reference = None
+        for _ in range(rounds):
+            for name, ex in executors.items():
+                rows, wall = _timed(ex.rows(scenario, {}, jobs))
+                key = sorted((r['case'], r['status'], r['cost']) for r in rows)
+                assert reference is None or key == reference, name
+                reference = key
+                walls[name].append(wall)
+    finally:
+        for name in ('local_1', 'local_2'):
+            executors[name].close()
+        if client is not None:
             client.close()
             cluster.close()
+    for name, ex in executors.items():
+        best, median = min(walls[name]), sorted(walls[name])[len(walls[name]) // 2]
+        out[name] = {'plans_per_s': len(jobs) / best, 'per_worker': len(jobs) / best / ex.workers,
+                     'plans_per_s_median': len(jobs) / median, 'walls_s': walls[name]}
+    out['ok'] = sum(1 for k in reference if k[1] == 'ok')
     one, two = out['local_1']['plans_per_s'], out['local_2']['plans_per_s']
     out['speedup_2_vs_1'] = two / one
     out['scaling_efficiency_2'] = two / one / 2
-    if 'plans_per_s' in out['dask_2']:
+    if 'dask_2' in out:
         out['dask_vs_local_2'] = out['dask_2']['plans_per_s'] / two
     return out
 
@@ -98,12 +127,12 @@ def main(argv=None):
     parser.add_argument('--quick', action='store_true', help='few cases (smoke run)')
     args = parser.parse_args(argv)
     run.pin_blas()
-    n_leech, n_batoid = (24, 2) if args.quick else (160, 6)
+    n_leech, n_batoid, rounds = (16, 2, 1) if args.quick else (48, 4, 3)
     from planner_cases import largest_batoid
     batoid, _ = largest_batoid()
     report = {'machine': machine(), 'speed_probe_ms': speed_probe()}
-    report['leech'] = measure('leech', leech_cases(n_leech), leech_cases(4))
-    report['batoid'] = measure(batoid, batoid_cases(n_batoid), batoid_cases(2))
+    report['leech'] = measure('leech', leech_cases(n_leech), leech_cases(4), rounds)
+    report['batoid'] = measure(batoid, batoid_cases(n_batoid), batoid_cases(4), rounds)
     report['load_average_end'] = [round(x, 2) for x in os.getloadavg()]
     print(json.dumps(report, indent=1))
 

@@ -84,6 +84,23 @@ def test_body_markers_carry_the_forward_kinematics_of_the_plant_state(leech):
     assert head.scale.x == head.scale.y == head.scale.z == pytest.approx(0.04 * length)
 
 
+def test_the_streaming_writer_equals_a_fresh_message(leech):
+    plant, _ = leech
+    writer = markers.BodyMarkerWriter(frame_id='odom')
+    rng = np.random.default_rng(5)
+    for k in range(3):
+        theta = rng.normal(0.0, 0.5, plant.n)
+        w = rng.normal(0.0, 0.1, 2)
+        points = plant.link_positions(theta, w)
+        got = writer.write(points, (k + 1) * NS + 7)
+        want = markers.body_markers(points, (k + 1) * NS + 7, frame_id='odom')
+        for g, m in zip(got.markers, want.markers):  # widths: from the first body's length
+            assert g.scale.x == pytest.approx(m.scale.x, rel=1e-12)
+            m.scale = g.scale
+        assert got == want
+    assert writer.write(points[:5], NS).markers[0].points.__len__() == 5  # a new body size
+
+
 def test_base_link_frame_puts_the_centre_of_mass_at_the_origin(leech):
     plant, _ = leech
     theta = np.linspace(0.3, -0.4, plant.n) + 1.0

@@ -21,7 +21,7 @@ the frame.  Markers of one array share ``header`` (frame and the stamp of the st
 show); ids are fixed per namespace so that each publication replaces the previous one.
 
 * :func:`body_markers`: the links as one LINE_STRIP through the joint and end points, the
-  head as a SPHERE;
+  head as a SPHERE; :class:`BodyMarkerWriter` updates one such message in place (a stream);
 * :func:`wing_markers`: a wing grid as POINTS, or as a TRIANGLE_LIST given the triangles;
 * :func:`envelope_markers`: the body at a few phases of a gait, one LINE_STRIP each;
 * :class:`PathTrail`: a nav_msgs/Path of the latest ``max_length`` poses.
@@ -96,6 +96,39 @@ def body_markers(points, stamp_ns, frame_id='odom', ns='body', line_width=None,
     d = head_diameter or 0.04 * length
     head.scale.x = head.scale.y = head.scale.z = d
     return MarkerArray(markers=[strip, head])
+
+
+class BodyMarkerWriter:
+    """
+    The MarkerArray of :func:`body_markers` for a stream: one message updated in place.
+
+    Built for ``n_points`` points on the first :meth:`write` (widths from that body's
+    length); later writes only set the points, the head and the stamps.
+    """
+
+    def __init__(self, frame_id='odom', ns='body'):
+        self.frame_id, self.ns = frame_id, ns
+        self.msg = None
+
+    def write(self, points, stamp_ns):
+        """Fill the message with ``points`` (n + 1, 2|3) at ``stamp_ns``; return it."""
+        arr = np.asarray(points, dtype=float)
+        if self.msg is None or len(self.msg.markers[0].points) != len(arr):
+            self.msg = body_markers(arr, stamp_ns, self.frame_id, self.ns)
+            return self.msg
+        if not np.all(np.isfinite(arr)):
+            raise ValueError('points must be finite')
+        strip, head = self.msg.markers
+        z = arr[:, 2].tolist() if arr.shape[1] == 3 else None
+        for k, (p, (x, y)) in enumerate(zip(strip.points, arr[:, :2].tolist())):
+            p.x, p.y = x, y
+            if z is not None:
+                p.z = z[k]
+        head.pose.position.x, head.pose.position.y = strip.points[0].x, strip.points[0].y
+        head.pose.position.z = strip.points[0].z
+        stamp = time_msg(stamp_ns)
+        strip.header.stamp = head.header.stamp = stamp
+        return self.msg
 
 
 def wing_markers(points, stamp_ns, frame_id='base_link', ns='wing', triangles=None,

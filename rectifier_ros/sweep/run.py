@@ -53,6 +53,13 @@ def pin_blas():
         _PINNED.append(True)
 
 
+def prepare_worker():
+    """Pin BLAS and import the planning code, so that a worker's first case is not slower."""
+    pin_blas()
+    from .. import scenarios  # noqa: F401
+    from ..core import solver  # noqa: F401
+
+
 def input_column(name):
     """Column of a swept input: its name, or ``NAME_set`` where an output has that name."""
     return f'{name}_set' if name in OUTPUT_COLUMNS else name
@@ -140,7 +147,7 @@ class LocalPool:
         self.workers = int(workers)
         self._pool = concurrent.futures.ProcessPoolExecutor(
             max_workers=self.workers, mp_context=multiprocessing.get_context('spawn'),
-            initializer=pin_blas)
+            initializer=prepare_worker)
 
     def rows(self, scenario, base_overrides, jobs):
         """Evaluate ``jobs`` ((index, case) pairs); yield rows as they finish."""
@@ -195,11 +202,15 @@ def dask_client(address=None, workers=2):
             "the dask executor needs the optional extra: pip install 'rectifier_ros[dask]'"
         ) from None
     if address:
-        return Client(address), None
-    cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
-                           dashboard_address=None,
-                           env={'OPENBLAS_NUM_THREADS': '1', 'OMP_NUM_THREADS': '1'})
-    return Client(cluster), cluster
+        client, cluster = Client(address), None
+    else:
+        cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
+                               dashboard_address=None,
+                               env={'OPENBLAS_NUM_THREADS': '1', 'OMP_NUM_THREADS': '1'})
+        client = Client(cluster)
+        client.wait_for_workers(int(workers))
+    client.run(prepare_worker)
+    return client, cluster
 
 
 def run_dask(scenario, base_overrides, jobs, client):
