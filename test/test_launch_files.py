@@ -100,7 +100,7 @@ def declared_arguments(tree):
 
 
 def share_paths(tree):
-    """The path pieces after FindPackageShare(PACKAGE) in each PathJoinSubstitution."""
+    """Return the path pieces after FindPackageShare(PACKAGE) of each PathJoinSubstitution."""
     share_names = {t.id for n in ast.walk(tree) if isinstance(n, ast.Assign)
                    and isinstance(n.value, ast.Call) and calls(n.value, 'FindPackageShare')
                    for t in n.targets}
@@ -201,6 +201,8 @@ def test_objectives_named_in_the_docstrings_exist():
 
 def _launch_modules():
     launch = pytest.importorskip('launch')
+    if not hasattr(launch, 'LaunchService'):  # only this checkout's launch/ directory
+        pytest.skip('the launch package is not installed')
     pytest.importorskip('launch_ros')
     return launch
 
@@ -241,7 +243,7 @@ def visit(launch, description, arguments):
 
 @pytest.fixture
 def source_prefix(tmp_path, monkeypatch):
-    """An ament prefix whose share/rectifier_ros links to this checkout's launch/config/rviz."""
+    """Make an ament prefix whose share/rectifier_ros links to this checkout's files."""
     index = tmp_path / 'share' / 'ament_index' / 'resource_index' / 'packages'
     index.mkdir(parents=True)
     (index / PACKAGE).write_text('')

@@ -181,7 +181,7 @@ def test_sweep_summary_plot_and_no_progress_bar_when_not_a_terminal(tmp_path, ca
 def test_parquet_falls_back_to_csv_without_pyarrow(tmp_path, monkeypatch):
     monkeypatch.setattr(results, 'parquet_available', lambda: False)
     path = results.write_table(str(tmp_path / 'x.parquet'), [
-        {'n_links': 4, **{c: None for c in run.OUTPUT_COLUMNS}, 'case': 0, 'status': 'ok'}])
+        {'n_links': 4, **dict.fromkeys(run.OUTPUT_COLUMNS), 'case': 0, 'status': 'ok'}])
     assert path == str(tmp_path / 'x.csv')
     assert results.read_rows(str(tmp_path / 'x.parquet'))[0]['n_links'] == 4
 

@@ -78,7 +78,9 @@ def to_frame(points, origin, yaw):
 def body_markers(points, stamp_ns, frame_id='odom', ns='body', line_width=None,
                  head_diameter=None, color=BODY_COLOR, head_color=HEAD_COLOR):
     """
-    MarkerArray of a link chain: LINE_STRIP through ``points`` (n + 1, 2|3), head SPHERE.
+    Return the MarkerArray of a link chain: a LINE_STRIP through ``points``, a head SPHERE.
+
+    ``points`` is (n + 1, 2|3).
 
     ``points`` row 0 is the head (the free end of link 1), row i the joint between links
     i and i + 1.  Widths default to 1 % and 4 % of the body length.
@@ -134,7 +136,7 @@ class BodyMarkerWriter:
 def wing_markers(points, stamp_ns, frame_id='base_link', ns='wing', triangles=None,
                  point_size=0.01, color=WING_COLOR):
     """
-    MarkerArray of a wing grid: POINTS at ``points`` (k, 3), or a TRIANGLE_LIST.
+    Return the MarkerArray of a wing grid: POINTS at ``points`` (k, 3), or a TRIANGLE_LIST.
 
     ``triangles`` (m, 3) are indices into ``points``; the list then holds 3 m points.
     """
@@ -156,7 +158,7 @@ def wing_markers(points, stamp_ns, frame_id='base_link', ns='wing', triangles=No
 def envelope_markers(shapes, stamp_ns, frame_id='base_link', ns='gait', line_width=None,
                      color=BODY_COLOR):
     """
-    MarkerArray of the body at k phases: one LINE_STRIP per shape (k, n + 1, 2|3).
+    Return the MarkerArray of the body at k phases: one LINE_STRIP per shape (k, n + 1, 2|3).
 
     Marker j is shape j, its alpha falling from the colour's to a third of it.
     """

@@ -25,12 +25,12 @@ import json
 import os
 import time
 
-from ..core.errors import RectifierValueError
 from . import grid as grids
 from . import progress
 from . import report
 from . import results
 from . import run
+from ..core.errors import RectifierValueError
 
 
 def add_parser(sub, common):

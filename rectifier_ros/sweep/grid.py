@@ -85,7 +85,9 @@ def cartesian(grid):
 
 def latin_hypercube(ranges, samples, seed=0):
     """
-    ``samples`` cases, one in each of ``samples`` equal strata of every range (McKay 1979).
+    Return ``samples`` cases, one in each of ``samples`` equal strata of every range.
+
+    Latin hypercube sampling (McKay, Beckman and Conover 1979).
 
     Each range is cut into ``samples`` equal intervals; a random permutation per
     parameter assigns one interval to each case and the point is uniform inside it

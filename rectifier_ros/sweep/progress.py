@@ -24,7 +24,7 @@ DELAY = 0.5
 
 
 def wanted(json_mode=False, stream=None):
-    """A bar is drawn only on a terminal and never in --json mode."""
+    """Tell whether to draw a bar: only on a terminal and never in --json mode."""
     stream = sys.stderr if stream is None else stream
     return not json_mode and hasattr(stream, 'isatty') and stream.isatty()
 
@@ -41,7 +41,7 @@ class _Null:
 
 
 def bar(total, desc, enabled):
-    """A bar over ``total`` steps on stderr (a no-op object when disabled or without tqdm)."""
+    """Return a bar over ``total`` steps on stderr (a no-op when disabled or without tqdm)."""
     if not enabled:
         return _Null()
     try:

@@ -14,9 +14,9 @@
 
 """Summary and figure of a sweep: cost and optimal frequency against each swept parameter."""
 
+from collections import Counter
 import math
 import os
-from collections import Counter
 
 
 def _numeric(value):

@@ -114,7 +114,7 @@ def _from_csv(text):
 
 
 def columns(rows):
-    """Input columns (in first-seen order) then the output columns."""
+    """Return the names of the input columns in first-seen order, then the output ones."""
     inputs = []
     for row in rows:
         for key in row:

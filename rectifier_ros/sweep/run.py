@@ -93,7 +93,7 @@ def evaluate_case(scenario, base_overrides, case, index):
     """
     pin_blas()
     row = {input_column(k): v for k, v in case.items()}
-    row.update({c: None for c in OUTPUT_COLUMNS})
+    row.update(dict.fromkeys(OUTPUT_COLUMNS))
     row['case'] = int(index)
     t0 = time.perf_counter()
     try:
@@ -131,7 +131,8 @@ def parse_executor(spec):
         if not address:
             raise RectifierValueError('--executor dask:// needs a scheduler address')
         return 'dask', 'tcp://' + address if '://' not in address else address
-    raise RectifierValueError(f"--executor must be local, dask or dask://SCHEDULER, got {spec!r}")
+    raise RectifierValueError(
+        f'--executor must be local, dask or dask://SCHEDULER, got {spec!r}')
 
 
 def run_inline(scenario, base_overrides, jobs):
@@ -194,7 +195,7 @@ def run_local(scenario, base_overrides, jobs, workers):
 
 
 def dask_client(address=None, workers=2):
-    """A distributed Client: to ``address``, or to a new LocalCluster of ``workers`` processes."""
+    """Connect a distributed Client to ``address``, or to a new LocalCluster of ``workers``."""
     try:
         from distributed import Client, LocalCluster
     except ImportError:
