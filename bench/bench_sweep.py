@@ -124,15 +124,16 @@ def measure(scenario, cases, warm_cases, rounds):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.strip().split('\n\n')[0])
-    parser.add_argument('--quick', action='store_true', help='few cases (smoke run)')
+    parser.add_argument('--quick', action='store_true', help='12 leech cases, one round')
     args = parser.parse_args(argv)
     run.pin_blas()
-    n_leech, n_batoid, rounds = (16, 2, 1) if args.quick else (48, 4, 3)
-    from planner_cases import largest_batoid
-    batoid, _ = largest_batoid()
-    report = {'machine': machine(), 'speed_probe_ms': speed_probe()}
+    n_leech, rounds = (12, 1) if args.quick else (48, 3)
+    report = {'machine': machine(), 'speed_probe_ms': speed_probe(), 'quick': args.quick}
     report['leech'] = measure('leech', leech_cases(n_leech), leech_cases(4), rounds)
-    report['batoid'] = measure(batoid, batoid_cases(n_batoid), batoid_cases(4), rounds)
+    if not args.quick:  # the smoke run: the leech only
+        from planner_cases import largest_batoid
+        batoid, _ = largest_batoid()
+        report['batoid'] = measure(batoid, batoid_cases(4), batoid_cases(4), rounds)
     report['load_average_end'] = [round(x, 2) for x in os.getloadavg()]
     print(json.dumps(report, indent=1))
 

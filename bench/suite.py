@@ -27,7 +27,8 @@ the same process, the machine and its load average noted):
 4. ``plant``: RHS and RK4 step cost vs n, numpy vs compiled, and the plant
    node's real-time factor (``bench_plant``);
 5. ``memory``: peak RSS of every node process seen in 2-4;
-6. ``sweep``: ``rectifier-gait sweep`` throughput per executor (``bench_sweep.py``);
+6. ``sweep``: ``rectifier-gait sweep`` throughput per executor (``bench_sweep.py``; not
+   in ``--quick``);
 7. ``soak`` (``--soak`` only): the closed loop for 10 minutes.
 
 ``--quick`` is the CI smoke version (well under a minute: one rate, short
@@ -115,10 +116,14 @@ def main(argv=None):
     parser.add_argument('--quick', action='store_true', help='CI smoke version (< 1 min)')
     parser.add_argument('--soak', action='store_true', help='also the 10 minute soak')
     parser.add_argument('--soak-seconds', type=float, default=600.0)
-    parser.add_argument('--sections', default=','.join(s for s in SECTIONS if s != 'soak'),
-                        help='comma list of: ' + ', '.join(SECTIONS))
+    parser.add_argument('--sections', default=None,
+                        help='comma list of: ' + ', '.join(SECTIONS) + ' (default: all but '
+                        'soak; --quick: also not sweep)')
     parser.add_argument('--out', default=DEFAULT_OUT, help='JSON output file')
     args = parser.parse_args(argv)
+    if args.sections is None:
+        skip = ('soak', 'sweep') if args.quick else ('soak',)
+        args.sections = ','.join(s for s in SECTIONS if s not in skip)
     sections = [s.strip() for s in args.sections.split(',') if s.strip()]
     if args.soak and 'soak' not in sections:
         sections.append('soak')
