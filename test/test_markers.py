@@ -28,7 +28,8 @@ import pytest
 
 pytest.importorskip('visualization_msgs')
 
-from rectifier_ros.models.link_chain_shapes import gait_shapes  # noqa: E402
+from rectifier_ros.models.body_points import gait_shapes  # noqa: E402
+from rectifier_ros.models.body_points import wing_points, wing_triangles  # noqa: E402
 from rectifier_ros.nodes import markers  # noqa: E402
 from visualization_msgs.msg import Marker  # noqa: E402
 
@@ -167,3 +168,30 @@ def test_wing_grid_as_points_or_triangles_and_bad_input_is_refused():
         markers.wing_markers(grid, NS, triangles=[[0, 1, 4]])
     with pytest.raises(ValueError):
         markers.body_markers(np.zeros((1, 2)), NS)
+
+
+def test_wing_markers_of_a_batoid_shape_follow_the_gait():
+    from rectifier_ros.models.batoid.analyses import wing_heights
+    from rectifier_ros.scenarios import load_scenario
+    scenario = load_scenario('wing_high_aspect')
+    bundle = scenario.bundle
+    gait = scenario.plan(objective='curvature_rate').gait
+    grid = bundle.extras['grid']
+    zl, zr = wing_heights(bundle, gait.theta_hat)
+    for k in range(3):
+        t = k * gait.period / 3
+        left, right = wing_points(bundle, gait.sample(t)['theta'])
+        for wing, pts, z in zip(grid.wings, (left, right), (zl, zr)):
+            n = len(wing.joints)
+            assert pts.shape == (n + len(wing.roots), 3)
+            np.testing.assert_array_equal(pts[:n, :2], wing.joints)
+            np.testing.assert_array_equal(pts[n:, 2], 0.0)
+            # the heights at time t of the gait's joint-height phasors
+            np.testing.assert_allclose(pts[:n, 2], (z * np.exp(1j * gait.omega * t)).real,
+                                       atol=1e-12 * max(1.0, np.abs(z).max()))
+    tri = wing_triangles(left)
+    msg = markers.wing_markers(left, NS, frame_id='base_link', triangles=tri)
+    m = msg.markers[0]
+    assert m.type == Marker.TRIANGLE_LIST and len(m.points) == 3 * len(tri)
+    np.testing.assert_array_equal(marker_xyz(m), left[tri.reshape(-1)])
+    assert m.header.frame_id == 'base_link'
