@@ -43,7 +43,9 @@ def leech_cases(count):
 
 
 def batoid_cases(count):
-    return grid.latin_hypercube({'speed': (0.2, 0.4)}, count, seed=1)
+    """Batoid cases: global power searches (frequency 0) over speeds 0.2 .. 0.4 m/s."""
+    return [{**c, 'frequency': 0.0, 'objective': 'power'}
+            for c in grid.latin_hypercube({'speed': (0.2, 0.4)}, count, seed=1)]
 
 
 def _timed(rows_iter):
@@ -125,12 +127,16 @@ def measure(scenario, cases, warm_cases, rounds):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.strip().split('\n\n')[0])
     parser.add_argument('--quick', action='store_true', help='12 leech cases, one round')
+    parser.add_argument('--only', choices=('leech', 'batoid'), help='one scenario only')
+    parser.add_argument('--rounds', type=int, help='rounds (default 3, quick 1)')
     args = parser.parse_args(argv)
     run.pin_blas()
     n_leech, rounds = (12, 1) if args.quick else (48, 3)
+    rounds = args.rounds or rounds
     report = {'machine': machine(), 'speed_probe_ms': speed_probe(), 'quick': args.quick}
-    report['leech'] = measure('leech', leech_cases(n_leech), leech_cases(4), rounds)
-    if not args.quick:  # the smoke run: the leech only
+    if args.only != 'batoid':
+        report['leech'] = measure('leech', leech_cases(n_leech), leech_cases(4), rounds)
+    if not args.quick and args.only != 'leech':  # the smoke run: the leech only
         from planner_cases import largest_batoid
         batoid, _ = largest_batoid()
         report['batoid'] = measure(batoid, batoid_cases(4), batoid_cases(4), rounds)

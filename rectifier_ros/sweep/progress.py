@@ -33,14 +33,11 @@ class _Null:
     def update(self, n=1):
         pass
 
-    def set_postfix_str(self, text):
-        pass
-
     def close(self):
         pass
 
 
-def bar(total, desc, enabled):
+def bar(total, desc, enabled, **options):
     """Return a bar over ``total`` steps on stderr (a no-op when disabled or without tqdm)."""
     if not enabled:
         return _Null()
@@ -48,30 +45,31 @@ def bar(total, desc, enabled):
         from tqdm import tqdm
     except ImportError:
         return _Null()
-    return tqdm(total=total, desc=desc, unit='case', delay=DELAY, file=sys.stderr,
-                dynamic_ncols=True)
+    kwargs = {'unit': 'case', 'delay': DELAY, 'file': sys.stderr, 'dynamic_ncols': True}
+    kwargs.update(options)
+    return tqdm(total=total, desc=desc, **kwargs)
 
 
 @contextlib.contextmanager
 def busy(desc, enabled, interval=0.2):
-    """Elapsed-time indicator around a step whose length is unknown (a global search)."""
-    progress = bar(None, desc, enabled)
+    """Show the elapsed time while a step of unknown length runs (a global search)."""
+    progress = bar(None, desc, enabled, bar_format='{desc}: {elapsed}', leave=False)
     if isinstance(progress, _Null):
         yield
         return
     stop = threading.Event()
+    t0 = time.monotonic()
 
     def tick():
         while not stop.wait(interval):
-            progress.refresh()
+            if time.monotonic() - t0 >= DELAY:
+                progress.refresh()
 
     thread = threading.Thread(target=tick, daemon=True)
-    t0 = time.monotonic()
     thread.start()
     try:
         yield
     finally:
         stop.set()
         thread.join()
-        progress.set_postfix_str(f'{time.monotonic() - t0:.1f} s')
         progress.close()
