@@ -161,6 +161,17 @@ def test_interrupted_sweep_keeps_its_rows_and_resume_runs_the_rest(tmp_path, mon
                 assert a[key] == b[key], key
 
 
+def test_resume_refuses_rows_of_another_sweep(tmp_path, capsys):
+    out = tmp_path / 'leech.csv'
+    assert cli.main(sweep_args(out)) == 0
+    capsys.readouterr()
+    other = ['sweep', 'leech', '--grid', 'n_links=4,5,7', '--grid', 'speed=-0.1,-0.157',
+             '--workers', '1', '--out', str(out), '--resume']
+    assert cli.main(other) == 2
+    assert 'other inputs' in capsys.readouterr().err
+    assert len(results.read_rows(str(out))) == 6  # the table is left as it was
+
+
 def test_sweep_summary_plot_and_no_progress_bar_when_not_a_terminal(tmp_path, capsys):
     out = tmp_path / 'lhs.parquet'
     code = cli.main(['sweep', 'leech', '--samples', '5', '--grid', 'speed=-0.2:-0.05',
@@ -207,3 +218,37 @@ def test_refine_accepts_only_none_and_bad_arguments_exit_2(tmp_path, capsys):
     assert cli.main(['sweep', 'leech', '--out', str(tmp_path / 'c.csv')]) == 2
     assert 'needs --grid' in capsys.readouterr().err
     assert command.build_cases  # the parser and the cases live in rectifier_ros.sweep
+
+
+def test_ctrl_c_keeps_finished_rows_without_worker_tracebacks(tmp_path):
+    # SIGINT to the whole process group, as a terminal sends it: the workers ignore it,
+    # the sweep stops them, writes the table of the finished rows and exits 130.
+    import signal
+    import subprocess
+    import sys
+    import time
+    out = tmp_path / 'int.csv'
+    cmd = [sys.executable, '-m', 'rectifier_ros', 'sweep', 'leech', '--grid',
+           'n_links=' + ','.join(str(n) for n in range(4, 40)), '--workers', '2', '--out',
+           str(out)]
+    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    journal = results.journal_path(str(out))
+    deadline = time.monotonic() + 120
+    try:
+        while not (os.path.exists(journal) and len(open(journal).readlines()) >= 2):
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline, 'no rows within 120 s'
+            time.sleep(0.05)
+        os.killpg(proc.pid, signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 130, (stdout, stderr)
+    assert 'Traceback' not in stderr and 'KeyboardInterrupt' not in stderr, stderr
+    assert 'interrupted: --resume continues' in stdout
+    kept = results.read_rows(str(out))
+    assert 2 <= len(kept) < 36
+    assert all(r['status'] == 'ok' for r in kept)

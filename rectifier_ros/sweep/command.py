@@ -22,6 +22,7 @@
 """
 
 import json
+import math
 import os
 import time
 
@@ -66,6 +67,24 @@ def build_cases(args):
     return list(enumerate(cases))
 
 
+def _same(a, b):
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(
+            a, bool) and not isinstance(b, bool):
+        return math.isclose(a, b, rel_tol=1e-12, abs_tol=0.0)
+    return a == b
+
+
+def check_resumed(rows, cases, out):
+    """Refuse to resume rows whose inputs are not this sweep's case of the same number."""
+    for row in rows:
+        case = cases.get(row.get('case'))
+        if case is None or not all(_same(row.get(run.input_column(k)), v)
+                                   for k, v in case.items()):
+            raise RectifierValueError(
+                f'--resume: {out} holds case {row.get("case")} with other inputs than this '
+                f'sweep; use the same --grid/--samples/--seed, or another --out')
+
+
 def _base_overrides(args):
     from ..cli import _parse_set
     base = _parse_set(args.set)
@@ -82,6 +101,8 @@ def cmd_sweep(args, scenario):
     jobs = build_cases(args)
     inputs = list(jobs[0][1]) if jobs else []
     base = _base_overrides(args)
+    if args.resume:
+        check_resumed(results.read_rows(args.out), dict(jobs), args.out)
     journal = results.Journal(args.out, resume=args.resume)
     done = {r['case'] for r in journal.rows}
     todo = [(i, c) for i, c in jobs if i not in done]

@@ -21,11 +21,14 @@ message; nothing a case does stops the sweep.  Workers pin BLAS to one thread.
 """
 
 import concurrent.futures
+import contextlib
 import dataclasses
 import json
 import math
 import multiprocessing
 import os
+import signal
+import threading
 import time
 
 import numpy as np
@@ -51,6 +54,25 @@ def pin_blas():
         from ..core.threads import limit_blas_threads
         limit_blas_threads(1)
         _PINNED.append(True)
+
+
+@contextlib.contextmanager
+def workers_ignore_sigint():
+    """
+    Start worker processes with SIGINT ignored: Ctrl-C reaches only this process.
+
+    A terminal sends SIGINT to the whole process group; the sweep stops its workers itself
+    (and keeps the finished rows), so the workers must not die printing tracebacks.  The
+    ignored disposition is inherited by the processes started inside the block.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def prepare_worker():
@@ -162,8 +184,9 @@ class LocalPool:
                                               job[1], job[0]))
             return job is not None
 
-        while len(pending) < 4 * self.workers and submit():
-            pass
+        with workers_ignore_sigint():  # the first submissions start the processes
+            while len(pending) < 4 * self.workers and submit():
+                pass
         try:
             while pending:
                 done, pending = concurrent.futures.wait(
@@ -205,9 +228,10 @@ def dask_client(address=None, workers=2):
     if address:
         client, cluster = Client(address), None
     else:
-        cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
-                               dashboard_address=None,
-                               env={'OPENBLAS_NUM_THREADS': '1', 'OMP_NUM_THREADS': '1'})
+        with workers_ignore_sigint():
+            cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1,
+                                   processes=True, dashboard_address=None,
+                                   env={'OPENBLAS_NUM_THREADS': '1', 'OMP_NUM_THREADS': '1'})
         client = Client(cluster)
         client.wait_for_workers(int(workers))
     client.run(prepare_worker)
