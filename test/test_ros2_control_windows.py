@@ -322,3 +322,40 @@ def test_a_gait_change_is_in_the_next_window_without_a_step(ros_context, leech_p
     steps = np.array(steps)
     assert steps[:, 0].max() <= 2 * pos_tol + 1e-3 and steps[:, 1].max() <= 2 * vel_tol + 0.1, \
         steps
+
+
+# -- a window that ends at rest --------------------------------------------------------------
+
+
+def test_a_rest_point_makes_the_default_controller_accept_without_changing_the_motion(
+        leech_power):
+    from rectifier_ros.nodes.window_stop import append_stop
+    joints = list(leech_power.joint_names)
+    windows = builder_windows(leech_power, 100.0, WINDOW, 2.0)
+    decel = 200.0  # rad/s^2
+    for msg in windows:
+        plain = Spline(msg)
+        stamp = stamp_ns(msg.header.stamp)
+        end = plain.t[-1]
+        p_end, v_end = plain(end)
+        stopped = append_stop(msg, decel)
+        assert accept(stopped, joints, stamp) == []  # the default settings
+        tail = Spline(stopped)
+        # the window's motion is untouched up to its last moving point
+        for t in np.linspace(plain.t[0], end, 23):
+            np.testing.assert_allclose(tail(t)[0], plain(t)[0], rtol=0, atol=1e-12)
+            np.testing.assert_allclose(tail(t)[1], plain(t)[1], rtol=0, atol=1e-9)
+        # then a stop at constant deceleration <= decel on every joint
+        tau = tail.t[-1] - end
+        assert tau == pytest.approx(np.abs(v_end).max() / decel, rel=1e-6)
+        for s_ in np.linspace(0.0, tau, 9):
+            p, v = tail(end + s_)
+            np.testing.assert_allclose(v, v_end * (1 - s_ / tau), atol=1e-6)
+            np.testing.assert_allclose(p, p_end + v_end * s_ - v_end * s_ ** 2 / (2 * tau),
+                                       atol=1e-9)
+        acc = tail.p.derivative(2)(end + 0.5 * tau)
+        assert np.abs(acc).max() <= decel * (1 + 1e-6)
+        np.testing.assert_allclose(tail(tail.t[-1])[1], 0.0, atol=1e-9)
+    # the switch between consecutive windows is where it was: before the tails
+    for old, new in zip(windows, windows[1:]):
+        assert Spline(new).t0 < Spline(old).t[-2]
