@@ -91,6 +91,7 @@ def evaluate(results):
                          f'{(svc.get("solve_time_ms") or {}).get("p50")} ms'))
     rows += _stream_rows(results.get('stream'))
     rows += _plant_rows(results.get('plant'), results.get('stream'))
+    rows += _sweep_rows(results.get('sweep') or {})
     for name, m in (results.get('memory') or {}).items():
         if name == 'bench_probe' or not isinstance(m, dict):
             continue
@@ -164,6 +165,22 @@ def _plant_rows(plant, stream):
                        f'CPU {100 * r.get("cpu_share_plant", 0):.0f} % of a core at 1x')
             row['met'] = None
             rows.append(row)
+    return rows
+
+
+def _sweep_rows(sweep):
+    """Targets of ``rectifier-gait sweep`` (bench_sweep.py): throughput and scaling."""
+    leech = sweep.get('leech')
+    if not leech or sweep.get('error'):
+        return []
+    one = (leech.get('local_1') or {}).get('per_worker')
+    rows = [_row('leech sweep throughput per worker (local, 1 worker)', '>= 100 plans/s', one,
+                 'plans/s', lambda v: v >= 100.0),
+            _row('leech sweep: 2 local workers vs 1', '>= 1.8x', leech.get('speedup_2_vs_1'),
+                 'x', lambda v: v >= 1.8, f'load {sweep.get("machine", {}).get("load_average")}')]
+    if leech.get('dask_vs_local_2') is not None:
+        rows.append(_row('leech sweep: Dask LocalCluster (2 workers) vs local pool (2)',
+                         'within 20 %', leech['dask_vs_local_2'], 'x', lambda v: v >= 0.8))
     return rows
 
 
