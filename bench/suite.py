@@ -29,7 +29,9 @@ the same process, the machine and its load average noted):
 5. ``memory``: peak RSS of every node process seen in 2-4;
 6. ``sweep``: ``rectifier-gait sweep`` throughput per executor (``bench_sweep.py``; not
    in ``--quick``);
-7. ``soak`` (``--soak`` only): the closed loop for 10 minutes.
+7. ``markers``: body markers and path messages against the plant's capacity
+   (``bench_markers.py``; not in ``--quick``);
+8. ``soak`` (``--soak`` only): the closed loop for 10 minutes.
 
 ``--quick`` is the CI smoke version (well under a minute: one rate, short
 windows, n = 18 only).  Node processes are always stopped (SIGINT, then
@@ -55,7 +57,7 @@ from rosproc import check_local_dds, peak_rss_mb, ProcessGroup, ROOT  # noqa: E4
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DEFAULT_OUT = os.path.join(HERE, 'results', 'latest.json')
-SECTIONS = ('planner', 'plant', 'service', 'stream', 'sweep', 'soak')
+SECTIONS = ('planner', 'plant', 'service', 'stream', 'sweep', 'markers', 'soak')
 
 
 def run_script(name, args, timeout):
@@ -118,11 +120,11 @@ def main(argv=None):
     parser.add_argument('--soak-seconds', type=float, default=600.0)
     parser.add_argument('--sections', default=None,
                         help='comma list of: ' + ', '.join(SECTIONS) + ' (default: all but '
-                        'soak; --quick: also not sweep)')
+                        'soak; --quick: also not sweep, markers)')
     parser.add_argument('--out', default=DEFAULT_OUT, help='JSON output file')
     args = parser.parse_args(argv)
     if args.sections is None:
-        skip = ('soak', 'sweep') if args.quick else ('soak',)
+        skip = ('soak', 'sweep', 'markers') if args.quick else ('soak',)
         args.sections = ','.join(s for s in SECTIONS if s not in skip)
     sections = [s.strip() for s in args.sections.split(',') if s.strip()]
     if args.soak and 'soak' not in sections:
@@ -188,6 +190,8 @@ def run_section(name, args, group, probe):
         return bench_ros.stream(group, probe, rates, 2.0 if quick else 15.0, 1 if quick else 2)
     if name == 'sweep':
         return run_script('bench_sweep.py', ['--quick'] if quick else [], 900)
+    if name == 'markers':
+        return run_script('bench_markers.py', [], 300)
     if name == 'soak':
         # The better executor of this run's stream section, else the oscillator's default.
         best = (args.results.get('stream') or {}).get('best_executor') or 'events'
