@@ -95,7 +95,7 @@ def evaluate(results):
     markers = results.get('markers') or {}
     if markers.get('body_30hz') and markers.get('path_100_at_30hz'):
         share = markers['body_30hz']['fraction'] + markers['path_100_at_30hz']['fraction']
-        rows.append(_row('body markers + 100-pose path at 30 Hz: share of the plant\'s capacity',
+        rows.append(_row('body markers + 100-pose path at 30 Hz: share of plant capacity',
                          '< 10 %', 100 * share, '%', lambda v: v < 10.0,
                          f'path at 2 Hz: {100 * markers["path_100_at_2hz"]["fraction"]:.1f} %'))
     for name, m in (results.get('memory') or {}).items():
