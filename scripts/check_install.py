@@ -20,8 +20,9 @@ Run by ``scripts/colcon_check`` with the workspace's ``install/local_setup.bash`
 
 * the ament index knows the package and its prefix is the install under test;
 * ``lib/rectifier_ros`` holds the five executables (what ``ros2 run`` lists);
-* ``share/rectifier_ros`` holds ``package.xml`` and every ``config/*.yaml`` of the source,
-  and the ament index marker is installed;
+* ``share/rectifier_ros`` holds ``package.xml``, every ``config/*.yaml``,
+  ``launch/*.launch.py`` and ``rviz/*.rviz`` of the source, and the ament index marker is
+  installed;
 * ``rectifier_ros`` imports from the install, not from the source tree;
 * each entry point's module imports from the install and has a callable ``main``
   (a module not yet in the source tree is reported as pending, not as a failure);
@@ -134,6 +135,14 @@ def main(argv=None):
                      'missing ' + ', '.join(absent) if absent else '')
     else:
         checks.pend('share: config/*.yaml', 'the source has no config/*.yaml yet')
+    for sub, suffix in (('launch', '.launch.py'), ('rviz', '.rviz')):
+        src = os.path.join(source, sub)
+        files = sorted(f for f in os.listdir(src) if f.endswith(suffix)) \
+            if os.path.isdir(src) else []
+        absent = [f for f in files if not os.path.isfile(os.path.join(share, sub, f))]
+        if files:
+            checks.check(not absent, f'share: {sub}/*{suffix} ({len(files)} in source)',
+                         'missing ' + ', '.join(absent) if absent else '')
 
     # Import from the install only: never from the checkout.
     sys.path[:] = [p for p in sys.path if os.path.realpath(p or os.curdir) != source]
