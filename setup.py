@@ -28,6 +28,9 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         (os.path.join('share', package_name, 'config'), glob(os.path.join('config', '*.yaml'))),
+        (os.path.join('share', package_name, 'launch'),
+         glob(os.path.join('launch', '*.launch.py'))),
+        (os.path.join('share', package_name, 'rviz'), glob(os.path.join('rviz', '*.rviz'))),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -35,7 +38,7 @@ setup(
     maintainer_email='rectifier-ros@example.com',
     description='Globally optimal sinusoidal gaits for mechanical rectifiers, with ROS 2 nodes.',
     license='Apache-2.0',
-    extras_require={'test': ['pytest']},
+    extras_require={'test': ['pytest'], 'dask': ['dask[distributed]>=2026.8.0']},
     entry_points={
         'console_scripts': [
             'gait_planner = rectifier_ros.nodes.gait_planner:main',

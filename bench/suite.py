@@ -27,7 +27,11 @@ the same process, the machine and its load average noted):
 4. ``plant``: RHS and RK4 step cost vs n, numpy vs compiled, and the plant
    node's real-time factor (``bench_plant``);
 5. ``memory``: peak RSS of every node process seen in 2-4;
-6. ``soak`` (``--soak`` only): the closed loop for 10 minutes.
+6. ``sweep``: ``rectifier-gait sweep`` throughput per executor (``bench_sweep.py``; not
+   in ``--quick``);
+7. ``markers``: body markers and path messages against the plant's capacity
+   (``bench_markers.py``; not in ``--quick``);
+8. ``soak`` (``--soak`` only): the closed loop for 10 minutes.
 
 ``--quick`` is the CI smoke version (well under a minute: one rate, short
 windows, n = 18 only).  Node processes are always stopped (SIGINT, then
@@ -53,7 +57,7 @@ from rectifier_ros.testing.processes import peak_rss_mb, ProcessGroup  # noqa: E
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DEFAULT_OUT = os.path.join(HERE, 'results', 'latest.json')
-SECTIONS = ('planner', 'plant', 'service', 'stream', 'soak')
+SECTIONS = ('planner', 'plant', 'service', 'stream', 'sweep', 'markers', 'soak')
 
 
 def run_script(name, args, timeout):
@@ -114,10 +118,14 @@ def main(argv=None):
     parser.add_argument('--quick', action='store_true', help='CI smoke version (< 1 min)')
     parser.add_argument('--soak', action='store_true', help='also the 10 minute soak')
     parser.add_argument('--soak-seconds', type=float, default=600.0)
-    parser.add_argument('--sections', default=','.join(s for s in SECTIONS if s != 'soak'),
-                        help='comma list of: ' + ', '.join(SECTIONS))
+    parser.add_argument('--sections', default=None,
+                        help='comma list of: ' + ', '.join(SECTIONS) + ' (default: all but '
+                        'soak; --quick: also not sweep, markers)')
     parser.add_argument('--out', default=DEFAULT_OUT, help='JSON output file')
     args = parser.parse_args(argv)
+    if args.sections is None:
+        skip = ('soak', 'sweep', 'markers') if args.quick else ('soak',)
+        args.sections = ','.join(s for s in SECTIONS if s not in skip)
     sections = [s.strip() for s in args.sections.split(',') if s.strip()]
     if args.soak and 'soak' not in sections:
         sections.append('soak')
@@ -180,6 +188,10 @@ def run_section(name, args, group, probe):
     if name == 'stream':
         rates = (500,) if quick else (100, 250, 500, 1000)
         return bench_ros.stream(group, probe, rates, 2.0 if quick else 15.0, 1 if quick else 2)
+    if name == 'sweep':
+        return run_script('bench_sweep.py', ['--quick'] if quick else [], 900)
+    if name == 'markers':
+        return run_script('bench_markers.py', [], 300)
     if name == 'soak':
         # The better executor of this run's stream section, else the oscillator's default.
         best = (args.results.get('stream') or {}).get('best_executor') or 'events'

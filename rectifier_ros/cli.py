@@ -31,6 +31,7 @@ Exit status 0 on ``ok``; 1 for infeasible / unbounded / boundary outcomes;
 import argparse
 import importlib
 import json
+import os
 import sys
 
 import yaml
@@ -182,10 +183,30 @@ def _add_batoid_report(sub):
     p.set_defaults(run='batoid_report.command')
 
 
+def _add_sweep(sub):
+    p = sub.add_parser('sweep', help='plan a grid or Latin hypercube of parameter values')
+    _common(p, planning=False)
+    p.add_argument('--grid', action='append', metavar='NAME=V1,V2,...',
+                   help='values of a parameter (repeatable: the Cartesian product); with '
+                        '--samples: NAME=LO:HI ranges')
+    p.add_argument('--samples', type=int, help='Latin hypercube of N cases over the ranges')
+    p.add_argument('--seed', type=int, default=0, help='seed of the Latin hypercube')
+    p.add_argument('--objective', help='objective for every case (or sweep it with --grid)')
+    p.add_argument('--refine', choices=('none',), default='none',
+                   help='refinement of each plan (none: the bilinear optimum)')
+    p.add_argument('--executor', default='local', metavar='local|dask[://SCHEDULER]')
+    p.add_argument('--workers', type=int, default=os.cpu_count() or 1,
+                   help='local processes, or LocalCluster workers for --executor dask')
+    p.add_argument('--out', required=True, help='result table (.parquet or .csv)')
+    p.add_argument('--resume', action='store_true', help='skip the cases already in --out')
+    p.add_argument('--plot', metavar='DIR', help='write the sweep figure to DIR')
+    p.set_defaults(run='sweep.command')
+
+
 #: One function per subcommand, each adding its parser; ``run`` names the implementation
 #: (``<module of rectifier_ros.commands>.<function>``), imported only when it runs.
 SUBCOMMANDS = (_add_plan, _add_simulate, _add_modes, _add_basic, _add_figures,
-               _add_batoid_report)
+               _add_batoid_report, _add_sweep)
 
 
 def build_parser():
@@ -213,7 +234,8 @@ def main(argv=None):
             raise RectifierValueError('--periods must be at least 1')
         if getattr(args, 'count', 1) < 1:
             raise RectifierValueError('--count must be at least 1')
-        scenario = load_scenario(args.scenario, _overrides(args))
+        args.overrides = _overrides(args)
+        scenario = load_scenario(args.scenario, args.overrides)
         return _implementation(args.run)(args, scenario, _Output(args))
     except RectifierValueError as exc:
         if getattr(args, 'json', False):

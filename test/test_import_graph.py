@@ -51,7 +51,8 @@ ALLOWED = {
     'models': ('models',) + _NUMERICS,
     'scenarios': ('scenarios', 'models') + _NUMERICS,
     'plots': ('plots', 'scenarios', 'models') + _NUMERICS,
-    'commands': ('commands', 'plots', 'scenarios', 'models') + _NUMERICS,
+    'sweep': ('sweep', 'plots', 'scenarios', 'models') + _NUMERICS,
+    'commands': ('commands', 'sweep', 'plots', 'scenarios', 'models') + _NUMERICS,
     'cli': ('cli', 'commands', 'scenarios', 'models') + _NUMERICS,
 }
 NUMERICAL = ('core', 'kernels', 'models')

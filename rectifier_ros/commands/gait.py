@@ -17,6 +17,7 @@
 import math
 
 from . import EXIT_OK, EXIT_PROBLEM
+from .progress import busy, wanted
 from ..core.errors import RectifierValueError
 
 
@@ -49,9 +50,15 @@ def actuator_unit(scenario):
     return scenario.bundle.info.get('actuator_unit', 'rad')
 
 
+def planned(args, scenario):
+    """Return ``scenario.plan()``, with an elapsed-time indicator on a terminal."""
+    with busy(f'planning {scenario.name}', wanted(args.json)):
+        return scenario.plan()
+
+
 def plan(args, scenario, output):
     """Plan the optimal gait of a scenario."""
-    result = scenario.plan()
+    result = planned(args, scenario)
     payload = {'scenario': scenario.name, **result.summary()}
     metrics = scenario.gait_metrics(result.gait)
     if metrics:
@@ -72,7 +79,7 @@ def simulate(args, scenario, output):
     """Plan, then simulate the gait on the bilinear or nonlinear dynamics."""
     from ..core import simulate as sim
     from ..core.plant import BilinearPlant
-    result = scenario.plan()
+    result = planned(args, scenario)
     if result.gait is None:
         payload = {'scenario': scenario.name, **result.summary()}
         output.emit(payload, f'{scenario.name}: {result.status} -- {result.message}')
