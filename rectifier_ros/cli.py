@@ -22,6 +22,7 @@ Subcommands share the scenario files of ``config/``::
     rectifier-gait modes atlantic_rect --count 10
     rectifier-gait basic cownose_rect --frequency 7.85
     rectifier-gait figures leech --out out/
+    rectifier-gait figures cownose_rect --frequency 0 --max-amplitude 0 --out out/
     rectifier-gait batoid-report atlantic_rect --tip-bound 0.03 --out out/
 
 Exit status 0 on ``ok``; 1 for infeasible / unbounded / boundary outcomes;
@@ -157,7 +158,12 @@ def _add_basic(sub):
 
 
 def _add_figures(sub):
-    p = sub.add_parser('figures', help='write the standard figures')
+    p = sub.add_parser(
+        'figures', help='write the standard figures',
+        description='Plan the gait and write its figures; for a batoid scenario, the '
+        'normalized cost-versus-frequency curves of the five objectives, the amplitude and '
+        'phase contours of their optimal gaits and the optimal, basic and observed gaits '
+        'side by side.')
     _common(p)
     p.add_argument('--out', default='out', help='output directory')
     p.set_defaults(run='gait.figures')

@@ -21,7 +21,8 @@ A subcommand is a function ``(args, scenario, output) -> exit status``:
 (``output.emit(payload, text)`` prints the JSON payload under ``--json``
 and the text otherwise; ``output.dumps(obj)`` renders JSON inline).
 
-* :mod:`.gait`: ``plan``, ``simulate``, ``figures``;
+* :mod:`.gait`: ``plan``, ``simulate``, ``figures`` (a batoid scenario's
+  figures: :mod:`.batoid_figures`);
 * :mod:`.analysis`: ``modes``, ``basic``;
 * :mod:`.batoid_report`: ``batoid-report`` (every analysis of section 4.2).
 """

@@ -104,7 +104,10 @@ def simulate(args, scenario, output):
 
 
 def figures(args, scenario, output):
-    """Write the standard figures of a scenario."""
+    """Write the standard figures of a scenario (a batoid's: :mod:`.batoid_figures`)."""
+    if scenario.family == 'batoid':
+        from .batoid_figures import command
+        return command(args, scenario, output)
     from ..plots import gait as plots
     result = scenario.plan()
     paths = plots.plan_figures(scenario, result, args.out)

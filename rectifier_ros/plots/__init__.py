@@ -19,6 +19,7 @@ Figures (matplotlib, Agg back end; no ROS).  Plots import models and core, never
   amplitude and phase, body snapshots, velocity over time) and the standard
   figure sets of ``rectifier-gait plan|simulate|figures --plot``;
 * :mod:`.batoid`: wing contours, body-frame snapshots, cost vs frequency and
-  mode shapes of the batoid (``rectifier-gait batoid-report --out``);
+  mode shapes of the batoid (``rectifier-gait batoid-report --out``), and the
+  comparison figures of ``rectifier-gait figures`` for a batoid scenario;
 * :mod:`.figure`: the Agg back end and the PNG writer they share.
 """

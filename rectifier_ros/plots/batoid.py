@@ -18,13 +18,20 @@ Batoid figures (matplotlib, Agg; no ROS).  Each function writes one PNG, returns
 * :func:`wing_contours` -- amplitude and phase contours over the wings (Figs. 4.16/4.18/4.24);
 * :func:`gait_snapshots` -- the wings in the body frame at t = 0, T/4, T/2, 3T/4 (Fig. 4.12);
 * :func:`cost_vs_frequency` -- minimum cost of each objective against omega (Fig. 6.16);
-* :func:`mode_shapes` -- undamped natural modes (Figs. 6.4-6.9).
+* :func:`mode_shapes` -- undamped natural modes (Figs. 6.4-6.9);
+* :func:`comparison_figures` -- the three comparison figures of one ray drawn
+  from :func:`rectifier_ros.models.batoid.figure_data.figure_set`
+  (``rectifier-gait figures``): :func:`normalized_cost_figure`,
+  :func:`optimal_contours_figure`, :func:`gait_comparison_figure`.
 
 Wing coordinates are in cm; the phase is in cycles (2 pi rad), as in Fig. 4.16.
 """
 
-from collections import deque
+import heapq
+from pathlib import Path
 
+from matplotlib.ticker import MaxNLocator
+from matplotlib.tri import Triangulation
 import numpy as np
 
 from .figure import plt, save
@@ -46,22 +53,33 @@ def _neighbours(wing):
 
 
 def unwrap_on_grid(wing, z):
-    """Phases of ``z`` unwrapped over the grid graph from the largest amplitude (rad)."""
+    """
+    Phases of ``z`` unwrapped over the grid graph, larger amplitudes first (rad).
+
+    Starting from the joint of largest amplitude, each joint takes the phase
+    of an unwrapped neighbour plus their wrapped difference, joining the
+    pairs of largest amplitude first (``min(|z_a|, |z_b|)``), so that the
+    unavoidable jumps of a phase vortex fall where the amplitude is small.
+    """
     z = np.asarray(z, dtype=complex)
     raw = np.angle(z)
+    mag = np.abs(z)
     out = np.full(z.size, np.nan)
     nb = _neighbours(wing)
-    for start in np.argsort(-np.abs(z)):
+    for start in np.argsort(-mag, kind='stable'):
         if np.isfinite(out[start]):
             continue
         out[start] = raw[start]
-        queue = deque([int(start)])
-        while queue:
-            k = queue.popleft()
-            for o in sorted(nb[k], key=lambda i: -abs(z[i])):
-                if not np.isfinite(out[o]):
-                    out[o] = out[k] + np.angle(np.exp(1j * (raw[o] - out[k])))
-                    queue.append(o)
+        heap = [(-min(mag[start], mag[o]), int(start), int(o)) for o in nb[start]]
+        heapq.heapify(heap)
+        while heap:
+            _, k, o = heapq.heappop(heap)
+            if np.isfinite(out[o]):
+                continue
+            out[o] = out[k] + np.angle(np.exp(1j * (raw[o] - out[k])))
+            for q in nb[o]:
+                if not np.isfinite(out[q]):
+                    heapq.heappush(heap, (-min(mag[o], mag[q]), o, int(q)))
     return out
 
 
@@ -193,3 +211,210 @@ def mode_shapes(bundle, path, count=10):
         ax.axis('off')
     fig.tight_layout()
     return save(fig, path)
+
+
+# -- comparison figures (data of models.batoid.figure_data) ---------------------------------------
+#: Resolution of the comparison figures (small PNGs for the documentation).
+COMPARISON_DPI = 80
+
+#: Palette size of the comparison figures' PNGs.
+COMPARISON_COLORS = 128
+
+#: Width of one wing panel (inches, without its colour bar).
+PANEL_WIDTH = 2.3
+
+
+def normalized_cost_figure(curves, title='', observed_frequency=None):
+    """
+    Minimum cost of every objective over its minimum against omega, on one log-log plot.
+
+    ``curves`` is :func:`figure_data.normalized_cost_curves`; each objective
+    is one line (``gid`` = the objective, infeasible points left out) and its
+    smallest point is ringed.  Returns the figure.
+    """
+    omega = np.asarray(curves['omega'], dtype=float)
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    for obj, cost in curves['curves'].items():
+        cost = np.asarray(cost, dtype=float)
+        ok = np.isfinite(cost)
+        if not ok.any():
+            continue
+        line, = ax.loglog(omega[ok], cost[ok], '-', marker='.', ms=4, gid=obj,
+                          label=obj.replace('_', ' '))
+        best = curves['minimum'][obj]['omega']
+        ax.plot([best], [1.0], 'o', ms=8, mfc='none', color=line.get_color())
+    if observed_frequency:
+        ax.axvline(observed_frequency, color='k', ls='--', lw=0.8,
+                   label=f'observed {observed_frequency:g} rad/s')
+    ax.set_xlabel(r'$\omega$ [rad/s]')
+    ax.set_ylabel('minimum cost / its smallest value')
+    ax.grid(True, which='both', alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title or 'cost against frequency')
+    return fig
+
+
+def _triangulation(x, y):
+    """Delaunay triangles of the joints, without those bridging a notch of the grid."""
+    tri = Triangulation(x, y)
+    pts = np.column_stack((x, y))
+    dist = np.linalg.norm(pts[:, None] - pts[None], axis=-1)
+    np.fill_diagonal(dist, np.inf)
+    reach = 2.0 * dist.min(axis=1).max()
+    corners = pts[tri.triangles]
+    longest = np.max([np.linalg.norm(corners[:, k] - corners[:, k - 1], axis=1)
+                      for k in range(3)], axis=0)
+    if np.any(longest <= reach):
+        tri.set_mask(longest > reach)
+    return tri
+
+
+def display_phase(wing, contours):
+    """
+    Phase of a :func:`figure_data.wing_contours` field unwrapped over the grid (cycles).
+
+    Equal to ``contours['phase']`` up to whole cycles at every joint, and to
+    it at the joint of largest amplitude.
+    """
+    amplitude = np.asarray(contours['amplitude'], dtype=float)
+    z = amplitude * np.exp(2j * np.pi * np.asarray(contours['phase'], dtype=float))
+    return unwrap_on_grid(wing, z) / (2.0 * np.pi)
+
+
+def _field(fig, ax, contours, values, cmap, label):
+    x, y = 100.0 * np.asarray(contours['x']), 100.0 * np.asarray(contours['y'])
+    lo, hi = float(np.min(values)), float(np.max(values))
+    hi = max(hi, lo + 1e-9 * max(1.0, abs(lo)))
+    levels = MaxNLocator(nbins=10).tick_values(lo, hi)
+    cs = ax.tricontourf(_triangulation(x, y), values, levels=levels, cmap=cmap)
+    ax.scatter(x, y, s=2, c='k', linewidths=0)
+    bar = fig.colorbar(cs, ax=ax, shrink=0.9, ticks=MaxNLocator(5))
+    bar.set_label(label, fontsize=8)
+    bar.ax.tick_params(labelsize=7)
+    ax.set_aspect('equal')
+    ax.tick_params(labelsize=7)
+
+
+def _panel_grid(wing, columns):
+    """Figure with 2 rows (amplitude, phase) x ``columns`` wing panels."""
+    span = np.ptp(wing.joints[:, 0]) or 1.0
+    chord = np.ptp(wing.joints[:, 1]) or 1.0
+    height = float(np.clip(PANEL_WIDTH * chord / span, 1.2, 3.6))
+    width = min(PANEL_WIDTH, height * span / chord)
+    fig, axes = plt.subplots(2, columns, figsize=((width + 1.2) * columns, 2 * height + 1.1),
+                             squeeze=False, sharex=True, sharey=True)
+    axes[0, 0].xaxis.set_major_locator(MaxNLocator(4))
+    axes[0, 0].yaxis.set_major_locator(MaxNLocator(5))
+    for ax in axes[1]:
+        ax.set_xlabel('x [cm] (span)', fontsize=8)
+    for ax in axes[:, 0]:
+        ax.set_ylabel('y [cm] (head up)', fontsize=8)
+    return fig, axes
+
+
+def _gait_panels(fig, column, wing, contours):
+    _field(fig, column[0], contours, 100.0 * np.asarray(contours['amplitude']), 'viridis',
+           'amplitude [cm]')
+    _field(fig, column[1], contours, display_phase(wing, contours), 'plasma',
+           'phase [cycles]')
+
+
+def _no_gait(column, heading, status):
+    column[0].set_title(heading, fontsize=8)
+    column[0].text(0.5, 0.5, f'no gait ({status})', ha='center', va='center',
+                   transform=column[0].transAxes)
+    for ax in column:
+        ax.set_xticks([])
+        ax.set_yticks([])
+
+
+def _gait_title(heading, frequency, tip, lag, note=''):
+    when = 'shape independent of $\\omega$' if frequency is None else f'{frequency:.3g} rad/s'
+    return (f'{heading}\n{when}' + (f' ({note})' if note else '')
+            + f'\ntip {100.0 * tip:.1f} cm, lag {lag:.2f} rad')
+
+
+def _note(metrics):
+    notes = []
+    if metrics.get('status', 'ok') != 'ok':
+        notes.append(metrics['status'])
+    if metrics.get('beta', 1.0) < 1.0:
+        notes.append('tip bound active')
+    return ', '.join(notes)
+
+
+def optimal_contours_figure(wing, optimal, title=''):
+    """
+    Amplitude (top, cm) and phase (bottom, cycles) of the optimal gait of each objective.
+
+    ``optimal`` is :func:`figure_data.optimal_contours`, ``wing`` the right
+    wing of the grid; one column per objective, head up, span to the right.
+    Returns the figure.
+    """
+    fig, axes = _panel_grid(wing, len(optimal))
+    for column, (obj, entry) in zip(axes.T, optimal.items()):
+        heading = f'min {obj.replace("_", " ")}'
+        if 'contours' not in entry:
+            _no_gait(column, heading, entry.get('status'))
+            continue
+        met = entry['metrics']
+        _gait_panels(fig, column, wing, entry['contours'])
+        column[0].set_title(_gait_title(heading, met['frequency'], met['tip_amplitude'],
+                                        met['phase_lag'], _note(met)), fontsize=8)
+    fig.suptitle(title or 'optimal gaits: amplitude (top) and phase (bottom)')
+    return fig
+
+
+COMPARISON_HEADINGS = {'optimal': 'optimal: min {objective}',
+                       'basic': 'basic gait (2.8) at the observed tip',
+                       'observed': 'observed gait (Table 4.4)'}
+
+
+def gait_comparison_figure(wing, comparison, title=''):
+    """
+    Optimal, basic and observed gaits side by side: amplitude (top, cm), phase (bottom).
+
+    ``comparison`` is :func:`figure_data.gait_comparison` (no observed
+    column for a grid without an observed gait).  The basic gait's shape
+    does not depend on omega (its thrust is linear in omega, its curvature
+    measure independent of it), so no frequency is shown for it.  Returns the
+    figure.
+    """
+    kinds = [k for k in ('optimal', 'basic', 'observed') if k in comparison]
+    fig, axes = _panel_grid(wing, len(kinds))
+    for column, kind in zip(axes.T, kinds):
+        entry = comparison[kind]
+        heading = COMPARISON_HEADINGS[kind].format(
+            objective=str(entry.get('objective', '')).replace('_', ' '))
+        if 'contours' not in entry:
+            _no_gait(column, heading, entry.get('status'))
+            continue
+        _gait_panels(fig, column, wing, entry['contours'])
+        frequency = None if kind == 'basic' else entry['frequency']
+        column[0].set_title(_gait_title(heading, frequency, entry['tip_amplitude'],
+                                        entry['phase_lag'], _note(entry)), fontsize=8)
+    fig.suptitle(title or 'optimal, basic and observed gaits')
+    return fig
+
+
+def comparison_figures(bundle, data, out, name, dpi=COMPARISON_DPI, colors=COMPARISON_COLORS):
+    """
+    Write the three comparison figures of :func:`figure_data.figure_set` data to ``out``.
+
+    Files ``<name>_cost_curves.png``, ``<name>_optimal_contours.png`` and
+    ``<name>_gait_comparison.png``; returns their paths in that order.
+    """
+    out = Path(out)
+    wing = bundle.extras['grid'].right
+    obs = bundle.info.get('observed')
+    figures = (
+        ('cost_curves', normalized_cost_figure(
+            data['cost_curves'], f'{name}: minimum cost of each objective, normalized',
+            obs['frequency'] if obs else None)),
+        ('optimal_contours', optimal_contours_figure(
+            wing, data['optimal'], f'{name}: optimal gaits, right wing, amplitude (top) and '
+            'phase (bottom)')),
+        ('gait_comparison', gait_comparison_figure(
+            wing, data['comparison'], f'{name}: optimal, basic and observed gaits')),
+    )
+    return [save(fig, out / f'{name}_{tag}.png', dpi=dpi, colors=colors) for tag, fig in figures]

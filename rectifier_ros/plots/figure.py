@@ -14,6 +14,7 @@
 
 """The matplotlib back end of every figure (Agg: no display) and the one PNG writer."""
 
+import io
 from pathlib import Path
 
 import matplotlib
@@ -24,10 +25,25 @@ import matplotlib.pyplot as plt  # noqa: E402
 __all__ = ['plt', 'save']
 
 
-def save(fig, path):
-    """Write ``fig`` as a PNG at ``path`` (parent folders created), close it, return the path."""
+def save(fig, path, dpi=110, colors=None):
+    """
+    Write ``fig`` as a PNG at ``path`` (parent folders created), close it, return the path.
+
+    ``colors`` (at most 256) stores a palette PNG of that many colours
+    (median cut): about a quarter of the size for figures of filled contours.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110, bbox_inches='tight')
+    if colors is None:
+        fig.savefig(path, dpi=dpi, bbox_inches='tight')
+    else:
+        from PIL import Image
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format='png', dpi=dpi, bbox_inches='tight')
+        buffer.seek(0)
+        with Image.open(buffer) as image:
+            palette = image.convert('RGB').quantize(colors=int(colors),
+                                                    method=Image.Quantize.MEDIANCUT)
+        palette.save(path, optimize=True)
     plt.close(fig)
     return str(path)
