@@ -51,7 +51,7 @@ ROS_EXEC_DEPENDS = (
     'geometry_msgs', 'diagnostic_msgs', 'rosgraph_msgs', 'builtin_interfaces', 'rcl_interfaces')
 ROSDEP_MODULES = {
     'python3-numpy': 'numpy', 'python3-scipy': 'scipy',
-    'python3-matplotlib': 'matplotlib', 'python3-yaml': 'yaml'}
+    'python3-matplotlib': 'matplotlib', 'python3-pil': 'PIL', 'python3-yaml': 'yaml'}
 TEST_DEPENDS = ('ament_flake8', 'ament_pep257', 'python3-pytest')
 
 
