@@ -37,6 +37,7 @@ import yaml
 
 from .core.errors import RectifierValueError
 from .core.threads import limit_blas_threads
+from .refine import cli as refine_cli
 
 EXIT_OK, EXIT_PROBLEM, EXIT_INVALID = 0, 1, 2
 
@@ -134,6 +135,8 @@ def cmd_plan(args, scenario):
     """Plan the optimal gait of a scenario."""
     result = scenario.plan()
     payload = {'scenario': scenario.name, **result.summary()}
+    refined = _refine(args, scenario, result)
+    refine_cli.apply(payload, refined)
     metrics = scenario.gait_metrics(result.gait)
     if metrics:
         payload['metrics'] = metrics
@@ -142,11 +145,11 @@ def cmd_plan(args, scenario):
         payload['figures'] = plots.plan_figures(scenario, result, args.plot)
     text = f'{scenario.name}: {result.status} -- {result.message}\n'
     text += _gait_text(payload, _unit(scenario))
-    text = text.rstrip()
+    text = (text + '\n' + refine_cli.text(refined)).rstrip()
     if payload.get('figures'):
         text += '\nfigures: ' + ', '.join(payload['figures'])
     _emit(args, payload, text)
-    return EXIT_OK if result.status == 'ok' else EXIT_PROBLEM
+    return EXIT_OK if payload['status'] == 'ok' else EXIT_PROBLEM
 
 
 def cmd_simulate(args, scenario):
@@ -166,22 +169,33 @@ def cmd_simulate(args, scenario):
     else:
         plant = BilinearPlant(scenario.model)
     method = args.method or scenario.bundle.info.get('suggested_method', 'rk4')
-    run = sim.simulate(plant, result.gait, periods=args.periods, mode=args.input,
+    refined = _refine(args, scenario, result)
+    gait = refined.gait if refined is not None and refined.status == 'ok' else result.gait
+    run = sim.simulate(plant, gait, periods=args.periods, mode=args.input,
                        dt=args.dt, method=method)
     average = run.average_velocity()
     payload = {'scenario': scenario.name, **result.summary(), 'dynamics': args.dynamics,
                'input': args.input, 'periods': args.periods,
                'speed_average': float(average[0]),
                'velocity_average': [float(x) for x in average]}
+    refine_cli.apply(payload, refined)
     if args.plot:
         from . import plots
         payload['figures'] = plots.simulation_figures(scenario, result, run, args.plot)
     gait_text = _gait_text(payload, _unit(scenario))
     text = (f'{scenario.name}: {result.status} -- {result.message}\n{gait_text}\n'
-            f'simulated ({args.dynamics}, {args.input} input, {args.periods} periods): '
+            + (refine_cli.text(refined) + '\n' if refined is not None else '')
+            + f'simulated ({args.dynamics}, {args.input} input, {args.periods} periods): '
             f'average speed {average[0]:.6g} m/s (target {result.gait.speed_target:.6g})')
     _emit(args, payload, text)
-    return EXIT_OK if result.status == 'ok' else EXIT_PROBLEM
+    return EXIT_OK if payload['status'] == 'ok' else EXIT_PROBLEM
+
+
+def _refine(args, scenario, result):
+    """Return the RefineResult of ``--refine nonlinear`` (None for none or no gait)."""
+    if getattr(args, 'refine', 'none') == 'none' or result.gait is None:
+        return None
+    return refine_cli.refine_scenario(scenario, result)
 
 
 def cmd_modes(args, scenario):
@@ -260,6 +274,7 @@ def build_parser():
     p = sub.add_parser('plan', help='plan the optimal gait')
     _common(p)
     p.add_argument('--plot', metavar='DIR', help='write figures to DIR')
+    refine_cli.add_argument(p)
     p.set_defaults(func=cmd_plan)
     p = sub.add_parser('simulate', help='plan and simulate the gait')
     _common(p)
@@ -270,6 +285,7 @@ def build_parser():
     p.add_argument('--method', default=None,
                    help="'rk4' or a solve_ivp method (RK45, LSODA, BDF); default: the model's")
     p.add_argument('--plot', metavar='DIR', help='write figures to DIR')
+    refine_cli.add_argument(p)
     p.set_defaults(func=cmd_simulate)
     p = sub.add_parser('modes', help='undamped natural modes')
     _common(p, planning=False)
