@@ -199,10 +199,12 @@ class PeriodicCollocation:
     # -- derivatives ---------------------------------------------------------------------
     def _local_jacobian(self, p, y):
         """
-        Pointwise Jacobians of ``(res_q, res_v, u)`` by the complex step, (N, out, inputs).
+        Pointwise values and Jacobians of ``(res_q, res_v, u)`` by the complex step.
 
         Inputs per point: ``[qu (r-1), dq (r), ddq (r), V (2), dV (2)]``; one
         batched evaluation perturbs each of them at every point at once.
+        Returns ``(values (N, out), L (N, out, inputs))``: the real part of a
+        complex-step evaluation is the unperturbed value (to O(h^2)).
         """
         r = self.system.r
         base = self._prescribed(p)
@@ -219,7 +221,7 @@ class PeriodicCollocation:
             offset += size
         res_q, res_v, u = self._local(base, *pert)
         out = np.concatenate((res_q, res_v, u), axis=-1)      # (inputs, N, out)
-        return np.imag(np.transpose(out, (1, 2, 0))) / h
+        return np.real(out[0]), np.imag(np.transpose(out, (1, 2, 0))) / h
 
     def _assemble(self, L, omega):
         """
@@ -239,15 +241,23 @@ class PeriodicCollocation:
         return np.concatenate((dQ.reshape(N, out, N * r), dV.reshape(N, out, 2 * N),
                                Ldq[:, :, 0:1]), axis=-1)
 
-    def residual_jacobian(self, p, y):
-        """Return ``R(p, y)`` and ``dR/dy`` (n_y, n_y)."""
+    def _residual_parts(self, p, y):
+        """Return ``R``, ``dR/dy`` (n_y, n_y), the torques ``u`` (N, l) and ``du/dy``."""
         N, r = self.count, self.system.r
-        A = self._assemble(self._local_jacobian(p, y), p[0])
+        values, L = self._local_jacobian(p, y)
+        A = self._assemble(L, p[0])
         gauge = np.zeros(self.n_y)
         gauge[0:N * r:r] = 1.0 / N
         Jy = np.concatenate((A[:, :r, :].reshape(N * r, -1), A[:, r:r + 2, :].reshape(2 * N, -1),
                              gauge[None, :]), axis=0)
-        return self.residual(p, y), Jy
+        Q = self.split_y(y)[0]
+        R = self._pack_residual(values[:, :r], values[:, r:r + 2], np.mean(Q[:, 0]))
+        return R, Jy, values[:, r + 2:], A[:, r + 2:, :]
+
+    def residual_jacobian(self, p, y):
+        """Return ``R(p, y)`` and ``dR/dy`` (n_y, n_y)."""
+        R, Jy, _, _ = self._residual_parts(p, y)
+        return R, Jy
 
     def solve(self, p, y0, tol=NEWTON_TOL, max_iter=NEWTON_MAX_ITER):
         """
@@ -280,24 +290,24 @@ class PeriodicCollocation:
             R, Jy = self.residual_jacobian(p, y)
         return y, max_iter, False
 
-    def output_jacobian(self, p, y):
+    def output_jacobian(self, p, y, parts=None):
         """
         Return ``(g, dg/dy)`` for the rows ``g[:4 + 2n]`` (cost, speed, lateral, yaw, theta_hat).
 
         The cost's gradient in the samples ``x = [shape; u]`` is analytic
         (:meth:`.fourier.HarmonicCost.gradient`); ``u``'s pointwise Jacobian is
-        the complex step of :meth:`_local_jacobian`.
+        the complex step of :meth:`_local_jacobian`.  ``parts``: the result of
+        :meth:`_residual_parts` at ``(p, y)`` if already computed.
         """
         s = self.system
         N, r, n = self.count, s.r, s.n
         omega = p[0]
-        R, g, u = self.evaluate(p, y)
+        _, g, _ = self.evaluate(p, y)
+        _, _, u, du = self._residual_parts(p, y) if parts is None else parts
         Q, V, _ = self.split_y(y)
         base = self._prescribed(p)
         x = np.concatenate((base[3] + Q @ s.Z.T, u), axis=-1)
         G = self.cost_model.gradient(omega, x)                    # (N, n + l)
-        L = self._local_jacobian(p, y)
-        du = self._assemble(L[:, r + 2:, :], omega)               # (N, l, n_y)
         dcost = np.einsum('il,ily->y', G[:, n:], du)
         dcost[:N * r] += (G[:, :n] @ s.Z).ravel()
         alpha = Q[:, 0]
@@ -336,9 +346,9 @@ class PeriodicCollocation:
             return np.concatenate((R, g[:, :rows]), axis=-1)
         jac_p = complex_step_jacobian(fun, p)
         Rp, gp = jac_p[:self.n_y], jac_p[self.n_y:]
-        _, Ry = self.residual_jacobian(p, y)
-        g, gy = self.output_jacobian(p, y)
-        adjoint = sla.lu_solve(sla.lu_factor(Ry), gy.T, trans=1)   # R_y^{-T} g_y^T
+        parts = self._residual_parts(p, y)
+        g, gy = self.output_jacobian(p, y, parts)
+        adjoint = sla.lu_solve(sla.lu_factor(parts[1]), gy.T, trans=1)   # R_y^{-T} g_y^T
         return g, gp - adjoint.T @ Rp
 
 

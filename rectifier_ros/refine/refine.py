@@ -245,7 +245,13 @@ def _refine(out, plant, model, gait, objective, target, replan, max_amplitude,
 
 
 def _continuation(problem, x, speed_start, target, out, kwargs):
-    """Follow the speed target from ``speed_start`` to ``target``; return ``(x, ok, message)``."""
+    """
+    Follow the speed target from ``speed_start`` to ``target``; return ``(x, ok, message)``.
+
+    A step whose SQP fails is retried at half the step from the last accepted
+    point, or from where the failed SQP stopped when that point is closer to
+    its target speed than the accepted one (an iteration limit, not a lost branch).
+    """
     done, step = 0.0, CONTINUATION
     message = ''
     while done < 1.0:
@@ -258,10 +264,17 @@ def _continuation(problem, x, speed_start, target, out, kwargs):
         if ok:
             x, done = x_new, frac
             step = min(2.0 * step, 1.0)
-        else:
-            step *= 0.5
-            if step < MIN_STEP:
-                return x, False, message
+            continue
+        step *= 0.5
+        if step < MIN_STEP:
+            return x, False, message
+        if it > 0 and np.all(np.isfinite(x_new)):
+            try:
+                reached = problem.motion(x_new).speed
+            except PeriodicSolveError:
+                continue
+            if abs(reached - nu) < abs(problem.motion(x).speed - nu):
+                x = x_new
     return x, True, message
 
 
