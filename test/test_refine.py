@@ -27,6 +27,7 @@ import numpy as np
 import pytest
 from rectifier_ros.cli import main
 from rectifier_ros.core.objectives import make_objective
+from rectifier_ros.core.simulate import simulate
 from rectifier_ros.refine import refine_gait
 from rectifier_ros.refine.baselines import Evaluator, root_find
 from rectifier_ros.refine.chain import PrescribedJointChain
@@ -52,7 +53,7 @@ def leech():
 
 
 def test_forces_match_plant_right_hand_side():
-    """tau = B_a u and f = -m v_dot on (2.3) as LinkChainPlant integrates it (random states)."""
+    """On (2.3) as LinkChainPlant integrates it: tau = B_a u and f = -m v_dot (random states)."""
     for name in ('leech', 'leech_bow'):
         sc = load_scenario(name)
         plant = sc.bundle.nonlinear
@@ -78,7 +79,7 @@ def test_periodic_motion_solves_the_plant_equations(leech):
     Q, V, omega_bar = col.split_y(m.y)
     assert abs(omega_bar) < 1e-12
     omega = m.p[0]
-    phi, dphi, ddphi = system.joint_signals(m.p[1:1 + system.l], m.p[1 + system.l:], col.tau)
+    phi, dphi, ddphi = system.joint_signals(m.p[1:1 + system.ell], m.p[1 + system.ell:], col.tau)
     theta = system.eta + phi @ system.P.T + Q @ system.Z.T
     theta_dot = omega * (dphi @ system.P.T + (col.D @ Q) @ system.Z.T)
     theta_ddot = omega ** 2 * (ddphi @ system.P.T + (col.D2 @ Q) @ system.Z.T)
@@ -200,6 +201,10 @@ def test_refine_leech_power(leech):
     _check_refined(sc, gait, out, col)
     assert out.cost < 0.99 * out.cost_speed_corrected
     assert out.frequency_scale == pytest.approx(1.31, abs=0.01)     # issue: x1.3 -> -0.1575
+    # An independent time integration (RK4, shape mode, the refined first harmonics imposed)
+    # reaches the collocation's speed: the orientation's higher harmonics hardly matter.
+    run = simulate(sc.bundle.nonlinear, out.gait, periods=6, mode='shape')
+    assert run.average_speed() == pytest.approx(out.speed_nonlinear, rel=1e-4)
 
 
 def test_cli_plan_refine(capsys):

@@ -53,7 +53,7 @@ class Motion:
 
     @property
     def speed(self):
-        """Return the period-averaged forward speed (m/s)."""
+        """Return the forward speed averaged over the period, in m/s."""
         return float(self.g[SPEED])
 
     @property

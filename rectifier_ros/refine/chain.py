@@ -83,13 +83,13 @@ class PrescribedJointChain:
         self.eta = np.array(plant.eta, dtype=float)
         Ba = np.array(plant.B, dtype=float)
         self.B = Ba
-        self.l = Ba.shape[1]
+        self.ell = Ba.shape[1]
         self.P = Ba @ np.linalg.inv(Ba.T @ Ba)
         e = np.ones(n)
         rest = null_space(np.vstack((Ba.T, e[None, :])))
         self.Z = np.column_stack((e, rest))
         self.r = self.Z.shape[1]
-        if self.r != n - self.l:
+        if self.r != n - self.ell:
             raise InvalidModelError('the actuated columns of B are not independent')
         self.H = np.array(chain.H)
         self.F = np.array(chain.F)

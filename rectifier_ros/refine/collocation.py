@@ -82,9 +82,9 @@ class PeriodicCollocation:
         self.D2 = self.D @ self.D
         self.cost_model = HarmonicCost(terms, self.count)
         s = system
-        self.n_p = 2 * s.l + 1
+        self.n_p = 2 * s.ell + 1
         self.n_y = self.count * s.r + 2 * self.count + 1
-        self.n_g = 4 + 2 * s.n + 2 * s.l
+        self.n_g = 4 + 2 * s.n + 2 * s.ell
         self.J2 = np.array([[0.0, -1.0], [1.0, 0.0]])
         self._e1 = np.zeros(s.r)
         self._e1[0] = 1.0
@@ -92,7 +92,7 @@ class PeriodicCollocation:
     # -- layout ------------------------------------------------------------------------
     def split_p(self, p):
         """Return ``omega (...), phi_re (..., l), phi_im (..., l)``."""
-        ell = self.system.l
+        ell = self.system.ell
         return p[..., 0], p[..., 1:1 + ell], p[..., 1 + ell:]
 
     def split_y(self, y):
@@ -134,7 +134,6 @@ class PeriodicCollocation:
 
     def _derivatives(self, p, y):
         """Return the pointwise inputs ``qu, dq, ddq, V, dV`` of :meth:`_local` (..., N, .)."""
-        s = self.system
         omega = p[..., 0][..., None, None]
         Q, V, omega_bar = self.split_y(y)
         dQ = omega * _lmm(self.D, Q)
@@ -232,11 +231,13 @@ class PeriodicCollocation:
         N, r = self.count, self.system.r
         eye = np.eye(N)
         Lqu, Ldq = L[:, :, :r - 1], L[:, :, r - 1:2 * r - 1]
-        Lddq, Lv, Ldv = L[:, :, 2 * r - 1:3 * r - 1], L[:, :, 3 * r - 1:3 * r + 1], L[:, :, 3 * r + 1:]
+        Lddq = L[:, :, 2 * r - 1:3 * r - 1]
+        Lv, Ldv = L[:, :, 3 * r - 1:3 * r + 1], L[:, :, 3 * r + 1:]
         dQ = (omega * self.D[:, None, :, None] * Ldq[:, :, None, :]
               + omega * omega * self.D2[:, None, :, None] * Lddq[:, :, None, :])
         dQ[..., 1:] += eye[:, None, :, None] * Lqu[:, :, None, :]
-        dV = eye[:, None, :, None] * Lv[:, :, None, :] + omega * self.D[:, None, :, None] * Ldv[:, :, None, :]
+        dV = (eye[:, None, :, None] * Lv[:, :, None, :]
+              + omega * self.D[:, None, :, None] * Ldv[:, :, None, :])
         out = L.shape[1]
         return np.concatenate((dQ.reshape(N, out, N * r), dV.reshape(N, out, 2 * N),
                                Ldq[:, :, 0:1]), axis=-1)
@@ -281,7 +282,8 @@ class PeriodicCollocation:
             for _ in range(10):
                 y_try = y - lam * step
                 R_try = self.evaluate(p, y_try)[0]
-                if np.all(np.isfinite(R_try)) and np.linalg.norm(R_try) <= norm0 * (1 - 1e-4 * lam):
+                decrease = np.linalg.norm(R_try) <= norm0 * (1 - 1e-4 * lam)
+                if np.all(np.isfinite(R_try)) and decrease:
                     break
                 lam *= 0.5
             y = y_try

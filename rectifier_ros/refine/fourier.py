@@ -154,7 +154,6 @@ class HarmonicCost:
             total = total + (omega ** p if p else 1.0) * np.sum(weight * quad, axis=-1)
         return total
 
-
     def gradient(self, omega, x):
         """Return ``d cost / d x`` (count, m) for real samples ``x`` (count, m)."""
         mean, a, b = self.transform(x)

@@ -137,7 +137,8 @@ class Problem:
         sq = re * re + im * im
         dsq = 2.0 * (re[:, None] * dre + im[:, None] * dim)
         if measure.endswith('norm'):
-            return np.array([1.0 - np.sum(sq) / bound ** 2]), -np.sum(dsq, axis=0)[None] / bound ** 2
+            total = np.array([1.0 - np.sum(sq) / bound ** 2])
+            return total, -np.sum(dsq, axis=0)[None] / bound ** 2
         return 1.0 - sq / bound ** 2, -dsq / bound ** 2
 
     def inequalities(self, x):

@@ -35,7 +35,7 @@ import numpy as np
 
 from .baselines import (Evaluator, PeriodicSolveError, replanned, time_scaled)
 from .chain import PrescribedJointChain
-from .collocation import COST, LATERAL, PeriodicCollocation, SPEED, YAW
+from .collocation import LATERAL, PeriodicCollocation, YAW
 from .fourier import polynomial_terms
 from .optimize import Problem, run_sqp, Scaling
 from .symmetry import posture_symmetry
@@ -120,8 +120,8 @@ class RefineResult:
 
 
 def _gait_of(col, motion, model, like):
-    """The :class:`Gait` of a periodic motion: first harmonics of shape and torque."""
-    n, ell = col.system.n, col.system.l
+    """Return the :class:`Gait` of a periodic motion: first harmonics of shape and torque."""
+    n, ell = col.system.n, col.system.ell
     g = motion.g
     theta_hat = g[4:4 + n] + 1j * g[4 + n:4 + 2 * n]
     u_hat = g[4 + 2 * n:4 + 2 * n + ell] + 1j * g[4 + 2 * n + ell:4 + 2 * n + 2 * ell]

@@ -42,7 +42,7 @@ def _wrapped_equal(a, b, tol):
 
 
 def posture_symmetry(system, tol=SYMMETRY_TOL):
-    """Return ``'half_period'``, ``'mirror'`` or None for a :class:`.chain.PrescribedJointChain`."""
+    """Return ``'half_period'``, ``'mirror'`` or None for a joint-prescribed chain."""
     eta = system.eta
     c = system.chain
     if np.all(np.abs(np.sin(eta - eta[0])) <= tol):
