@@ -219,3 +219,19 @@ def test_cli_plan_refine(capsys):
     assert out['cost'] <= out['cost_speed_corrected']
     code = main(['plan', 'smr', '--refine', 'nonlinear', '--json'])
     assert code == 2 and 'link chain' in json.loads(capsys.readouterr().out)['message']
+
+
+def test_refine_bow_shape_rate():
+    """The bow posture (mirror symmetric): lateral speed and yaw rate held at zero."""
+    sc, gait, _, col = _setup('leech_bow', objective='shape_rate')
+    kw = sc.solve_kwargs()
+    out = refine_gait(sc.bundle.nonlinear, sc.model, gait, max_amplitude=kw['max_amplitude'],
+                      amplitude_measure=kw['amplitude_measure'])
+    assert out.status == 'ok', out.message
+    assert out.symmetry == 'mirror'
+    assert abs(out.speed_nonlinear - gait.speed_target) <= 5e-3 * abs(gait.speed_target)
+    assert abs(out.lateral_speed) < 1e-8 * abs(gait.speed_target)
+    assert abs(out.yaw_rate) < 1e-8 * out.gait.omega
+    assert out.cost <= out.cost_speed_corrected
+    assert np.linalg.norm(out.gait.theta_hat) <= kw['max_amplitude'] * (1 + 1e-6)
+    assert out.kkt_residual < 1e-4

@@ -69,7 +69,8 @@ class RefineResult:
     motion: ``cost`` (refined gait), ``cost_bilinear_optimum`` (the bilinear
     optimum, at its own speed ``speed_bilinear_optimum``), ``cost_speed_corrected``
     (the cheaper of ``cost_time_scaled`` and ``cost_replanned``, named by
-    ``speed_corrected_by``).
+    ``speed_corrected_by``).  ``refine_time`` (wall) and ``refine_cpu_time`` cover
+    the whole call, ``baseline_time`` and ``baseline_cpu_time`` the two baselines in it.
     """
 
     status: str
@@ -96,6 +97,8 @@ class RefineResult:
     periodic_solves: int = 0
     refine_time: float = 0.0
     refine_cpu_time: float = 0.0
+    baseline_time: float = 0.0
+    baseline_cpu_time: float = 0.0
     collocation_points: int = POINTS
     steps: list = field(default_factory=list)
 
@@ -111,7 +114,7 @@ class RefineResult:
                 'frequency_scale', 'cost_replanned', 'replan_speed', 'cost_speed_corrected',
                 'speed_corrected_by', 'lateral_speed', 'yaw_rate', 'symmetry', 'kkt_residual',
                 'discretization_change', 'iterations', 'periodic_solves', 'refine_time',
-                'refine_cpu_time',
+                'refine_cpu_time', 'baseline_time', 'baseline_cpu_time',
                 'collocation_points')
         out = {k: getattr(self, k) for k in keys}
         out['cost_ratio'] = self.cost_ratio
@@ -200,6 +203,7 @@ def _refine(out, plant, model, gait, objective, target, replan, max_amplitude,
     start = ev.gait_motion(gait)
     out.speed_bilinear_optimum, out.cost_bilinear_optimum = start.speed, start.cost
     # Baselines (i) and (ii).
+    tb = (time.perf_counter(), time.process_time())
     scale, scaled, _ = time_scaled(ev, gait, target)
     out.frequency_scale, out.cost_time_scaled = scale, scaled.cost
     candidates = [('time_scaling', scaled)]
@@ -208,6 +212,8 @@ def _refine(out, plant, model, gait, objective, target, replan, max_amplitude,
         out.replan_speed, out.cost_replanned = planned, motion.cost
         candidates.append(('replanning', motion))
     name, corrected = min(candidates, key=lambda c: c[1].cost)
+    out.baseline_time = time.perf_counter() - tb[0]
+    out.baseline_cpu_time = time.process_time() - tb[1]
     out.cost_speed_corrected, out.speed_corrected_by = corrected.cost, name
     # Continuation from the bilinear optimum.
     lateral_yaw = out.symmetry != 'half_period'
