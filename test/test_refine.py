@@ -217,6 +217,12 @@ def test_cli_plan_refine(capsys):
         assert out[key] is not None
     assert out['speed_nonlinear'] == pytest.approx(out['speed_target'], rel=1e-3)
     assert out['cost'] <= out['cost_speed_corrected']
+    code = main(['simulate', 'leech', '--set', 'n_links=6', '--refine', 'nonlinear',
+                 '--dynamics', 'nonlinear', '--input', 'shape', '--periods', '6', '--json'])
+    sim = json.loads(capsys.readouterr().out)
+    assert code == 0 and sim['refine'] == 'nonlinear'
+    assert sim['frequency'] == pytest.approx(out['frequency'], rel=1e-9)
+    assert sim['speed_average'] == pytest.approx(sim['speed_target'], rel=1e-3)
     code = main(['plan', 'smr', '--refine', 'nonlinear', '--json'])
     assert code == 2 and 'link chain' in json.loads(capsys.readouterr().out)['message']
 
