@@ -193,7 +193,7 @@ def cmd_simulate(args, scenario):
 
 def _refine(args, scenario, result):
     """Return the RefineResult of ``--refine nonlinear`` (None for none or no gait)."""
-    if getattr(args, 'refine', 'none') == 'none' or result.gait is None:
+    if getattr(args, 'refine', 'none') == 'none':
         return None
     return refine_cli.refine_scenario(scenario, result)
 

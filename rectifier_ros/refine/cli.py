@@ -22,10 +22,11 @@ and ``refine``, ``speed_nonlinear``, ``cost_bilinear_optimum``,
 ``cost_speed_corrected``, ``cost`` (the refined gait's, on the nonlinear
 motion), ``refine_iterations``, ``refine_time`` and the full figures under
 ``refinement``.  A refinement that fails sets ``status`` to
-``refine_failed`` with its message and keeps the bilinear gait's fields.
+``refine_failed`` with its message and keeps the bilinear gait's fields; a
+plan without an optimum (``boundary``, ...) keeps its status and is not refined.
 """
 
-from .refine import refine_gait
+from .refine import refine_gait, RefineResult
 from ..core.errors import RectifierValueError
 
 CHOICES = ('none', 'nonlinear')
@@ -42,6 +43,9 @@ def add_argument(parser):
 
 def refine_scenario(scenario, result):
     """Refine the bilinear optimum ``result.gait`` of a scenario; return a RefineResult."""
+    if result.status != 'ok' or result.gait is None:
+        return RefineResult('skipped', f'no bilinear optimum to refine (status {result.status})',
+                            bilinear=result.gait)
     plant = scenario.bundle.nonlinear
     if plant is None or not hasattr(plant, 'chain'):
         raise RectifierValueError(f'model {scenario.family!r} has no nonlinear link chain '
@@ -69,6 +73,8 @@ def apply(payload, refined):
         return payload
     payload['refine'] = 'nonlinear'
     payload['refinement'] = refined.summary()
+    if refined.status == 'skipped':
+        return payload
     if refined.status == 'ok':
         payload.update(refined.gait.summary())
         payload['status'] = 'ok'

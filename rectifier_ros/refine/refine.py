@@ -69,7 +69,9 @@ class RefineResult:
     motion: ``cost`` (refined gait), ``cost_bilinear_optimum`` (the bilinear
     optimum, at its own speed ``speed_bilinear_optimum``), ``cost_speed_corrected``
     (the cheaper of ``cost_time_scaled`` and ``cost_replanned``, named by
-    ``speed_corrected_by``).  ``refine_time`` (wall) and ``refine_cpu_time`` cover
+    ``speed_corrected_by``; ``replan_problem`` says why re-planning gave no
+    baseline, if it did not).  ``status`` ``'skipped'``: there was no bilinear
+    optimum to refine.  ``refine_time`` (wall) and ``refine_cpu_time`` cover
     the whole call, ``baseline_time`` and ``baseline_cpu_time`` the two baselines in it.
     """
 
@@ -88,6 +90,7 @@ class RefineResult:
     replan_speed: float = float('nan')
     cost_speed_corrected: float = float('nan')
     speed_corrected_by: str = None
+    replan_problem: str = None
     lateral_speed: float = float('nan')
     yaw_rate: float = float('nan')
     symmetry: str = None
@@ -112,7 +115,7 @@ class RefineResult:
         keys = ('status', 'message', 'speed_target', 'speed_nonlinear', 'cost',
                 'speed_bilinear_optimum', 'cost_bilinear_optimum', 'cost_time_scaled',
                 'frequency_scale', 'cost_replanned', 'replan_speed', 'cost_speed_corrected',
-                'speed_corrected_by', 'lateral_speed', 'yaw_rate', 'symmetry', 'kkt_residual',
+                'speed_corrected_by', 'replan_problem', 'lateral_speed', 'yaw_rate', 'symmetry', 'kkt_residual',
                 'discretization_change', 'iterations', 'periodic_solves', 'refine_time',
                 'refine_cpu_time', 'baseline_time', 'baseline_cpu_time',
                 'collocation_points')
@@ -208,9 +211,13 @@ def _refine(out, plant, model, gait, objective, target, replan, max_amplitude,
     out.frequency_scale, out.cost_time_scaled = scale, scaled.cost
     candidates = [('time_scaling', scaled)]
     if replan is not None:
-        planned, _, motion, _ = replanned(ev, replan, target, start.speed)
-        out.replan_speed, out.cost_replanned = planned, motion.cost
-        candidates.append(('replanning', motion))
+        try:
+            planned, _, motion, _ = replanned(ev, replan, target, start.speed)
+        except RectifierValueError as exc:
+            out.replan_problem = str(exc)
+        else:
+            out.replan_speed, out.cost_replanned = planned, motion.cost
+            candidates.append(('replanning', motion))
     name, corrected = min(candidates, key=lambda c: c[1].cost)
     out.baseline_time = time.perf_counter() - tb[0]
     out.baseline_cpu_time = time.process_time() - tb[1]
