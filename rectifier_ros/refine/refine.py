@@ -115,10 +115,10 @@ class RefineResult:
         keys = ('status', 'message', 'speed_target', 'speed_nonlinear', 'cost',
                 'speed_bilinear_optimum', 'cost_bilinear_optimum', 'cost_time_scaled',
                 'frequency_scale', 'cost_replanned', 'replan_speed', 'cost_speed_corrected',
-                'speed_corrected_by', 'replan_problem', 'lateral_speed', 'yaw_rate', 'symmetry', 'kkt_residual',
-                'discretization_change', 'iterations', 'periodic_solves', 'refine_time',
-                'refine_cpu_time', 'baseline_time', 'baseline_cpu_time',
-                'collocation_points')
+                'speed_corrected_by', 'replan_problem', 'lateral_speed', 'yaw_rate',
+                'symmetry', 'kkt_residual', 'discretization_change', 'iterations',
+                'periodic_solves', 'refine_time', 'refine_cpu_time', 'baseline_time',
+                'baseline_cpu_time', 'collocation_points')
         out = {k: getattr(self, k) for k in keys}
         out['cost_ratio'] = self.cost_ratio
         out['steps'] = list(self.steps)
