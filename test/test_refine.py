@@ -124,7 +124,7 @@ def test_gradients_match_central_differences(leech):
     _, gait, _, col = leech
     ev = Evaluator(col)
     m = ev.gait_motion(gait)
-    g, dg = col.gradients(m.p, m.y)
+    g, dg, _ = col.gradients(m.p, m.y)
     for j in (0, 2, 20):
         h = 1e-6 * max(1.0, abs(m.p[j]))
         vals = []
@@ -241,3 +241,16 @@ def test_refine_bow_shape_rate():
     assert out.cost <= out.cost_speed_corrected
     assert np.linalg.norm(out.gait.theta_hat) <= kw['max_amplitude'] * (1 + 1e-6)
     assert out.kkt_residual < 1e-4
+
+
+def test_continuation_in_steps_reaches_the_same_optimum(monkeypatch):
+    """Speed continuation in quarter steps ends where the single step does (same branch)."""
+    import rectifier_ros.refine.refine as refine_module
+    sc, gait, _, _ = _setup('leech', n_links=6)
+    one = refine_gait(sc.bundle.nonlinear, sc.model, gait)
+    monkeypatch.setattr(refine_module, 'CONTINUATION', 0.25)
+    steps = refine_gait(sc.bundle.nonlinear, sc.model, gait)
+    assert one.status == steps.status == 'ok'
+    assert len([s for s in steps.steps if s['ok']]) >= 3
+    assert steps.cost == pytest.approx(one.cost, rel=1e-8)
+    assert steps.gait.omega == pytest.approx(one.gait.omega, rel=1e-5)

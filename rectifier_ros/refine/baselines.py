@@ -77,13 +77,22 @@ class Evaluator:
         return self._seen[int(np.argmin(dist))].y
 
     def motion(self, p, y0=None):
-        """Return the :class:`Motion` of ``p`` (raises :class:`PeriodicSolveError`)."""
+        """
+        Return the :class:`Motion` of ``p`` (raises :class:`PeriodicSolveError`).
+
+        Newton starts from ``y0`` if given, and from the nearest motion solved
+        before if not (or if it fails from ``y0``).
+        """
         p = np.asarray(p, dtype=float)
-        start = y0 if y0 is not None else self._warm(p)
-        if start is None:
+        warm = self._warm(p)
+        starts = [y for y in (y0, warm) if y is not None]
+        if not starts:
             raise PeriodicSolveError('no initial guess for the periodic steady state')
-        y, iterations, ok = self.col.solve(p, start)
-        self.solves += 1
+        for start in starts:
+            y, iterations, ok = self.col.solve(p, start)
+            self.solves += 1
+            if ok:
+                break
         if not ok:
             raise PeriodicSolveError(
                 f'periodic steady state not found at omega = {p[0]:.6g} rad/s (Newton did not '

@@ -281,7 +281,7 @@ class PeriodicCollocation:
             lam = 1.0
             for _ in range(10):
                 y_try = y - lam * step
-                R_try = self.evaluate(p, y_try)[0]
+                R_try = self.residual(p, y_try)
                 decrease = np.linalg.norm(R_try) <= norm0 * (1 - 1e-4 * lam)
                 if np.all(np.isfinite(R_try)) and decrease:
                     break
@@ -334,10 +334,11 @@ class PeriodicCollocation:
 
     def gradients(self, p, y):
         r"""
-        Return ``(g, dg/dp)`` (rows as :meth:`output_jacobian`) at a solution of ``R = 0``.
+        Return ``(g, dg/dp, dy/dp)`` (``g`` rows as :meth:`output_jacobian`) where ``R = 0``.
 
-        Implicit function theorem: :math:`dg/dp = g_p - g_y R_y^{-1} R_p`; ``R_p``
-        and ``g_p`` by one batched complex step over ``p``.
+        Implicit function theorem: :math:`dy/dp = -R_y^{-1} R_p`,
+        :math:`dg/dp = g_p + g_y\,dy/dp`; ``R_p`` and ``g_p`` by one batched
+        complex step over ``p``.
         """
         p = np.asarray(p, dtype=float)
         y = np.asarray(y, dtype=float)
@@ -350,8 +351,8 @@ class PeriodicCollocation:
         Rp, gp = jac_p[:self.n_y], jac_p[self.n_y:]
         parts = self._residual_parts(p, y)
         g, gy = self.output_jacobian(p, y, parts)
-        adjoint = sla.lu_solve(sla.lu_factor(parts[1]), gy.T, trans=1)   # R_y^{-T} g_y^T
-        return g, gp - adjoint.T @ Rp
+        dy_dp = -sla.lu_solve(sla.lu_factor(parts[1]), Rp)
+        return g, gp + gy @ dy_dp, dy_dp
 
 
 def _mm(a, M):

@@ -88,10 +88,15 @@ class Problem:
     def _at(self, x):
         if self._x is None or not np.array_equal(x, self._x):
             p = self.sc.to_p(x)
-            motion = self.ev.motion(p)
-            g, dg = self.col.gradients(p, motion.y)
-            self.ev._seen[-1] = motion
-            self._x, self._cache = np.array(x), (motion, g, dg * self.sc.dp_dx(x)[None, :])
+            guess = None
+            if self._cache is not None:
+                # First-order prediction of the periodic motion from the last point.
+                last, _, _, dy_dp = self._cache
+                guess = last.y + dy_dp @ (p - last.p)
+            motion = self.ev.motion(p, guess)
+            g, dg, dy_dp = self.col.gradients(p, motion.y)
+            self._x = np.array(x)
+            self._cache = (motion, g, dg * self.sc.dp_dx(x)[None, :], dy_dp)
             self.evaluations += 1
         return self._cache
 
@@ -126,7 +131,7 @@ class Problem:
         return np.array(rows)
 
     def _amplitude_parts(self, x):
-        g, dg = self._at(x)[1:]
+        g, dg = self._at(x)[1:3]
         n = self.col.system.n
         re, im = g[4:4 + n], g[4 + n:4 + 2 * n]
         dre, dim = dg[4:4 + n], dg[4 + n:4 + 2 * n]
