@@ -159,7 +159,7 @@ def _check_refined(sc, gait, out, col):
     ev = Evaluator(col)
     sc_ = Scaling(omega0=gait.omega, a0=float(np.max(np.abs(gait.phi_hat))),
                   cost0=out.cost, speed0=target)
-    problem = Problem(ev, sc_, lateral_yaw=False)
+    problem = Problem(ev, sc_)
     p_star = col.pack_p(out.gait.omega, out.gait.phi_hat)
     ev.motion(p_star, col.initial_y(out.gait.theta_hat, target))
     x_star = sc_.to_x(p_star)

@@ -73,7 +73,9 @@ class Evaluator:
     def _warm(self, p):
         if not self._seen:
             return None
-        dist = [np.linalg.norm((m.p - p) / np.maximum(np.abs(m.p), 1e-12)) for m in self._seen]
+        size = np.linalg.norm(p[1:]) + 1e-300
+        dist = [abs(np.log(p[0] / m.p[0])) + np.linalg.norm(p[1:] - m.p[1:]) / size
+                for m in self._seen]
         return self._seen[int(np.argmin(dist))].y
 
     def motion(self, p, y0=None):

@@ -69,16 +69,17 @@ class Problem:
     """
     Cost and constraints of the refinement in scaled variables, cached per point.
 
-    ``amplitude``: None or ``(measure, bound)`` with measure ``'shape_norm'``,
+    ``held``: which of ``'lateral'`` (speed) and ``'yaw'`` (rate) are held at
+    zero besides the forward speed.  ``amplitude``: None or ``(measure, bound)`` with measure ``'shape_norm'``,
     ``'shape_max'``, ``'actuator_norm'`` or ``'actuator_max'`` on the first
     harmonics (the planner's amplitude measures).
     """
 
-    def __init__(self, evaluator, scaling, lateral_yaw, amplitude=None):
+    def __init__(self, evaluator, scaling, held=(), amplitude=None):
         self.ev = evaluator
         self.col = evaluator.col
         self.sc = scaling
-        self.lateral_yaw = lateral_yaw
+        self.held = tuple(held)
         self.amplitude = amplitude
         self.target = scaling.speed0
         self._x = None
@@ -117,8 +118,10 @@ class Problem:
         g = self._at(x)[1]
         v = abs(self.sc.speed0)
         out = [(g[SPEED] - self.target) / v]
-        if self.lateral_yaw:
-            out += [g[LATERAL] / v, g[YAW] / self.sc.omega0]
+        if 'lateral' in self.held:
+            out.append(g[LATERAL] / v)
+        if 'yaw' in self.held:
+            out.append(g[YAW] / self.sc.omega0)
         return np.array(out)
 
     def equalities_jac(self, x):
@@ -126,8 +129,10 @@ class Problem:
         dg = self._at(x)[2]
         v = abs(self.sc.speed0)
         rows = [dg[SPEED] / v]
-        if self.lateral_yaw:
-            rows += [dg[LATERAL] / v, dg[YAW] / self.sc.omega0]
+        if 'lateral' in self.held:
+            rows.append(dg[LATERAL] / v)
+        if 'yaw' in self.held:
+            rows.append(dg[YAW] / self.sc.omega0)
         return np.array(rows)
 
     def _amplitude_parts(self, x):

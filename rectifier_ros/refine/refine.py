@@ -223,10 +223,10 @@ def _refine(out, plant, model, gait, objective, target, replan, max_amplitude,
     out.baseline_cpu_time = time.process_time() - tb[1]
     out.cost_speed_corrected, out.speed_corrected_by = corrected.cost, name
     # Continuation from the bilinear optimum.
-    lateral_yaw = out.symmetry != 'half_period'
+    held = {'half_period': (), 'mirror': ('lateral', 'yaw')}.get(out.symmetry, ('yaw',))
     scaling = Scaling(omega0=gait.omega, a0=float(np.max(np.abs(gait.phi_hat))),
                       cost0=abs(corrected.cost) or 1.0, speed0=target)
-    problem = Problem(ev, scaling, lateral_yaw and out.symmetry == 'mirror', amplitude)
+    problem = Problem(ev, scaling, held, amplitude)
     kwargs = {} if sqp_max_iter is None else {'max_iter': sqp_max_iter}
     x, ok, message = _continuation(problem, scaling.to_x(start.p), start.speed, target, out,
                                    kwargs)

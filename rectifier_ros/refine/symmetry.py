@@ -28,7 +28,9 @@ Two kinds, and what they mean for a gait of one sinusoid per joint:
   with the link and joint parameters reversed alike.  A general gait then
   drifts sideways and turns; zero lateral velocity and zero yaw rate are
   constraints of the refinement.
-* ``None``: neither.
+* ``None``: neither.  The refinement then holds only the yaw rate at zero
+  (a gait that turns has no period-averaged forward speed) and lets the
+  body drift sideways.
 """
 
 import numpy as np
