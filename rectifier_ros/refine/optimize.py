@@ -70,9 +70,9 @@ class Problem:
     Cost and constraints of the refinement in scaled variables, cached per point.
 
     ``held``: which of ``'lateral'`` (speed) and ``'yaw'`` (rate) are held at
-    zero besides the forward speed.  ``amplitude``: None or ``(measure, bound)`` with measure ``'shape_norm'``,
-    ``'shape_max'``, ``'actuator_norm'`` or ``'actuator_max'`` on the first
-    harmonics (the planner's amplitude measures).
+    zero besides the forward speed.  ``amplitude``: None or ``(measure, bound)``
+    with measure ``'shape_norm'``, ``'shape_max'``, ``'actuator_norm'`` or
+    ``'actuator_max'`` on the first harmonics (the planner's amplitude measures).
     """
 
     def __init__(self, evaluator, scaling, held=(), amplitude=None):
