@@ -254,3 +254,13 @@ def test_continuation_in_steps_reaches_the_same_optimum(monkeypatch):
     assert len([s for s in steps.steps if s['ok']]) >= 3
     assert steps.cost == pytest.approx(one.cost, rel=1e-8)
     assert steps.gait.omega == pytest.approx(one.gait.omega, rel=1e-5)
+
+
+def test_grid_check_refines_the_grid_then_fails(monkeypatch):
+    """An unmeetable grid tolerance: 17 -> 33 -> 65 points, then a failure naming the grid."""
+    import rectifier_ros.refine.refine as refine_module
+    sc, gait, _, _ = _setup('leech', n_links=4)
+    monkeypatch.setattr(refine_module, 'DISCRETIZATION_RTOL', 0.0)
+    out = refine_gait(sc.bundle.nonlinear, sc.model, gait)
+    assert out.status == 'failed' and out.gait is None
+    assert out.collocation_points == 65 and 'collocation points are too few' in out.message

@@ -47,6 +47,8 @@ from ..core.solver import steady_speed
 #: Collocation points per period, and the finer grid of the final check.
 POINTS = 17
 CHECK_POINTS = 33
+#: Finest grid tried when the check on the finer grid fails (17 -> 33 -> 65).
+MAX_POINTS = 65
 #: Largest relative change of speed or cost allowed between the two grids.
 DISCRETIZATION_RTOL = 1e-6
 #: The refined speed must meet the target to this relative error.
@@ -167,7 +169,8 @@ def refine_gait(plant, model, gait, objective=None, speed=None, replan=None,
     max_amplitude, amplitude_measure :
         The planner's amplitude bound, kept as an inequality on the first harmonics.
     points : int
-        Collocation points per period (odd).
+        Collocation points per period (odd); doubled (2N - 1) up to
+        :data:`MAX_POINTS` while the check on a grid twice as fine fails.
     sqp_max_iter : int, optional
         Iteration cap of each SQP solve.
 
@@ -181,8 +184,16 @@ def refine_gait(plant, model, gait, objective=None, speed=None, replan=None,
     out = RefineResult('failed', '', bilinear=gait, speed_target=target,
                        collocation_points=int(points))
     try:
-        return _refine(out, plant, model, gait, objective, target, replan, max_amplitude,
-                       amplitude_measure, int(points), sqp_max_iter, t0)
+        while True:
+            result = _refine(out, plant, model, gait, objective, target, replan,
+                             max_amplitude, amplitude_measure, int(points), sqp_max_iter, t0)
+            if not (result.discretization_change > DISCRETIZATION_RTOL
+                    and points < MAX_POINTS):
+                return result
+            # Too coarse a grid for this motion: the whole refinement again on a finer one.
+            points = 2 * int(points) - 1
+            out = RefineResult('failed', '', bilinear=gait, speed_target=target,
+                               collocation_points=points)
     except (PeriodicSolveError, np.linalg.LinAlgError, FloatingPointError) as exc:
         out.status, out.gait = 'failed', None
         out.message = f'refinement failed: {exc}'
@@ -251,6 +262,7 @@ def _refine(out, plant, model, gait, objective, target, replan, max_amplitude,
     out.kkt_residual = problem.kkt_residual(best[1])
     if motion.cost > corrected.cost:
         motion, origin = corrected, f'speed-corrected baseline ({name}); SQP found no cheaper'
+        out.kkt_residual = float('nan')
     else:
         origin = best[0]
     _finish(out, ev, col, system, terms, motion, model, gait, target, origin, message, t0)
