@@ -135,7 +135,7 @@ def cmd_plan(args, scenario):
     """Plan the optimal gait of a scenario."""
     result = scenario.plan()
     payload = {'scenario': scenario.name, **result.summary()}
-    refined = _refine(args, scenario, result)
+    refined = refine_cli.from_args(args, scenario, result)
     refine_cli.apply(payload, refined)
     metrics = scenario.gait_metrics(result.gait)
     if metrics:
@@ -169,7 +169,7 @@ def cmd_simulate(args, scenario):
     else:
         plant = BilinearPlant(scenario.model)
     method = args.method or scenario.bundle.info.get('suggested_method', 'rk4')
-    refined = _refine(args, scenario, result)
+    refined = refine_cli.from_args(args, scenario, result)
     gait = refined.gait if refined is not None and refined.status == 'ok' else result.gait
     run = sim.simulate(plant, gait, periods=args.periods, mode=args.input,
                        dt=args.dt, method=method)
@@ -189,13 +189,6 @@ def cmd_simulate(args, scenario):
             f'average speed {average[0]:.6g} m/s (target {result.gait.speed_target:.6g})')
     _emit(args, payload, text)
     return EXIT_OK if payload['status'] == 'ok' else EXIT_PROBLEM
-
-
-def _refine(args, scenario, result):
-    """Return the RefineResult of ``--refine nonlinear`` (None for none or no gait)."""
-    if getattr(args, 'refine', 'none') == 'none':
-        return None
-    return refine_cli.refine_scenario(scenario, result)
 
 
 def cmd_modes(args, scenario):

@@ -21,7 +21,9 @@ as the re-planned baseline).  The JSON then carries the refined gait's fields
 and ``refine``, ``speed_nonlinear``, ``cost_bilinear_optimum``,
 ``cost_speed_corrected``, ``cost`` (the refined gait's, on the nonlinear
 motion), ``refine_iterations``, ``refine_time`` and the full figures under
-``refinement``.  A refinement that fails sets ``status`` to
+``refinement``.  A subcommand calls :func:`add_argument` on its parser,
+:func:`from_args` after planning and :func:`apply` on its payload, and exits
+by the payload's ``status``.  A refinement that fails sets ``status`` to
 ``refine_failed`` with its message and keeps the bilinear gait's fields; a
 plan without an optimum (``boundary``, ...) keeps its status and is not refined.
 """
@@ -39,6 +41,13 @@ def add_argument(parser):
     parser.add_argument('--refine', choices=CHOICES, default='none',
                         help='nonlinear: refine the bilinear optimum on the nonlinear link '
                              'chain (same objective, nonlinear speed = target)')
+
+
+def from_args(args, scenario, result):
+    """Return the RefineResult that ``args.refine`` asks for (None for ``none``)."""
+    if getattr(args, 'refine', 'none') == 'none':
+        return None
+    return refine_scenario(scenario, result)
 
 
 def refine_scenario(scenario, result):
