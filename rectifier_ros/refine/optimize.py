@@ -38,7 +38,7 @@ from .collocation import COST, LATERAL, SPEED, YAW
 
 #: SLSQP settings: tolerance on the scaled cost, iteration cap per continuation step.
 SQP_FTOL = 1e-12
-SQP_MAX_ITER = 300
+SQP_MAX_ITER = 500
 
 
 @dataclass
