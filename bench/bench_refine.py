@@ -21,6 +21,9 @@ inflated target, each from a fresh periodic-motion cache), then the whole
 refinement (:func:`rectifier_ros.refine.refine_gait`, baselines included),
 with wall and CPU times (the machine is shared: CPU time is the steadier
 figure), SQP iterations, speeds, costs, their ratio and the KKT residual.
+``servo_speed``: the bilinear optimum's and the refined gait's speed on the
+nonlinear plant behind plant_sim's PD joint servo (bandwidth 200 and
+1000 rad/s), an independent check of the joint-prescribed periodic motion.
 
     python bench/bench_refine.py --scenarios leech --objectives power,shape_rate
 """
@@ -43,6 +46,7 @@ from rectifier_ros.refine.baselines import Evaluator, replanned, time_scaled  # 
 from rectifier_ros.refine.chain import PrescribedJointChain  # noqa: E402
 from rectifier_ros.refine.collocation import PeriodicCollocation  # noqa: E402
 from rectifier_ros.refine.fourier import polynomial_terms  # noqa: E402
+from rectifier_ros.refine.servo_check import servo_speed  # noqa: E402
 from rectifier_ros.scenarios import load_scenario  # noqa: E402
 
 
@@ -86,6 +90,10 @@ def run_case(name, objective):
                       amplitude_measure=kw.get('amplitude_measure', 'shape_norm'))
     s = out.summary()
     steps = s.pop('steps')
+    servo = {}
+    for label, g in (('bilinear_optimum', gait), ('refined', out.gait)):
+        if g is not None:
+            servo[label] = {str(bw): servo_speed(plant, model, g, bw) for bw in (200.0, 1000.0)}
     return {'scenario': name, 'objective': objective, 'plan_time': plan_time,
             'time_scaling': {'time': t_scaled, 'scale': scale, 'cost': motion.cost,
                              'speed': motion.speed},
@@ -93,7 +101,8 @@ def run_case(name, objective):
                            'speed': motion2.speed},
             'refine': {'wall': round(out.refine_time, 4), 'cpu': round(out.refine_cpu_time, 4),
                        'frequency': None if out.gait is None else out.gait.omega,
-                       'frequency_bilinear': gait.omega, **s, 'sqp_steps': len(steps)}}
+                       'frequency_bilinear': gait.omega, **s, 'sqp_steps': len(steps)},
+            'servo_speed': servo}
 
 
 def main(argv=None):

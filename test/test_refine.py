@@ -34,6 +34,7 @@ from rectifier_ros.refine.chain import PrescribedJointChain
 from rectifier_ros.refine.collocation import PeriodicCollocation
 from rectifier_ros.refine.fourier import polynomial_terms
 from rectifier_ros.refine.optimize import Problem, Scaling
+from rectifier_ros.refine.servo_check import servo_speed
 from rectifier_ros.refine.symmetry import posture_symmetry
 from rectifier_ros.scenarios import load_scenario
 
@@ -107,11 +108,14 @@ def test_bilinear_optimum_on_the_nonlinear_leech(leech):
     The bilinear power optimum reaches -0.1203 m/s in the demo (servo-driven plant node).
 
     The joint-prescribed periodic motion is the stiff-servo limit of that run:
-    within 0.5 %; 17 and 33 collocation points agree to 1e-9 (spectral).
+    within 0.5 %, and within 0.1 % of the plant behind a 1000 rad/s servo; 17 and 33
+    collocation points agree to 1e-9 (spectral).
     """
     sc, gait, system, col = leech
     m = Evaluator(col).gait_motion(gait)
     assert m.speed == pytest.approx(-0.1203, rel=5e-3)
+    assert servo_speed(sc.bundle.nonlinear, sc.model, gait, 1000.0) == pytest.approx(
+        m.speed, rel=1e-3)
     fine = PeriodicCollocation(system, col.cost_model.terms and polynomial_terms(
         make_objective('power'), sc.model), 33)
     m2 = Evaluator(fine).gait_motion(gait)
@@ -205,6 +209,14 @@ def test_refine_leech_power(leech):
     # reaches the collocation's speed: the orientation's higher harmonics hardly matter.
     run = simulate(sc.bundle.nonlinear, out.gait, periods=6, mode='shape')
     assert run.average_speed() == pytest.approx(out.speed_nonlinear, rel=1e-4)
+    # The full plant behind plant_sim's joint servo (torque mode, orientation free): at
+    # 1000 rad/s it tends to the prescribed-joint motion; at the node's 200 rad/s the
+    # servo's lag leaves it within the 0.5 % of the target.
+    plant = sc.bundle.nonlinear
+    assert servo_speed(plant, sc.model, out.gait, 1000.0) == pytest.approx(
+        out.speed_nonlinear, rel=1e-3)
+    assert servo_speed(plant, sc.model, out.gait, 200.0) == pytest.approx(
+        gait.speed_target, rel=5e-3)
 
 
 def test_cli_plan_refine(capsys):

@@ -20,7 +20,8 @@ Nonlinear refinement of optimal gaits (ROS-free): see :mod:`.refine`.
 * :mod:`.collocation`: the periodic steady state and its exact derivatives;
 * :mod:`.symmetry`: posture symmetry and which constraints it implies;
 * :mod:`.baselines`: periodic motions of gaits, the speed-corrected baselines;
-* :mod:`.optimize`: the SQP problem; :mod:`.refine`: continuation and result.
+* :mod:`.optimize`: the SQP problem; :mod:`.refine`: continuation and result;
+* :mod:`.servo_check`: a gait's speed on the plant behind plant_sim's joint servo.
 """
 
 from .refine import refine_gait, RefineResult

@@ -1,0 +1,72 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A gait's speed on the nonlinear plant behind a PD joint servo, as the plant node runs it.
+
+An independent check of the joint-prescribed periodic motion (:mod:`.collocation`):
+the full plant (2.3) in torque mode, integrated by RK4 from the gait's shape
+at rest, with ``u = Kp (phi_r - B^T theta) + Kd (phi_dot_r - B^T theta_dot)``
+and the gains of :func:`~rectifier_ros.core.simulate.servo_gains` (plant_sim's
+shape mode for a link chain; no feedforward).  As the bandwidth grows the
+joints follow the reference exactly and the speed tends to the collocation's.
+"""
+
+import numpy as np
+
+from ..core.simulate import JointServo, PlantStepper, rk4_step_limit, servo_gains
+
+
+class GaitReference:
+    """The joint angles of a :class:`~rectifier_ros.core.gait.Gait` as a servo reference."""
+
+    u_ff = None
+
+    def __init__(self, gait):
+        self.gait = gait
+
+    def position(self, t):
+        """Return the joint angles at ``t``."""
+        return self.gait.sample(t)['phi']
+
+    def velocity(self, t):
+        """Return the joint rates at ``t``."""
+        return self.gait.sample(t)['phi_dot']
+
+    def sample(self, times):
+        """Return ``(positions, velocities)`` at ``times``."""
+        s = self.gait.sample(np.asarray(times, dtype=float))
+        return s['phi'], s['phi_dot']
+
+
+def servo_speed(plant, model, gait, bandwidth=200.0, periods=6):
+    """
+    Return the speed along x of ``gait`` over the last half of ``periods`` behind the servo.
+
+    ``model`` is the bilinear model whose ``J`` and ``D`` set the gains; the RK4
+    step is a quarter of the closed loop's stability limit, a whole number per period.
+    """
+    kp, kd = servo_gains(model.J, plant.B, model.D, bandwidth)
+    servo = JointServo(plant.B, kp, kd, plant.n, GaitReference(gait))
+    s0 = gait.sample(0.0)
+    x0 = plant.initial_state(theta=s0['theta'], theta_dot=s0['theta_dot'])
+    limit = rk4_step_limit(plant, 'torque', x=x0, control=servo)
+    steps = int(np.ceil(gait.period / (0.25 * limit)))
+    stepper = PlantStepper(plant, gait.period / steps, 'torque', x0=x0)
+    w = [stepper.w]
+    for _ in range(int(periods)):
+        stepper.step(control=servo, n=steps)
+        w.append(stepper.w)
+    half = int(periods) // 2
+    return float((w[-1][0] - w[half][0]) / ((int(periods) - half) * gait.period))
