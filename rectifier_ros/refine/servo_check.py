@@ -25,7 +25,8 @@ joints follow the reference exactly and the speed tends to the collocation's.
 
 import numpy as np
 
-from ..core.simulate import JointServo, PlantStepper, rk4_step_limit, servo_gains
+from ..core.simulate import (JointServo, PlantStepper, rk4_step_limit, servo_gains,
+                             SimulationDivergedError)
 
 
 class GaitReference:
@@ -54,19 +55,35 @@ def servo_speed(plant, model, gait, bandwidth=200.0, periods=6):
     """
     Return the speed along x of ``gait`` over the last half of ``periods`` behind the servo.
 
-    ``model`` is the bilinear model whose ``J`` and ``D`` set the gains; the RK4
-    step is a quarter of the closed loop's stability limit, a whole number per period.
+    ``model`` is the bilinear model whose ``J`` and ``D`` set the gains.  The RK4
+    step divides the period into a whole number of steps, at most a quarter of the
+    closed loop's stability limit at the start (:func:`rk4_step_limit`) and
+    ``period / 200``; a run that diverges (the limit is local) is repeated with
+    half the step, up to three times.
     """
     kp, kd = servo_gains(model.J, plant.B, model.D, bandwidth)
     servo = JointServo(plant.B, kp, kd, plant.n, GaitReference(gait))
     s0 = gait.sample(0.0)
     x0 = plant.initial_state(theta=s0['theta'], theta_dot=s0['theta_dot'])
     limit = rk4_step_limit(plant, 'torque', x=x0, control=servo)
-    steps = int(np.ceil(gait.period / (0.25 * limit)))
-    stepper = PlantStepper(plant, gait.period / steps, 'torque', x0=x0)
-    w = [stepper.w]
-    for _ in range(int(periods)):
-        stepper.step(control=servo, n=steps)
-        w.append(stepper.w)
+    steps = int(np.ceil(gait.period / min(0.25 * limit, gait.period / 200)))
+    for attempt in range(4):
+        try:
+            w = _run(plant, servo, x0, gait.period / steps, steps, int(periods))
+            break
+        except SimulationDivergedError:
+            if attempt == 3:
+                raise
+            steps *= 2
     half = int(periods) // 2
     return float((w[-1][0] - w[half][0]) / ((int(periods) - half) * gait.period))
+
+
+def _run(plant, servo, x0, dt, steps, periods):
+    """Return the positions ``w`` at the start of every period."""
+    stepper = PlantStepper(plant, dt, 'torque', x0=x0)
+    w = [stepper.w]
+    for _ in range(periods):
+        stepper.step(control=servo, n=steps)
+        w.append(stepper.w)
+    return w
