@@ -51,15 +51,18 @@ class GaitReference:
         return s['phi'], s['phi_dot']
 
 
-def servo_speed(plant, model, gait, bandwidth=200.0, periods=6):
+def servo_speed(plant, model, gait, bandwidth=200.0, settle=1.5, average=0.5):
     """
-    Return the speed along x of ``gait`` over the last half of ``periods`` behind the servo.
+    Return the speed of ``gait`` behind the servo, along its heading, after ``settle`` s.
 
-    ``model`` is the bilinear model whose ``J`` and ``D`` set the gains.  The RK4
-    step divides the period into a whole number of steps, at most a quarter of the
-    closed loop's stability limit at the start (:func:`rk4_step_limit`) and
-    ``period / 200``; a run that diverges (the limit is local) is repeated with
-    half the step, up to three times.
+    The speed is the length of the displacement over the whole periods of the last
+    ``average`` s (at least one) divided by their time, signed by its x component
+    (the start leaves the body turned by a few degrees; the slowest transient of the
+    leech decays in ~0.1 s).  ``model`` is the bilinear model whose ``J`` and ``D``
+    set the gains.  The RK4 step divides the period into a whole number of steps,
+    at most a quarter of the closed loop's stability limit at the start
+    (:func:`rk4_step_limit`) and ``period / 200``; a run that diverges (the limit is
+    local) is repeated with half the step, up to three times.
     """
     kp, kd = servo_gains(model.J, plant.B, model.D, bandwidth)
     servo = JointServo(plant.B, kp, kd, plant.n, GaitReference(gait))
@@ -67,16 +70,18 @@ def servo_speed(plant, model, gait, bandwidth=200.0, periods=6):
     x0 = plant.initial_state(theta=s0['theta'], theta_dot=s0['theta_dot'])
     limit = rk4_step_limit(plant, 'torque', x=x0, control=servo)
     steps = int(np.ceil(gait.period / min(0.25 * limit, gait.period / 200)))
+    last = max(1, int(np.ceil(average / gait.period)))
+    periods = int(np.ceil(settle / gait.period)) + last
     for attempt in range(4):
         try:
-            w = _run(plant, servo, x0, gait.period / steps, steps, int(periods))
+            w = _run(plant, servo, x0, gait.period / steps, steps, periods)
             break
         except SimulationDivergedError:
             if attempt == 3:
                 raise
             steps *= 2
-    half = int(periods) // 2
-    return float((w[-1][0] - w[half][0]) / ((int(periods) - half) * gait.period))
+    d = w[-1] - w[-1 - last]
+    return float(np.copysign(np.linalg.norm(d), d[0]) / (last * gait.period))
 
 
 def _run(plant, servo, x0, dt, steps, periods):
