@@ -23,7 +23,8 @@ with wall and CPU times (the machine is shared: CPU time is the steadier
 figure), SQP iterations, speeds, costs, their ratio and the KKT residual.
 ``servo_speed``: the bilinear optimum's and the refined gait's speed on the
 nonlinear plant behind plant_sim's PD joint servo (bandwidth 200 and
-1000 rad/s), an independent check of the joint-prescribed periodic motion.
+1000 rad/s; ``+ff``: with the gait's torque as feedforward, as plant_sim adds
+the commands' effort), an independent check of the joint-prescribed motion.
 
     python bench/bench_refine.py --scenarios leech --objectives power,shape_rate
 """
@@ -93,7 +94,8 @@ def run_case(name, objective):
     servo = {}
     for label, g in (('bilinear_optimum', gait), ('refined', out.gait)):
         if g is not None:
-            servo[label] = {str(bw): servo_speed(plant, model, g, bw) for bw in (200.0, 1000.0)}
+            servo[label] = {f'{bw:g}{"+ff" if ff else ""}': servo_speed(plant, model, g, bw, ff)
+                            for bw in (200.0, 1000.0) for ff in (False, True)}
     return {'scenario': name, 'objective': objective, 'plan_time': plan_time,
             'time_scaling': {'time': t_scaled, 'scale': scale, 'cost': motion.cost,
                              'speed': motion.speed},

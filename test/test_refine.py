@@ -211,12 +211,15 @@ def test_refine_leech_power(leech):
     assert run.average_speed() == pytest.approx(out.speed_nonlinear, rel=1e-4)
     # The full plant behind plant_sim's joint servo (torque mode, orientation free): at
     # 1000 rad/s it tends to the prescribed-joint motion; at the node's 200 rad/s the
-    # servo's lag leaves it within the 0.5 % of the target.
+    # servo's lag leaves it within the 0.5 % of the target, and with the gait's torque as
+    # feedforward (plant_sim's servo_feedforward) within 0.1 %.
     plant = sc.bundle.nonlinear
     assert servo_speed(plant, sc.model, out.gait, 1000.0) == pytest.approx(
         out.speed_nonlinear, rel=1e-3)
     assert servo_speed(plant, sc.model, out.gait, 200.0) == pytest.approx(
         gait.speed_target, rel=5e-3)
+    assert servo_speed(plant, sc.model, out.gait, 200.0, feedforward=True) == pytest.approx(
+        gait.speed_target, rel=1e-3)
 
 
 def test_cli_plan_refine(capsys):

@@ -19,14 +19,32 @@ An independent check of the joint-prescribed periodic motion (:mod:`.collocation
 the full plant (2.3) in torque mode, integrated by RK4 from the gait's shape
 at rest, with ``u = Kp (phi_r - B^T theta) + Kd (phi_dot_r - B^T theta_dot)``
 and the gains of :func:`~rectifier_ros.core.simulate.servo_gains` (plant_sim's
-shape mode for a link chain; no feedforward).  As the bandwidth grows the
-joints follow the reference exactly and the speed tends to the collocation's.
+shape mode for a link chain), optionally plus the gait's torque as feedforward.
+As the bandwidth grows the joints follow the reference exactly and the speed
+tends to the collocation's.
 """
 
 import numpy as np
 
 from ..core.simulate import (JointServo, PlantStepper, rk4_step_limit, servo_gains,
                              SimulationDivergedError)
+
+
+class _FeedforwardServo(JointServo):
+    """The servo plus the gait's torque ``u(t)`` as feedforward (plant_sim's ``effort``)."""
+
+    def __init__(self, B, kp, kd, n, reference, gait):
+        super().__init__(B, kp, kd, n, reference)
+        self.gait = gait
+
+    def affine(self, times, size):
+        """Return ``(U, G)`` of :meth:`JointServo.affine` with ``u(t)`` added to ``U``."""
+        U, G = super().affine(times, size)
+        return U + self.gait.sample(np.asarray(times, dtype=float))['u'], G
+
+    def __call__(self, t, x):
+        """Return the servo input plus the feedforward at ``t``."""
+        return super().__call__(t, x) + self.gait.sample(t)['u']
 
 
 class GaitReference:
@@ -51,7 +69,8 @@ class GaitReference:
         return s['phi'], s['phi_dot']
 
 
-def servo_speed(plant, model, gait, bandwidth=200.0, settle=1.5, average=0.5):
+def servo_speed(plant, model, gait, bandwidth=200.0, feedforward=False, settle=1.5,
+                average=0.5):
     """
     Return the speed of ``gait`` behind the servo, along its heading, after ``settle`` s.
 
@@ -59,13 +78,17 @@ def servo_speed(plant, model, gait, bandwidth=200.0, settle=1.5, average=0.5):
     ``average`` s (at least one) divided by their time, signed by its x component
     (the start leaves the body turned by a few degrees; the slowest transient of the
     leech decays in ~0.1 s).  ``model`` is the bilinear model whose ``J`` and ``D``
-    set the gains.  The RK4 step divides the period into a whole number of steps,
+    set the gains.  ``feedforward``: add the gait's input ``u(t) = Re[u_hat
+    e^{j omega t}]``, as plant_sim does with the ``effort`` of the commands (its
+    ``servo_feedforward``).  The RK4 step divides the period into a whole number of steps,
     at most a quarter of the closed loop's stability limit at the start
     (:func:`rk4_step_limit`) and ``period / 200``; a run that diverges (the limit is
     local) is repeated with half the step, up to three times.
     """
     kp, kd = servo_gains(model.J, plant.B, model.D, bandwidth)
-    servo = JointServo(plant.B, kp, kd, plant.n, GaitReference(gait))
+    ref = GaitReference(gait)
+    servo = (_FeedforwardServo(plant.B, kp, kd, plant.n, ref, gait) if feedforward
+             else JointServo(plant.B, kp, kd, plant.n, ref))
     s0 = gait.sample(0.0)
     x0 = plant.initial_state(theta=s0['theta'], theta_dot=s0['theta_dot'])
     limit = rk4_step_limit(plant, 'torque', x=x0, control=servo)
