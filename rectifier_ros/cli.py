@@ -123,10 +123,17 @@ def _common(p, planning=True):
                        choices=('shape_norm', 'shape_max', 'actuator_max', 'actuator_norm', 'tip'))
 
 
+def _add_refine(p):
+    p.add_argument('--refine', choices=('none', 'nonlinear'), default='none',
+                   help='nonlinear: refine the bilinear optimum on the nonlinear link chain '
+                        '(same objective, nonlinear speed = target; docs/refinement.md)')
+
+
 def _add_plan(sub):
     p = sub.add_parser('plan', help='plan the optimal gait')
     _common(p)
     p.add_argument('--plot', metavar='DIR', help='write figures to DIR')
+    _add_refine(p)
     p.set_defaults(run='gait.plan')
 
 
@@ -140,6 +147,7 @@ def _add_simulate(sub):
     p.add_argument('--method', default=None,
                    help="'rk4' or a solve_ivp method (RK45, LSODA, BDF); default: the model's")
     p.add_argument('--plot', metavar='DIR', help='write figures to DIR')
+    _add_refine(p)
     p.set_defaults(run='gait.simulate')
 
 

@@ -51,8 +51,9 @@ ALLOWED = {
     'models': ('models',) + _NUMERICS,
     'scenarios': ('scenarios', 'models') + _NUMERICS,
     'plots': ('plots', 'scenarios', 'models') + _NUMERICS,
+    'refine': ('refine', 'models') + _NUMERICS,
     'sweep': ('sweep', 'plots', 'scenarios', 'models') + _NUMERICS,
-    'commands': ('commands', 'sweep', 'plots', 'scenarios', 'models') + _NUMERICS,
+    'commands': ('commands', 'refine', 'sweep', 'plots', 'scenarios', 'models') + _NUMERICS,
     'cli': ('cli', 'commands', 'scenarios', 'models') + _NUMERICS,
 }
 NUMERICAL = ('core', 'kernels', 'models')

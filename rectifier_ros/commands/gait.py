@@ -17,6 +17,7 @@
 import math
 
 from . import EXIT_OK, EXIT_PROBLEM
+from . import refine as refinement
 from .progress import busy, wanted
 from ..core.errors import RectifierValueError
 
@@ -60,6 +61,8 @@ def plan(args, scenario, output):
     """Plan the optimal gait of a scenario."""
     result = planned(args, scenario)
     payload = {'scenario': scenario.name, **result.summary()}
+    refined = refinement.from_args(args, scenario, result)
+    refinement.apply(payload, refined)
     metrics = scenario.gait_metrics(result.gait)
     if metrics:
         payload['metrics'] = metrics
@@ -68,11 +71,11 @@ def plan(args, scenario, output):
         payload['figures'] = plots.plan_figures(scenario, result, args.plot)
     text = f'{scenario.name}: {result.status} -- {result.message}\n'
     text += gait_text(payload, actuator_unit(scenario))
-    text = text.rstrip()
+    text = (text + '\n' + refinement.text(refined)).rstrip()
     if payload.get('figures'):
         text += '\nfigures: ' + ', '.join(payload['figures'])
     output.emit(payload, text)
-    return EXIT_OK if result.status == 'ok' else EXIT_PROBLEM
+    return EXIT_OK if payload['status'] == 'ok' else EXIT_PROBLEM
 
 
 def simulate(args, scenario, output):
@@ -92,22 +95,26 @@ def simulate(args, scenario, output):
     else:
         plant = BilinearPlant(scenario.model)
     method = args.method or scenario.bundle.info.get('suggested_method', 'rk4')
-    run = sim.simulate(plant, result.gait, periods=args.periods, mode=args.input,
+    refined = refinement.from_args(args, scenario, result)
+    gait = refined.gait if refined is not None and refined.status == 'ok' else result.gait
+    run = sim.simulate(plant, gait, periods=args.periods, mode=args.input,
                        dt=args.dt, method=method)
     average = run.average_velocity()
     payload = {'scenario': scenario.name, **result.summary(), 'dynamics': args.dynamics,
                'input': args.input, 'periods': args.periods,
                'speed_average': float(average[0]),
                'velocity_average': [float(x) for x in average]}
+    refinement.apply(payload, refined)
     if args.plot:
         from ..plots import gait as plots
         payload['figures'] = plots.simulation_figures(scenario, result, run, args.plot)
     text = (f'{scenario.name}: {result.status} -- {result.message}\n'
             f'{gait_text(payload, actuator_unit(scenario))}\n'
-            f'simulated ({args.dynamics}, {args.input} input, {args.periods} periods): '
+            + (refinement.text(refined) + '\n' if refined is not None else '')
+            + f'simulated ({args.dynamics}, {args.input} input, {args.periods} periods): '
             f'average speed {average[0]:.6g} m/s (target {result.gait.speed_target:.6g})')
     output.emit(payload, text)
-    return EXIT_OK if result.status == 'ok' else EXIT_PROBLEM
+    return EXIT_OK if payload['status'] == 'ok' else EXIT_PROBLEM
 
 
 def figures(args, scenario, output):
