@@ -30,7 +30,7 @@ import sys
 
 import yaml
 
-from .core.errors import InvalidArgumentError, InvalidModelError
+from .core.errors import InvalidArgumentError
 from .core.objectives import OBJECTIVES
 from .core.solver import AMPLITUDE_MEASURES, solve_optimal_gait
 from .models import registry
@@ -219,6 +219,24 @@ def split_parameters(params, family=None):
     return planning, model_params, other
 
 
+def family_parameters(family, params, speed):
+    """
+    Resolve the parameters of model ``family`` the way every node and the CLI do.
+
+    ``params`` maps bare family names (``n_links``) to values (missing ones
+    take the schema defaults).  A family with a ``nominal_speed`` parameter
+    gets ``speed`` (the planning target) there when it is absent or 0 ("not
+    given", its documented meaning).  Raises :class:`InvalidModelError` with
+    the reason (unknown names, wrong types, out of range).
+    """
+    module = registry.family_module(family)
+    params = dict(params)
+    names = {s.name for s in module.PARAMETERS}
+    if 'nominal_speed' in names and not params.get('nominal_speed'):
+        params['nominal_speed'] = speed
+    return registry.resolve_parameters(family, params)
+
+
 def load_scenario(name_or_path, overrides=None):
     """
     Load a scenario, applying ``overrides`` ({name: value}).
@@ -245,12 +263,7 @@ def load_scenario(name_or_path, overrides=None):
                 f'{family}: {", ".join(sorted(family_names))}')
     planning, model_params, other = split_parameters(params, family)
     planning = check_planning(planning)
-    if 'nominal_speed' in family_names and 'nominal_speed' not in model_params:
-        model_params['nominal_speed'] = planning['speed']
-    try:
-        model_params = registry.resolve_parameters(family, model_params)
-    except InvalidModelError:
-        raise
+    model_params = family_parameters(family, model_params, planning['speed'])
     name = planning['scenario'] or path.stem
     return Scenario(name=name, path=path, family=family, planning=planning,
                     model_parameters=model_params, parameters=other)

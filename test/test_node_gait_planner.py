@@ -30,7 +30,7 @@ import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from geometry_msgs.msg import Twist
+from geometry_msgs.msg import Twist, TwistStamped
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
@@ -77,9 +77,9 @@ def period_of(msg):
 
 
 def twist(x):
-    """Return a Twist with linear.x = x."""
-    msg = Twist()
-    msg.linear.x = float(x)
+    """Return a TwistStamped (the default cmd_vel type) with twist.linear.x = x."""
+    msg = TwistStamped()
+    msg.twist.linear.x = float(x)
     return msg
 
 
@@ -196,7 +196,11 @@ def test_plan_service_response_and_gait_message_match_closed_form(planner):
     assert p['status'] == 'ok' and p['published'] is True and p['trigger'] == 'service'
     assert p['objective'] == 'power' and p['model'] == 'smr'
     assert p['frequency'] == pytest.approx(ref['frequency'], rel=RTOL_OMEGA)
-    assert p['period'] == pytest.approx(2 * math.pi / p['frequency'], rel=1e-12)
+    gait = h.node.gait
+    assert gait.period == pytest.approx(2 * math.pi / gait.omega, rel=1e-12)
+    # The answer rounds the gait's values to 10 significant digits, phases to 1e-6 rad.
+    assert p['period'] == pytest.approx(gait.period, rel=5e-10)
+    assert p['frequency'] == pytest.approx(gait.omega, rel=5e-10)
     assert p['cost'] == pytest.approx(ref['cost'], rel=RTOL_OMEGA)
     assert p['speed_target'] == 1.0
     assert p['speed_predicted'] == pytest.approx(1.0, rel=RTOL_SPEED)
@@ -205,7 +209,8 @@ def test_plan_service_response_and_gait_message_match_closed_form(planner):
     for j in p['joints']:
         assert j['amplitude'] == pytest.approx(ref['amplitude'], rel=RTOL_OMEGA)
     # Counterclockwise circle for a positive disk speed: rho_1 leads rho_2 by pi/2.
-    assert p['phase_lag'] == pytest.approx(math.pi / 2, abs=1e-9)
+    assert gait.phase_lag == pytest.approx(math.pi / 2, abs=1e-9)
+    assert p['phase_lag'] == pytest.approx(math.pi / 2, abs=5e-7 + 1e-9)
     assert p['solve_time'] > 0 and 'reason' not in p
     assert h.spin_until(lambda: gaits, 5.0)
     msg = gaits[-1]
@@ -213,12 +218,15 @@ def test_plan_service_response_and_gait_message_match_closed_form(planner):
     assert len(msg.points) == 64
     t = times(msg)
     # time_from_start is rounded to 1 ns by the message
-    np.testing.assert_allclose(t, np.arange(64) * p['period'] / 64, atol=2e-9)
+    np.testing.assert_allclose(t, np.arange(64) * gait.period / 64, atol=2e-9)
     # positions rho_i(t) = alpha cos(omega t + phase_i) (nominal posture 0 for the SMR)
     pos = np.array([pt.positions for pt in msg.points])
-    for i, j in enumerate(p['joints']):
-        expected = j['amplitude'] * np.cos(p['frequency'] * t + j['phase'])
+    for i, (a, phase) in enumerate(zip(gait.amplitudes, gait.phases)):
+        expected = a * np.cos(gait.omega * t + phase)
         np.testing.assert_allclose(pos[:, i], expected, atol=1e-8)
+        # ... and the answer carries them rounded: 10 significant digits, 1e-6 rad
+        assert p['joints'][i]['amplitude'] == pytest.approx(a, rel=5e-10)
+        assert p['joints'][i]['phase'] == pytest.approx(phase, abs=5e-7 + 1e-15)
     eff = np.array([pt.effort for pt in msg.points])
     assert np.all(np.isfinite(eff)) and np.ptp(eff) > 0
     assert msg.header.stamp.sec > 0      # stamped from the node clock (wall time here)
@@ -277,16 +285,16 @@ def test_failures_report_status_and_keep_last_good_gait_latched(planner):
     ok, p = h.call_plan()
     assert not ok
     assert p['status'] == 'boundary' and p['boundary'] == 'lower'
-    assert 'boundary' in p['reason'] and p['published'] is False and p['latched_gait']
+    assert 'boundary' in p['message'] and p['published'] is False and p['latched_gait']
     # Infeasible: the mass must circle faster than the disk turns; at omega = w (= 1) no
     # orbit drives the disk (alpha^2 = a_c w / (omega - w) has no solution).
     assert h.set_params({'frequency': 1.0}).successful
     ok, p = h.call_plan()
-    assert not ok and p['status'] == 'infeasible' and 'no positive eigenvalue' in p['reason']
+    assert not ok and p['status'] == 'infeasible' and 'no positive eigenvalue' in p['message']
     # Infeasible: at omega = 2 the orbit needs alpha = sqrt(0.2) = 0.447 > the bound 1e-3.
     assert h.set_params({'frequency': 2.0, 'max_amplitude': 1e-3}).successful
     ok, p = h.call_plan()
-    assert not ok and p['status'] == 'infeasible' and 'amplitude bound' in p['reason']
+    assert not ok and p['status'] == 'infeasible' and 'amplitude bound' in p['message']
     # A late subscriber (transient local on both sides) still gets the first gait.
     late = h.subscribe()
     assert h.spin_until(lambda: late, 5.0)
@@ -299,7 +307,7 @@ def test_infeasible_without_rectification(planner):
     # Isotropic drag (c_t = c_n): Y(omega) has no positive eigenvalue, nothing swims.
     h = planner(params_file=LEECH, cli=NO_START + ['-p', 'link_chain.ct_per_half_length:=0.8'])
     ok, p = h.call_plan()
-    assert not ok and p['status'] == 'infeasible' and 'no rectification' in p['reason']
+    assert not ok and p['status'] == 'infeasible' and 'no rectification' in p['message']
     assert h.node.gait is None
 
 
@@ -312,7 +320,7 @@ def test_amplitude_bound_refuses_and_explains(planner):
     assert h.set_params({'max_shape_amplitude': 0.5}).successful
     ok, p = h.call_plan()
     assert not ok and p['status'] == 'amplitude'
-    assert 'small oscillations' in p['reason'] and 'allow_large_amplitude' in p['reason']
+    assert 'small oscillations' in p['message'] and 'allow_large_amplitude' in p['message']
     assert p['amplitude_check']['value'] == pytest.approx(alpha, rel=RTOL_OMEGA)
     # shape_norm = ||theta_hat|| = sqrt(2) alpha for the circle
     assert h.set_params({'max_shape_amplitude': 0.7,
@@ -342,7 +350,7 @@ def test_cmd_vel_replans_rate_limited_latest_wins(planner):
     h = planner(params_file=SMR, cli=['-p', f'cmd_vel_min_interval:={interval}'])
     gaits = h.subscribe()
     assert h.spin_until(lambda: gaits, 10.0)
-    pub = h.probe.create_publisher(Twist, '/cmd_vel', 10)
+    pub = h.probe.create_publisher(TwistStamped, '/cmd_vel', 10)
     assert h.spin_until(lambda: pub.get_subscription_count() > 0, 5.0)
     start_attempts = h.node.counts['plan_attempts']
     received = h.node.counts['cmd_vel_received']

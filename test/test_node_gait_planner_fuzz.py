@@ -27,7 +27,7 @@ import json
 import math
 from pathlib import Path
 
-from geometry_msgs.msg import Twist
+from geometry_msgs.msg import TwistStamped
 from hypothesis import given, HealthCheck, Phase, settings
 from hypothesis import strategies as st
 import pytest
@@ -159,7 +159,7 @@ def test_fuzzed_parameter_sets_through_the_parameter_services(planner):
         payload = json.loads(response.message)          # strict JSON (no NaN)
         assert payload['status'] in STATUSES
         assert response.success == (payload['status'] == 'ok')
-        assert payload['status'] != 'error', payload.get('reason')
+        assert payload['status'] != 'error', payload.get('message')
         if response.success:
             stats['ok'] += 1
             assert payload['frequency'] > 0 and payload['published']
@@ -167,7 +167,7 @@ def test_fuzzed_parameter_sets_through_the_parameter_services(planner):
                 pytest.approx(payload['speed_target'], rel=RTOL_SPEED)
         else:
             stats['failed'] += 1
-            assert payload['reason']
+            assert payload['message']
 
     one_set()
     print('planner fuzz:', stats)
@@ -178,7 +178,7 @@ def test_fuzzed_parameter_sets_through_the_parameter_services(planner):
 
 def test_fuzzed_cmd_vel_keeps_the_node_serving(planner):
     h = planner(params_file=SMR, cli=['-p', 'cmd_vel_min_interval:=0.05'])
-    pub = h.probe.create_publisher(Twist, '/cmd_vel', 10)
+    pub = h.probe.create_publisher(TwistStamped, '/cmd_vel', 10)
     assert h.spin_until(lambda: h.node.gait is not None, 10.0)
     assert h.spin_until(lambda: pub.get_subscription_count() > 0, 5.0)
 
@@ -188,8 +188,8 @@ def test_fuzzed_cmd_vel_keeps_the_node_serving(planner):
     def burst(values):
         received = h.node.counts['cmd_vel_received']     # bursts fit the depth-10 queue
         for x in values:
-            msg = Twist()
-            msg.linear.x = float(x)
+            msg = TwistStamped()
+            msg.twist.linear.x = float(x)
             pub.publish(msg)
         assert h.spin_until(
             lambda: h.node.counts['cmd_vel_received'] == received + len(values), 10.0)

@@ -73,7 +73,7 @@ import time
 import traceback
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from geometry_msgs.msg import Twist
+from geometry_msgs.msg import Twist, TwistStamped
 import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -81,18 +81,20 @@ from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from .messages import check_names, gait_to_trajectory, MAX_JOINTS, MAX_POINTS
-from .ros_util import add_validator, declare_spec, diagnostic_array, LATCHED_QOS
-from .ros_util import parameter_values, run_node
+from .messages import below_speed_floor, check_names, cmd_vel_speed, gait_to_trajectory
+from .messages import MAX_JOINTS, MAX_POINTS
+from .model_params import build_bundle, bundle_key, declare_default, declare_model_parameters
+from .model_params import freeze, resolve
+from .plan_answer import answer_text
+from .ros_util import add_validator, diagnostic_array, LATCHED_QOS, parameter_values
+from .ros_util import run_node, STREAM_SUB_QOS
 from ..core.amplitude import AMPLITUDE_MEASURES, gait_amplitudes
 from ..core.errors import InvalidArgumentError, RectifierValueError
 from ..core.plan_worker import PlanCancelled, PlanOutcome, SolverThread
 from ..core.threads import limit_blas_threads
 from ..core.validation import check_frequency_range
-from ..models import registry
 from ..models.registry import ParameterSpec
-from ..scenarios import check_planning, find_scenario, PLANNING_PARAMETERS, read_parameters
-from ..scenarios import Scenario
+from ..scenarios import check_planning, PLANNING_PARAMETERS, Scenario
 
 NODE_PARAMETERS = (
     ParameterSpec('joint_names', [], "actuator names in model order ([] = the model's)",
@@ -105,8 +107,12 @@ NODE_PARAMETERS = (
                   'changes), s; bursts are coalesced and the latest value wins',
                   min=0.0, max=3600.0),
     ParameterSpec('cmd_vel_deadband', 1e-3,
-                  'cmd_vel linear.x with a smaller magnitude is ignored (m/s)',
+                  'cmd_vel linear.x with a smaller magnitude is ignored, and a speed '
+                  'parameter with a smaller magnitude refused (m/s)',
                   min=0.0, max=100.0),
+    ParameterSpec('cmd_vel_stamped', True,
+                  'cmd_vel type: true = geometry_msgs/TwistStamped (the Jazzy '
+                  'ros2_controllers convention), false = geometry_msgs/Twist'),
     ParameterSpec('max_shape_amplitude', 1.0,
                   'small-oscillation bound: refuse gaits whose amplitude (see '
                   'max_shape_amplitude_measure; rad for a link chain) exceeds it',
@@ -133,15 +139,6 @@ BUNDLE_CACHE = 4
 class _Config:
     scenario: Scenario
     values: dict
-
-
-def _freeze(value):
-    if isinstance(value, (str, bytes)):
-        return value
-    try:
-        return tuple(value)
-    except TypeError:
-        return value
 
 
 class GaitPlanner(Node):
@@ -181,7 +178,8 @@ class GaitPlanner(Node):
         self._gait_pub = self.create_publisher(JointTrajectory, 'gait', LATCHED_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_service(Trigger, '~/plan_gait', self._on_plan_gait)
-        self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, 10)
+        self._cmd_vel_sub = None
+        self._subscribe_cmd_vel(values['cmd_vel_stamped'])
         self._replan_guard = self.create_guard_condition(self._on_replan_guard)
         self._deferred = []
         self._diagnostics_due = False
@@ -214,56 +212,28 @@ class GaitPlanner(Node):
         return self._config.scenario.model
 
     # -- parameters -------------------------------------------------------------------
-    def _declare_spec(self, name, spec, defaults, read_only=False, upper=None):
-        try:
-            default = spec.check(defaults.get(name, spec.default))
-        except RectifierValueError as exc:
-            raise InvalidArgumentError(
-                f'scenario file {self._scenario_path}: {name}: {exc}') from None
-        return declare_spec(self, spec, name=name, default=default, read_only=read_only,
-                            upper=upper)
-
     def _declare_parameters(self):
         specs = {s.name: s for s in PLANNING_PARAMETERS}
-        specs['scenario'] = dc_replace(specs['scenario'], description=(
+        scenario_spec = dc_replace(specs['scenario'], description=(
             'shipped scenario name (config/<name>.yaml) or path of a scenario YAML: its '
             'values are the defaults of the other parameters (explicit values win); '
             '"" = schema defaults'))
-        specs['model'] = dc_replace(specs['model'], description=(
+        model_spec = dc_replace(specs['model'], description=(
             'model family; its parameters are declared as <model>.<name>'))
-        scenario = self._declare_spec('scenario', specs['scenario'], {}, read_only=True)
-        defaults = {}
-        if scenario.strip():
-            self._scenario_path = find_scenario(scenario.strip())
-            defaults = read_parameters(self._scenario_path)
-        family = self._declare_spec('model', specs['model'], defaults, read_only=True)
-        module = registry.family_module(family)
-        self._family = family
+        source = declare_model_parameters(self, scenario_spec, model_spec)
+        self._scenario_path, self._family = source.path, source.family
         for spec in PLANNING_PARAMETERS:
             if spec.name not in READ_ONLY:
                 upper = MAX_POINTS if spec.name == 'samples_per_cycle' else None
-                self._declare_spec(spec.name, spec, defaults, upper=upper)
-        for spec in module.PARAMETERS:
-            self._declare_spec(f'{family}.{spec.name}', spec, defaults)
+                declare_default(self, spec, source.defaults, source.path, upper=upper)
         for spec in NODE_PARAMETERS:
-            self._declare_spec(spec.name, spec, defaults)
-        overrides = getattr(self, '_parameter_overrides', {})
-        unknown = sorted(n for n in overrides
-                         if n.startswith(f'{family}.') and not self.has_parameter(n))
-        if unknown:
-            self.get_logger().warning(f'ignoring unknown {family} parameters: '
-                                      + ', '.join(unknown))
+            declare_default(self, spec, source.defaults, source.path)
         return parameter_values(self)
 
     def _bundle(self, family, params):
-        key = (family, tuple(sorted((k, _freeze(v)) for k, v in params.items())))
+        key = bundle_key(family, params)
         if key not in self._bundles:
-            try:
-                bundle = registry.build_model(family, params)
-            except RectifierValueError as exc:
-                raise type(exc)(f'{family}: {exc}') from None
-            except np.linalg.LinAlgError as exc:
-                raise InvalidArgumentError(f'{family}: model cannot be built: {exc}') from None
+            bundle = build_bundle(family, params)
             while len(self._bundles) >= BUNDLE_CACHE:
                 self._bundles.pop(next(iter(self._bundles)))
             self._bundles[key] = bundle
@@ -280,11 +250,13 @@ class GaitPlanner(Node):
             raise InvalidArgumentError(f'samples_per_cycle must be at most {MAX_POINTS}')
         for spec in NODE_PARAMETERS:
             spec.check(values[spec.name])
-        module = registry.family_module(family)
-        params = {s.name: values[f'{family}.{s.name}'] for s in module.PARAMETERS}
-        if params.get('nominal_speed', None) == 0:
-            params['nominal_speed'] = planning['speed']
-        params = registry.resolve_parameters(family, params)
+        deadband = values['cmd_vel_deadband']
+        if below_speed_floor(planning['speed'], deadband):
+            raise InvalidArgumentError(
+                f'speed {planning["speed"]:g} m/s is refused: |speed| must be at least '
+                f'cmd_vel_deadband = {deadband:g} m/s (the floor of cmd_vel too; a slower '
+                'gait barely moves the body)')
+        params = resolve(family, values, planning['speed'])
         bundle = self._bundle(family, params)
         names = tuple(values['joint_names'])
         count = bundle.bilinear.n_actuators
@@ -309,19 +281,24 @@ class GaitPlanner(Node):
         except ValueError:
             self._candidate = None
             raise
-        key = tuple(sorted((k, _freeze(v)) for k, v in candidate.items()))
+        key = tuple(sorted((k, freeze(v)) for k, v in candidate.items()))
         self._candidate = (key, config)
 
     def _on_parameters_set(self, params):
         try:
             values = parameter_values(self)
-            key = tuple(sorted((k, _freeze(v)) for k, v in values.items()))
+            old = self._config.values
+            key = tuple(sorted((k, freeze(v)) for k, v in values.items()))
             if self._candidate is not None and self._candidate[0] == key:
                 self._config = self._candidate[1]
             else:
                 self._config = self._configure(values)
             self._candidate = None
-            names = {p.name for p in params}
+            if values['cmd_vel_stamped'] != self._cmd_vel_stamped:
+                self._subscribe_cmd_vel(values['cmd_vel_stamped'])
+            # Only values that changed re-plan: setting a parameter to its value does not.
+            names = {p.name for p in params
+                     if freeze(values.get(p.name)) != freeze(old.get(p.name))}
             relevant = any(n in REPLAN_NAMES or n.startswith(f'{self._family}.')
                            for n in names)
             if relevant and values['replan_on_change'] and not self._suppress_replan:
@@ -367,8 +344,7 @@ class GaitPlanner(Node):
 
     def _failure(self, status, reason, trigger, summary=None):
         payload = dict(summary or {})
-        payload.setdefault('message', reason)
-        payload.update(status=status, reason=reason, trigger=trigger, published=False,
+        payload.update(status=status, message=reason, trigger=trigger, published=False,
                        latched_gait=self._gait is not None)
         return PlanOutcome(False, status, payload)
 
@@ -431,7 +407,7 @@ class GaitPlanner(Node):
         self._gait_pub.publish(gait_to_trajectory(
             gait, values['samples_per_cycle'], stamp=self.get_clock().now().to_msg()))
         self._gait = gait
-        summary.update(status='ok', trigger=trigger, published=True,
+        summary.update(status='ok', trigger=trigger, published=True, latched_gait=True,
                        samples_per_cycle=values['samples_per_cycle'])
         text = (f'gait published ({trigger}): omega {gait.omega:.6g} rad/s, predicted speed '
                 f'{gait.speed:.6g} m/s, cost {gait.cost:.6g}, solve {result.solve_time:.3g} s')
@@ -473,7 +449,7 @@ class GaitPlanner(Node):
             self._counts['plan_failures'] += 1
             self.get_logger().warning(
                 f'plan {outcome.status} ({outcome.payload.get("trigger")}): '
-                f'{outcome.payload.get("reason")}')
+                f'{outcome.payload.get("message")}')
         if not self._diagnostics_due:
             self._diagnostics_due = True
             self._after_callback(self._flush_diagnostics)
@@ -502,11 +478,11 @@ class GaitPlanner(Node):
         try:
             outcome = self._plan('service')
             response.success = outcome.ok
-            response.message = outcome.to_json()
+            response.message = answer_text(outcome.payload)
         except Exception as exc:  # noqa: B902 - a service callback must answer
             self.get_logger().error('plan_gait failed:\n' + traceback.format_exc())
             response.success = False
-            response.message = json.dumps({'status': 'error', 'reason': repr(exc)})
+            response.message = json.dumps({'status': 'error', 'message': repr(exc)})
         return response
 
     # -- automatic re-planning (parameters, cmd_vel): rate-limited, latest wins ---------
@@ -554,16 +530,24 @@ class GaitPlanner(Node):
     def _on_replan_guard(self):
         self._guarded(lambda: self._request_plan('parameters'), 're-plan')
 
+    def _subscribe_cmd_vel(self, stamped):
+        """(Re)create the cmd_vel subscription: best effort, so any publisher connects."""
+        if self._cmd_vel_sub is not None:
+            self.destroy_subscription(self._cmd_vel_sub)
+        self._cmd_vel_stamped = bool(stamped)
+        self._cmd_vel_sub = self.create_subscription(
+            TwistStamped if stamped else Twist, 'cmd_vel', self._on_cmd_vel, STREAM_SUB_QOS)
+
     def _on_cmd_vel(self, msg):
         try:
             self._counts['cmd_vel_received'] += 1
-            speed = float(msg.linear.x)
+            speed = cmd_vel_speed(msg.twist if self._cmd_vel_stamped else msg)
             if not math.isfinite(speed):
                 self._counts['cmd_vel_ignored_nonfinite'] += 1
                 self.get_logger().warning(f'ignoring non-finite cmd_vel linear.x = {speed}',
                                           throttle_duration_sec=5.0)
                 return
-            if abs(speed) < self._config.values['cmd_vel_deadband']:
+            if below_speed_floor(speed, self._config.values['cmd_vel_deadband']):
                 self._counts['cmd_vel_ignored_deadband'] += 1
                 return
             self._pending_speed = speed
@@ -582,7 +566,7 @@ class GaitPlanner(Node):
         else:
             p = last.payload
             values.update(last_outcome=last.status, last_trigger=p.get('trigger'),
-                          last_reason=p.get('reason', p.get('message', '')),
+                          last_reason=p.get('message', ''),
                           solve_time=p.get('solve_time'))
             if last.ok:
                 level, message = DiagnosticStatus.OK, 'gait published'

@@ -187,6 +187,22 @@ def trajectory_arrays(msg, max_points=MAX_POINTS, max_joints=MAX_JOINTS):
                             accelerations=fields['accelerations'], efforts=fields['effort'])
 
 
+def cmd_vel_speed(twist):
+    """
+    Return the target speed (m/s) a ``cmd_vel`` ``geometry_msgs/Twist`` commands.
+
+    ``linear.x`` in the scenario's own sign convention: the first axis of the model's
+    body velocity v (for the leech, negative = head first); the other fields are
+    ignored.  The one place the convention of ``cmd_vel`` is defined.
+    """
+    return float(twist.linear.x)
+
+
+def below_speed_floor(speed, deadband):
+    """Whether a target ``speed`` is too small to plan for: ``|speed| < deadband`` (or 0)."""
+    return speed == 0 or abs(speed) < deadband
+
+
 def _view(buf):
     return np.asarray(memoryview(buf))
 
