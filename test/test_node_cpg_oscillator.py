@@ -535,7 +535,8 @@ def test_feedback_from_joint_states(rig_factory):
 
 def test_limits_load_from_a_scenario_style_params_file(rig_factory, tmp_path):
     path = tmp_path / 'scenario.yaml'
-    path.write_text('/**:\n  ros__parameters:\n    scenario: leech\n    model: link_chain\n'
+    # No model named: the family block is not the oscillator's, the gait's joints are driven.
+    path.write_text('/**:\n  ros__parameters:\n'
                     '    objective: power\n    link_chain:\n      n_links: 18\n'
                     '    position_limits: [0.4]\n    velocity_limits: [1.5, 1.5, 1.5, 1.5, 1.5, '
                     '1.5]\n    rate_hz: 250.0\n')
@@ -543,7 +544,8 @@ def test_limits_load_from_a_scenario_style_params_file(rig_factory, tmp_path):
     osc = rig.start_oscillator()
     assert osc.get_parameter('rate_hz').value == 250.0
     assert list(osc.get_parameter('position_limits').value) == [0.4]
-    assert not osc.has_parameter('model')  # other nodes' keys are ignored
+    assert osc.get_parameter('model').value == ''
+    assert not osc.has_parameter('objective') and not osc.has_parameter('link_chain.n_links')
     rig.publish_gait(gait_to_trajectory(POWER, 64))
     assert list(osc.cpg.limits.velocity) == [1.5] * N
 

@@ -156,8 +156,7 @@ def test_rejects_bad_values_and_keeps_old_ones(harness):
         ('input_mode', 'position', 'input_mode must be one of'),
         ('joint_names', ['only_one'], 'joint_names has 1 entries'),
         ('joint_names', ['a', 'a'], 'unique'),
-        ('scenario', 'missing', 'cannot be loaded'),
-        ('scenario', 'stiff', 'stability limit'),         # J = 1e-5: limit ~1.9e-5 s
+        ('scenario', 'stiff', 'read-only'),               # one model, fixed at start-up
         ('publish_rate', 0.0, 'out of range'),            # rclpy range check
     ]
     for name, value, reason in cases:
@@ -181,6 +180,9 @@ def test_invalid_startup_configuration_raises_with_reason(ros_context):
     with pytest.raises(InvalidArgumentError, match='stability limit'):
         PlantSim(bundle_loader=loader, context=ros_context,
                  parameter_overrides=[Parameter('scenario', value='stiff')])
+    with pytest.raises(InvalidArgumentError, match='cannot be loaded'):
+        PlantSim(bundle_loader=loader, context=ros_context,
+                 parameter_overrides=[Parameter('scenario', value='missing')])
 
 
 # -- integration and publication --------------------------------------------------------

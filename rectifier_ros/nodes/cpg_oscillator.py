@@ -34,8 +34,16 @@ and says so on ``/diagnostics``.  While the clock stalls, the fade is played
 on the wall clock with stamps extrapolated from the last node-clock stamp.
 Malformed gaits are rejected (throttled warning, counter); the current gait
 continues.  Optional sensory feedback from ``joint_states`` (entrainment).
+
+The model: with ``model`` (or a ``scenario`` whose file names one) the node builds the
+model the planner builds from the same parameters (``scenario``, ``model``, ``<model>.*``,
+``speed``; :mod:`~rectifier_ros.nodes.model_params`) and drives its actuators: a gait
+naming other joints, or another number of them, is refused, logged (throttled) and
+counted (``gaits_model_mismatch``).  ``model: ''`` (the default without a scenario): the
+joints of ``joint_names`` or of the first gait.
 """
 
+from dataclasses import replace
 import functools
 import math
 import time
@@ -52,6 +60,8 @@ from trajectory_msgs.msg import JointTrajectory
 
 from .messages import (check_names, joint_state_positions, JointStateWriter, MAX_GAIT_BYTES,
                        MultiArrayWriter, trajectory_arrays, window_to_trajectory)
+from .model_params import build_bundle, declare_default, declare_model_parameters, MODEL
+from .model_params import resolve, SPEED
 from .ros_util import (add_validator, declare_spec, diagnostic_array, executor_from_argv,
                        LATCHED_QOS, run_node, STREAM_QOS, STREAM_SUB_QOS)
 from ..core.cpg import CPG
@@ -60,7 +70,7 @@ from ..core.cpg_limits import JointLimits
 from ..core.cpg_target import GaitTarget
 from ..core.errors import InvalidArgumentError
 from ..core.harmonic import fit_trajectory
-from ..models.registry import ParameterSpec
+from ..models.registry import FAMILIES, ParameterSpec
 
 OUTPUTS = ('joint_state', 'float64_multi_array', 'joint_trajectory')
 TOPICS = {'joint_state': 'joint_commands', 'float64_multi_array': 'commands',
@@ -112,6 +122,14 @@ NODE_PARAMETERS = (
     ParameterSpec('planned_speed', 0.0, 'Speed (m/s) the planner predicts for the gait (the '
                   'message does not carry it); 0 = unknown', min=-100.0, max=100.0),
 )
+#: The model parameters (read-only): see the module docstring.
+SCENARIO = ParameterSpec('scenario', '', 'scenario name (config/<name>.yaml) or path of a '
+                         'scenario YAML: the defaults of model and <model>.* (explicit values '
+                         'win, as in gait_planner); "" = none')
+OPTIONAL_MODEL = ParameterSpec(
+    'model', '', 'model family whose actuators are the driven joints (gaits naming other '
+    'joints are refused); its parameters are <model>.<name>; "" = none: the joints of '
+    'joint_names or of the first gait', choices=tuple(FAMILIES) + ('',))
 #: Declaration beyond the schema: ``output`` takes a string or a string array
 #: (checked by :func:`parse_outputs`), ``joint_names`` is checked by the validator.
 DECLARE_OPTIONS = {
@@ -194,7 +212,8 @@ class CpgOscillator(Node):
         self._user_running = bool(self._p['autostart'])
         self._hold = ''
         self._counters = dict.fromkeys(
-            ('gaits_received', 'gaits_accepted', 'gaits_rejected', 'feedback_rejected',
+            ('gaits_received', 'gaits_accepted', 'gaits_rejected', 'gaits_model_mismatch',
+             'feedback_rejected',
              'ticks', 'clock_jumps', 'windows'), 0)
         self._last_rejection = ''
         self._last_ns = None
@@ -227,7 +246,21 @@ class CpgOscillator(Node):
     def _declare_parameters(self):
         self._p = {spec.name: declare_spec(self, spec, **DECLARE_OPTIONS.get(spec.name, {}))
                    for spec in NODE_PARAMETERS}
+        self._model, self._model_names = self._declare_model()
         self._check(self._p)
+
+    def _declare_model(self):
+        """Declare the model parameters; return ``(family, actuator names)`` or ``('', ())``."""
+        source = declare_model_parameters(self, SCENARIO, replace(
+            MODEL, default=OPTIONAL_MODEL.default, choices=OPTIONAL_MODEL.choices,
+            description=OPTIONAL_MODEL.description), read_only_family=True)
+        if not source.family:
+            return '', ()
+        speed = declare_default(self, SPEED, source.defaults, source.path, read_only=True)
+        values = {n: p.value for n, p in self.get_parameters_by_prefix(source.family).items()}
+        values = {f'{source.family}.{n}': v for n, v in values.items()}
+        bundle = build_bundle(source.family, resolve(source.family, values, speed))
+        return source.family, tuple(bundle.bilinear.actuator_names)
 
     def _check(self, values):
         """Validate a whole parameter set; raise InvalidArgumentError with the reason."""
@@ -235,7 +268,13 @@ class CpgOscillator(Node):
         joints = list(values['joint_names'] or [])  # an unset empty array reads as None
         if joints:
             check_names(joints, 'joint_names')
-        n = len(joints) or (len(self._names) if getattr(self, '_names', None) else None)
+        model_names = getattr(self, '_model_names', ())
+        if joints and model_names and len(joints) != len(model_names):
+            raise InvalidArgumentError(
+                f'joint_names has {len(joints)} entries; the {self._model} model has '
+                f'{len(model_names)} actuators ({", ".join(model_names)})')
+        n = len(joints) or len(model_names) or (
+            len(self._names) if getattr(self, '_names', None) else None)
         for name in ('position_limits', 'velocity_limits', 'acceleration_limits'):
             vals = list(values[name] or [])
             if any(not (x > 0) for x in vals):
@@ -363,13 +402,19 @@ class CpgOscillator(Node):
             raise InvalidArgumentError(
                 f'gait message is {len(raw)} bytes (at most {MAX_GAIT_BYTES})')
         arrays = trajectory_arrays(deserialize_message(raw, JointTrajectory))
-        wanted = tuple(self._p['joint_names'] or ()) or self._names or arrays.names
+        wanted = (tuple(self._p['joint_names'] or ()) or self._model_names or self._names
+                  or arrays.names)
         if set(arrays.names) != set(wanted):
             missing = sorted(set(wanted) - set(arrays.names))
             extra = sorted(set(arrays.names) - set(wanted))
+            model = ''
+            if self._model:
+                self._counters['gaits_model_mismatch'] += 1
+                model = (f' of the {self._model} model: do all nodes get the same model '
+                         'parameters (model, <model>.*)?')
             raise InvalidArgumentError(
-                f'gait joints differ from the driven joints ({len(wanted)}): missing '
-                f'{missing or "none"}, unknown {extra or "none"}')
+                f'gait names {len(arrays.names)} joints, not the {len(wanted)} driven joints'
+                f'{model}; missing {missing[:5] or "none"}, unknown {extra[:5] or "none"}')
         order = [arrays.names.index(nm) for nm in wanted]
         for field in ('positions', 'velocities', 'accelerations', 'efforts'):
             data = getattr(arrays, field)
@@ -580,11 +625,14 @@ class CpgOscillator(Node):
         cpg = self._cpg
         values = dict(self._counters)
         values.update(last_rejection=self._last_rejection, watchdog=self._hold or 'ok',
-                      user_running=self._user_running, outputs=','.join(self._outputs))
+                      user_running=self._user_running, outputs=','.join(self._outputs),
+                      model=self._model or 'none', model_joints=len(self._model_names))
         if cpg is None:
             clock_ns = self.get_clock().now().nanoseconds
             msg = ('waiting for /clock (node clock is zero)' if clock_ns == 0
                    else 'waiting for a gait on ' + self.resolve_topic_name('gait'))
+            if self._counters['gaits_model_mismatch']:
+                msg = f'gaits of another model refused: {self._last_rejection}'
             return DiagnosticStatus.WARN, msg, values
         values.update(
             state=cpg.state, joints=len(self._names), frequency=cpg.omega,

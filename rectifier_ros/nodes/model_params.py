@@ -42,6 +42,10 @@ from ..scenarios import family_parameters, find_scenario, PLANNING_PARAMETERS
 from ..scenarios import read_parameters
 
 _PLANNING = {s.name: s for s in PLANNING_PARAMETERS}
+#: ``model`` as the planner and the plant declare it (read-only).
+MODEL = replace(_PLANNING['model'], description=(
+    'model family; its parameters are declared as <model>.<name> (the family block of the '
+    'params file)'))
 #: ``speed`` as the oscillator and the plant declare it (read-only): only the model uses it.
 SPEED = replace(_PLANNING['speed'], description=(
     "the planner's target speed (m/s) of the params file; the nominal speed of the model "
@@ -115,8 +119,9 @@ def declare_model_parameters(node, scenario_spec, model_spec, read_only_family=F
 def family_values(family, values):
     """Return the bare ``{name: value}`` of the family block in flat ``values``."""
     module = registry.family_module(family)
+    # A read-only empty array stays unset and reads as None: the schema default ([]).
     return {s.name: values[f'{family}.{s.name}'] for s in module.PARAMETERS
-            if f'{family}.{s.name}' in values}
+            if values.get(f'{family}.{s.name}') is not None}
 
 
 def resolve(family, values, speed):

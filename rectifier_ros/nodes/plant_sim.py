@@ -61,7 +61,10 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from .messages import time_msg
-from .ros_util import add_validator, CLOCK_QOS, declare, diagnostic_array, parameter_values
+from .model_params import build_bundle, bundle_key, declare_default, declare_model_parameters
+from .model_params import MODEL, resolve, SPEED
+from .ros_util import add_validator, CLOCK_QOS, declare, declare_spec, diagnostic_array
+from .ros_util import parameter_values
 from .ros_util import executor_from_argv, run_node, stamp, STREAM_QOS, STREAM_SUB_QOS
 from ..core.command_stream import CommandStream, Pacing
 from ..core.errors import InvalidArgumentError
@@ -81,7 +84,8 @@ TICK_BUDGET = 0.02
 #: The node's parameters (declared with descriptors by :func:`declare_specs`).
 PARAMETERS = (
     ParameterSpec('scenario', 'leech', 'scenario name (config/<name>.yaml), path of a scenario '
-                  'YAML, or a model family name (its defaults)'),
+                  'YAML, or a model family name (its defaults): the defaults of model and '
+                  '<model>.* (explicit values win, as in gait_planner); read-only'),
     ParameterSpec('dynamics', 'bilinear', 'bilinear (2.6) or nonlinear (2.3) plant',
                   choices=DYNAMICS),
     ParameterSpec('input_mode', 'torque', 'torque: effort is the input u; shape: '
@@ -124,23 +128,6 @@ def declare_specs(node, specs):
                 array_type=kind if kind.endswith('_array') else None)
 
 
-def load_bundle(scenario):
-    """
-    Return the ModelBundle of a scenario name or path, or of a bare model family.
-
-    The one place the node builds its model (through
-    :func:`rectifier_ros.scenarios.load_scenario`).
-    """
-    from ..models import registry
-    try:
-        if scenario in registry.FAMILIES:
-            return registry.build_model(scenario)
-        from ..scenarios import load_scenario
-        return load_scenario(scenario).bundle
-    except (ValueError, OSError, ImportError, KeyError) as exc:
-        raise InvalidArgumentError(f'scenario {scenario!r} cannot be loaded: {exc}') from None
-
-
 class _Config:
     """A validated parameter set and the objects built from it."""
 
@@ -152,15 +139,19 @@ class PlantSim(Node):
     """
     The plant simulator node (see the module docstring).
 
-    ``bundle_loader(scenario) -> ModelBundle`` replaces :func:`load_bundle`
-    (tests); other keyword arguments go to ``rclpy.node.Node``.
+    The model is built from the parameters the planner builds its own from
+    (:mod:`~rectifier_ros.nodes.model_params`: ``scenario``, ``model``, ``<model>.*``,
+    ``speed``); ``bundle_loader(scenario) -> ModelBundle`` replaces that (tests: then
+    only ``scenario`` is declared).  Other keyword arguments go to ``rclpy.node.Node``.
     """
 
     def __init__(self, bundle_loader=None, **kwargs):
         super().__init__('plant_sim', **kwargs)
-        self._loader = bundle_loader or load_bundle
+        self._loader = bundle_loader
         self._bundles = {}
-        declare_specs(self, PARAMETERS)
+        self._last_drop = ''
+        declare_specs(self, PARAMETERS[1:])
+        self._family = self._declare_model(PARAMETERS[0])
         self._cfg = None
         self._pending = None
         self._stepper = None
@@ -189,12 +180,30 @@ class PlantSim(Node):
         self.add_post_set_parameters_callback(self._on_parameters_set)
 
     # -- parameters ---------------------------------------------------------------
-    def _bundle(self, scenario):
-        if self._cfg is not None and self._cfg.scenario == scenario:
-            return self._cfg.bundle
-        if scenario not in self._bundles:
-            self._bundles = {scenario: self._loader(scenario)}
-        return self._bundles[scenario]
+    def _declare_model(self, scenario_spec):
+        """Declare the model parameters (read-only but ``<model>.*``); return the family."""
+        if self._loader is not None:
+            declare_spec(self, scenario_spec, read_only=True)
+            return None
+        source = declare_model_parameters(self, scenario_spec, MODEL)
+        declare_default(self, SPEED, source.defaults, source.path, read_only=True)
+        return source.family
+
+    def _bundle(self, values):
+        """Return the model of ``values``; the committed one while they still make it."""
+        scenario = str(values['scenario']).strip()
+        if self._loader is not None:
+            key, params = ('loader', scenario), None
+        else:
+            params = resolve(self._family, values, values['speed'])
+            key = bundle_key(self._family, params)
+        if key not in self._bundles:
+            committed = None if self._cfg is None else self._cfg.bundle
+            kept = {k: b for k, b in self._bundles.items() if b is committed}
+            kept[key] = (self._loader(scenario) if params is None
+                         else build_bundle(self._family, params))
+            self._bundles = kept
+        return self._bundles[key]
 
     def _configure(self, values):
         """Validate a whole parameter set and build its plant; raise with the reason."""
@@ -208,7 +217,7 @@ class PlantSim(Node):
         if mode not in INPUT_MODES:
             raise InvalidArgumentError(f'input_mode must be one of {", ".join(INPUT_MODES)}, '
                                        f'got {mode!r}')
-        bundle = self._bundle(scenario)
+        bundle = self._bundle(values)
         model = bundle.bilinear
         if dynamics == 'nonlinear':
             if bundle.nonlinear is None:
@@ -330,6 +339,7 @@ class PlantSim(Node):
 
     def _drop(self, reason, detail):
         self._dropped[reason] += 1
+        self._last_drop = f'{reason}: {detail}'
         self.get_logger().warning(f'dropped joint command ({reason}): {detail}',
                                   throttle_duration_sec=1.0)
 
@@ -348,11 +358,14 @@ class PlantSim(Node):
         if count == 0:
             return self._drop('no_names', 'a command must name its joints')
         if count != ell:
-            return self._drop('wrong_joint_count', f'{count} names for {ell} joints')
+            return self._drop('wrong_joint_count', f'{count} joints named; the model '
+                              f'({self._model_name()}) has {ell}: do all nodes get the same '
+                              'model parameters (model, <model>.*)?')
         idx = [cfg.index.get(nm) for nm in msg.name]
         if None in idx:
             unknown = [nm for nm, i in zip(msg.name, idx) if i is None]
-            return self._drop('unknown_joint', f'unknown joint(s) {unknown[:5]}')
+            return self._drop('unknown_joint', f'joint(s) {unknown[:5]} not in the model '
+                              f'({self._model_name()}: {", ".join(cfg.names[:3])}, ...)')
         if len(set(idx)) != ell:
             return self._drop('duplicate_joint', 'a joint is named twice')
         fields = {}
@@ -378,6 +391,9 @@ class PlantSim(Node):
         if cfg.servo is not None:
             cfg.servo.reference = reference
         return None
+
+    def _model_name(self):
+        return self._cfg.plant.name if self._cfg is not None else '?'
 
     # -- stepping -----------------------------------------------------------------
     def _expire_command(self):
@@ -555,6 +571,8 @@ class PlantSim(Node):
             'real_time_factor_capacity': (sim - sim0) / spent if spent > 0 else 0.0,
             'time_lost_to_overruns': self._pacing.time_lost,
             'command_active': self._commands.active,
+            'model': self._family or cfg.plant.name, 'joints': len(cfg.names),
+            'last_drop': self._last_drop,
             'fault': self._fault,
         }
         self._counts['overruns'] = self._pacing.overruns
@@ -568,6 +586,9 @@ class PlantSim(Node):
             self._window = (time.perf_counter(), self._stepper.t, self._compute)
             if self._fault:
                 level, message = DiagnosticStatus.ERROR, self._fault
+            elif self._dropped['wrong_joint_count'] or self._dropped['unknown_joint']:
+                level = DiagnosticStatus.WARN
+                message = f'joint_commands of another model dropped ({self._last_drop})'
             elif sum(self._dropped.values()):
                 level, message = DiagnosticStatus.WARN, 'malformed commands dropped'
             else:
