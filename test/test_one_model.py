@@ -26,6 +26,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 import numpy as np
 import pytest
+from rclpy.parameter import Parameter
 from rectifier_ros.core import simulate
 from rectifier_ros.nodes.cpg_oscillator import CpgOscillator
 from rectifier_ros.nodes.gait_planner import GaitPlanner
@@ -182,3 +183,18 @@ def test_gaits_of_another_model_are_refused_logged_counted(ros_context, leech36)
         assert h.spin_until(lambda: commands and len(commands[-1].name) == 17, 10.0)
     finally:
         h.close()
+
+
+def test_a_changed_family_parameter_rebuilds_the_plant(ros_context):
+    plant = PlantSim(**node_arguments(ros_context, LEECH, overrides={'real_time_factor': 0.0}))
+    try:
+        assert plant.statistics()['joints'] == 17
+        assert plant.set_parameters([Parameter('link_chain.n_links', value=36)])[0].successful
+        assert plant.statistics()['joints'] == 35
+        result = plant.set_parameters([Parameter('link_chain.n_links', value=1)])[0]
+        assert not result.successful and plant.statistics()['joints'] == 35
+        for name, value in (('model', 'smr'), ('scenario', 'smr'), ('speed', -0.2)):
+            result = plant.set_parameters([Parameter(name, value=value)])[0]
+            assert not result.successful and 'read-only' in result.reason, name
+    finally:
+        plant.destroy_node()

@@ -60,7 +60,7 @@ def significant(x, digits=SIGNIFICANT_DIGITS):
 
 
 def decimals(x, places):
-    """Round a float to ``places`` decimals (None and non-floats unchanged)."""
+    """Return a float rounded to ``places`` places after the point; others unchanged."""
     if not isinstance(x, float) or not math.isfinite(x):
         return x
     return round(x, places)

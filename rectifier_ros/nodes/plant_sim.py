@@ -64,8 +64,8 @@ from .messages import time_msg
 from .model_params import build_bundle, bundle_key, declare_default, declare_model_parameters
 from .model_params import MODEL, resolve, SPEED
 from .ros_util import add_validator, CLOCK_QOS, declare, declare_spec, diagnostic_array
-from .ros_util import parameter_values
-from .ros_util import executor_from_argv, run_node, stamp, STREAM_QOS, STREAM_SUB_QOS
+from .ros_util import executor_from_argv, parameter_values, run_node, stamp, STREAM_QOS
+from .ros_util import STREAM_SUB_QOS
 from ..core.command_stream import CommandStream, Pacing
 from ..core.errors import InvalidArgumentError
 from ..core.plant import BilinearPlant
