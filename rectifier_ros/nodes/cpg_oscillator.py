@@ -43,7 +43,6 @@ counted (``gaits_model_mismatch``).  ``model: ''`` (the default without a scenar
 joints of ``joint_names`` or of the first gait.
 """
 
-from dataclasses import replace
 import functools
 import math
 import time
@@ -60,7 +59,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from .messages import (check_names, joint_state_positions, JointStateWriter, MAX_GAIT_BYTES,
                        MultiArrayWriter, trajectory_arrays, window_to_trajectory)
-from .model_params import build_bundle, declare_default, declare_model_parameters, MODEL
+from .model_params import build_bundle, declare_default, declare_model_parameters
 from .model_params import resolve, SPEED
 from .ros_util import (add_validator, declare_spec, diagnostic_array, executor_from_argv,
                        LATCHED_QOS, run_node, STREAM_QOS, STREAM_SUB_QOS)
@@ -251,9 +250,8 @@ class CpgOscillator(Node):
 
     def _declare_model(self):
         """Declare the model parameters; return ``(family, actuator names)`` or ``('', ())``."""
-        source = declare_model_parameters(self, SCENARIO, replace(
-            MODEL, default=OPTIONAL_MODEL.default, choices=OPTIONAL_MODEL.choices,
-            description=OPTIONAL_MODEL.description), read_only_family=True)
+        source = declare_model_parameters(self, SCENARIO, OPTIONAL_MODEL,
+                                          read_only_family=True)
         if not source.family:
             return '', ()
         speed = declare_default(self, SPEED, source.defaults, source.path, read_only=True)
