@@ -43,7 +43,6 @@ counted (``gaits_model_mismatch``).  ``model: ''`` (the default without a scenar
 joints of ``joint_names`` or of the first gait.
 """
 
-import functools
 import math
 import time
 
@@ -61,19 +60,18 @@ from .messages import (check_names, joint_state_positions, JointStateWriter, MAX
                        MultiArrayWriter, trajectory_arrays, window_to_trajectory)
 from .model_params import build_bundle, declare_default, declare_model_parameters
 from .model_params import resolve, SPEED
+from .oscillator_params import (DECLARE_OPTIONS, NODE_PARAMETERS, OPTIONAL_MODEL,
+                                parse_outputs, SCENARIO, TOPICS)
 from .ros_util import (add_validator, declare_spec, diagnostic_array, executor_from_argv,
-                       LATCHED_QOS, run_node, STREAM_QOS, STREAM_SUB_QOS)
+                       LATCHED_QOS, run_node, shutdown_safe, STREAM_QOS, STREAM_SUB_QOS,
+                       TickStats)
 from ..core.cpg import CPG
 from ..core.cpg_law import settling_rate
 from ..core.cpg_limits import JointLimits
 from ..core.cpg_target import GaitTarget
 from ..core.errors import InvalidArgumentError
 from ..core.harmonic import fit_trajectory
-from ..models.registry import FAMILIES, ParameterSpec
 
-OUTPUTS = ('joint_state', 'float64_multi_array', 'joint_trajectory')
-TOPICS = {'joint_state': 'joint_commands', 'float64_multi_array': 'commands',
-          'joint_trajectory': 'joint_trajectory'}
 #: Most points in one trajectory window.
 MAX_WINDOW_POINTS = 500
 #: Measured joint states older than this (s, node clock) no longer feed back.
@@ -83,117 +81,6 @@ MAX_ABS_VALUE = 1e6
 #: Fewest commands per period of the (scaled) gait frequency.
 MIN_TICKS_PER_PERIOD = 4
 NS = 1_000_000_000
-
-NODE_PARAMETERS = (
-    ParameterSpec('rate_hz', 100.0, 'Command publication rate (Hz), node clock',
-                  min=1.0, max=1000.0),
-    ParameterSpec('transition_time', 2.0, 'Time (s) within which a new gait, scale, start or '
-                  'stop settles (to 0.1 %)', min=0.05, max=60.0),
-    ParameterSpec('amplitude_scale', 1.0, 'Scale of the planned amplitudes', min=0.0, max=5.0),
-    ParameterSpec('frequency_scale', 1.0, 'Scale of the planned frequency',
-                  min=0.05, max=20.0),
-) + tuple(
-    ParameterSpec(f'{kind}_limits', [], f'Symmetric {kind} limit per joint ({unit}); empty = '
-                  'none, one value = every joint', kind='double_array')
-    for kind, unit in (('position', 'rad or m'), ('velocity', 'rad/s or m/s'),
-                       ('acceleration', 'rad/s^2 or m/s^2'))
-) + (
-    ParameterSpec('limit_margin', 0.1, 'Fraction of each limit kept free for transitions',
-                  min=0.0, max=0.9),
-    ParameterSpec('output', 'joint_state', 'Outputs: joint_state (joint_commands), '
-                  'float64_multi_array (commands), joint_trajectory (joint_trajectory); a '
-                  'string, a comma separated string or a string array'),
-    ParameterSpec('window_duration', 1.0, 'Length (s) of each joint_trajectory window',
-                  min=0.01, max=10.0),
-    ParameterSpec('feedback_gain', 0.0, 'Phase entrainment gain (rad/s) from joint_states; '
-                  '0 = off; at most the transition rate of transition_time', min=0.0, max=100.0),
-    ParameterSpec('gait_timeout', 0.0, 'Fade to the nominal posture when no valid gait has '
-                  'been received for this long (s, node clock); 0 = never',
-                  min=0.0, max=86400.0),
-    ParameterSpec('clock_timeout', 1.0, 'Fade to the nominal posture when the node clock has '
-                  'not advanced (or is zero) for this long (s, wall clock)', min=0.05, max=60.0),
-    ParameterSpec('autostart', True, 'Start oscillating as soon as a gait is received'),
-    ParameterSpec('joint_names', [], 'Joints to drive, in output order; empty = those of the '
-                  'first gait (gaits must then name exactly these joints)',
-                  kind='string_array'),
-    ParameterSpec('harmonic_tolerance', 1e-6, 'Relative residual beyond which a gait is '
-                  'rejected as not a single harmonic', min=1e-12, max=0.1),
-    ParameterSpec('planned_speed', 0.0, 'Speed (m/s) the planner predicts for the gait (the '
-                  'message does not carry it); 0 = unknown', min=-100.0, max=100.0),
-)
-#: The model parameters (read-only): see the module docstring.
-SCENARIO = ParameterSpec('scenario', '', 'scenario name (config/<name>.yaml) or path of a '
-                         'scenario YAML: the defaults of model and <model>.* (explicit values '
-                         'win, as in gait_planner); "" = none')
-OPTIONAL_MODEL = ParameterSpec(
-    'model', '', 'model family whose actuators are the driven joints (gaits naming other '
-    'joints are refused); its parameters are <model>.<name>; "" = none: the joints of '
-    'joint_names or of the first gait', choices=tuple(FAMILIES) + ('',))
-#: Declaration beyond the schema: ``output`` takes a string or a string array
-#: (checked by :func:`parse_outputs`), ``joint_names`` is checked by the validator.
-DECLARE_OPTIONS = {
-    'output': {'dynamic_typing': True,
-               'constraints': 'one or more of: ' + ', '.join(OUTPUTS)},
-    'joint_names': {'constraints': 'fixed at start-up'},
-}
-
-
-def shutdown_safe(callback):
-    """
-    Swallow the KeyboardInterrupt that SIGINT raises inside a callback.
-
-    rclpy's signal handler has already shut the context down, so the spin
-    loop ends anyway; escaping the callback, the interrupt would make the
-    EventsExecutor log a FATAL "Exception in callback" on every Ctrl-C.
-    A service callback gets its (unfilled) response back.
-    """
-    @functools.wraps(callback)
-    def wrapper(self, *args):
-        try:
-            return callback(self, *args)
-        except KeyboardInterrupt:
-            return args[1] if len(args) == 2 else None
-    return wrapper
-
-
-def parse_outputs(value):
-    """Return the tuple of outputs named by a string, comma list or string array."""
-    items = value.split(',') if isinstance(value, str) else list(value)
-    out = tuple(str(x).strip() for x in items if str(x).strip())
-    if not out:
-        raise InvalidArgumentError(f'output must name at least one of {", ".join(OUTPUTS)}')
-    bad = [x for x in out if x not in OUTPUTS]
-    if bad:
-        raise InvalidArgumentError(
-            f'output {", ".join(bad)} unknown; expected one or more of {", ".join(OUTPUTS)}')
-    if len(set(out)) != len(out):
-        raise InvalidArgumentError('output lists an output twice')
-    return out
-
-
-class _TickStats:
-    """Ring buffer of wall-clock periods between ticks (for diagnostics)."""
-
-    def __init__(self, size=4096):
-        self.periods = np.zeros(size)
-        self.count = 0
-        self.last = None
-
-    def tick(self, now):
-        if self.last is not None:
-            self.periods[self.count % self.periods.size] = now - self.last
-            self.count += 1
-        self.last = now
-
-    def summary(self):
-        n = min(self.count, self.periods.size)
-        if n == 0:
-            return {}
-        p = self.periods[:n] if self.count <= self.periods.size else self.periods
-        return {'rate_hz': 1.0 / float(np.mean(p)),
-                'period_p50_ms': 1e3 * float(np.percentile(p, 50)),
-                'period_p99_ms': 1e3 * float(np.percentile(p, 99)),
-                'period_max_ms': 1e3 * float(np.max(p))}
 
 
 class CpgOscillator(Node):
@@ -222,7 +109,7 @@ class CpgOscillator(Node):
         self._stall_anchor = None
         self._next_window_ns = None
         self._measured = None
-        self._stats = _TickStats()
+        self._stats = TickStats()
         self._writers = {}
         self._outs = {}
         self._configure_outputs(parse_outputs(self._p['output']))

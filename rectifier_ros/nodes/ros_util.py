@@ -34,12 +34,14 @@ Small helpers shared by the rclpy nodes of rectifier_ros.
   under rclpy's signal handlers) end it cleanly with exit status 0.
 """
 
+import functools
 import math
 import signal
 import sys
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
@@ -352,3 +354,48 @@ def run_node(node_factory, args=None, executor_factory=SingleThreadedExecutor,
             node.destroy_node()
         rclpy.try_shutdown()
     return status
+
+
+def shutdown_safe(callback):
+    """
+    Swallow the KeyboardInterrupt that SIGINT raises inside a callback.
+
+    rclpy's signal handler has already shut the context down, so the spin
+    loop ends anyway; escaping the callback, the interrupt would make the
+    EventsExecutor log a FATAL "Exception in callback" on every Ctrl-C.
+    A service callback gets its (unfilled) response back.
+    """
+    @functools.wraps(callback)
+    def wrapper(self, *args):
+        try:
+            return callback(self, *args)
+        except KeyboardInterrupt:
+            return args[1] if len(args) == 2 else None
+    return wrapper
+
+
+class TickStats:
+    """Ring buffer of wall-clock periods between ticks (for diagnostics)."""
+
+    def __init__(self, size=4096):
+        self.periods = np.zeros(size)
+        self.count = 0
+        self.last = None
+
+    def tick(self, now):
+        """Record a tick at ``now`` (s, wall clock)."""
+        if self.last is not None:
+            self.periods[self.count % self.periods.size] = now - self.last
+            self.count += 1
+        self.last = now
+
+    def summary(self):
+        """Rate and period percentiles of the recorded ticks ({} before two ticks)."""
+        n = min(self.count, self.periods.size)
+        if n == 0:
+            return {}
+        p = self.periods[:n] if self.count <= self.periods.size else self.periods
+        return {'rate_hz': 1.0 / float(np.mean(p)),
+                'period_p50_ms': 1e3 * float(np.percentile(p, 50)),
+                'period_p99_ms': 1e3 * float(np.percentile(p, 99)),
+                'period_max_ms': 1e3 * float(np.max(p))}
