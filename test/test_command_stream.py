@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 import pytest
-from rectifier_ros.core.command_stream import CommandStream, engage_velocity_time, MAX_LAG
+from rectifier_ros.core.command_stream import CommandStream, MAX_LAG
 from rectifier_ros.core.command_stream import MAX_STAMP_SKEW, Pacing
 from rectifier_ros.core.model import BilinearRectifier
 from rectifier_ros.core.plant import BilinearPlant
@@ -125,17 +125,10 @@ class Rig:
                    for dt in np.linspace(0.0, horizon, 7))
 
 
-def hermite_offset(dp, dv, tau, blend):
-    """
-    Return the engage offset h00(tau/T) dp + T_v h10(tau/T_v) dv, ``tau`` s into the blend.
-
-    T = ``blend``; T_v is engage_velocity_time (T, or 0.1 s when the velocity
-    difference would carry the offset far past the position gap).
-    """
-    tv = engage_velocity_time(dp, dv, blend)
+def smoothstep(tau, blend):
+    """Return the engage's fade alpha = 3 s^2 - 2 s^3, s = tau / blend clipped to [0, 1]."""
     s = np.clip(tau / blend, 0.0, 1.0)[:, None]
-    v = np.clip(tau / tv, 0.0, 1.0)[:, None]
-    return (2 * s ** 3 - 3 * s ** 2 + 1) * dp + tv * (v ** 3 - 2 * v ** 2 + v) * dv
+    return (3.0 - 2.0 * s) * s * s
 
 
 # -- placing commands ----------------------------------------------------------------------
@@ -209,9 +202,9 @@ def test_restarted_stream_is_engaged_whatever_the_pause_and_burst(pause, burst):
     100 Hz commands, the stream stops for ``pause`` s -- past the 0.5 s timeout, or short
     of it -- and resumes where it would be by then (full speed, 6 rad/s).  ``burst``
     commands of the resumed stream arrive before the integrator steps again (one tick is
-    late).  Exactly, the plant follows the stream plus the offset from its held shape,
-    faded out by the cubic Hermite blend over engage_time (after a timeout) or over the
-    pause (shorter).
+    late).  Exactly, the plant follows the fade held + alpha (stream - held) from its held
+    shape into the moving stream, alpha the smoothstep over engage_time (after a timeout)
+    or over the pause (shorter).
     """
     rig = Rig()
     t = rig.follow(0.0, 150)                  # 1.5 s of the stream: tracked
@@ -229,13 +222,16 @@ def test_restarted_stream_is_engaged_whatever_the_pause_and_burst(pause, burst):
         commanded.append(rig.reference.position(rig.stepper.t))
     times = t0 + 0.01 * np.arange(1, 101)
     blend = 0.5 if pause > 0.5 else min(0.5, t0 - t_last)
-    p0, v0 = rig.stream(t0)
-    want = np.array([rig.stream(x)[0] for x in times]) + hermite_offset(
-        held - p0, -v0, times - t0, blend)
+    p0, _ = rig.stream(t0)
+    stream = np.array([rig.stream(x)[0] for x in times])
+    want = held + smoothstep(times - t0, blend) * (stream - held)
     assert np.abs(held - p0).max() > 0.1
     # The reference follows the law up to the extrapolation of the commands (the first of
     # a resumed stream to first order: omega^2 A (10 ms)^2 / 2 = 6e-3 rad); the joints lag
     # it by the servo's error (poles at -200 1/s: 9e-3 rad in steady tracking at 6 rad/s).
+    # Every joint of the reference stays between the held shape and the stream.
+    lo, hi = np.minimum(held, stream), np.maximum(held, stream)
+    assert np.all(np.array(commanded) >= lo - 0.01) and np.all(np.array(commanded) <= hi + 0.01)
     ref_err = np.abs(np.array(commanded) - want).max(axis=1)
     assert ref_err.max() < 0.01, (ref_err.max(), int(ref_err.argmax()))
     err = np.abs(np.array(positions) - want).max(axis=1)
@@ -273,8 +269,8 @@ def test_a_stall_during_the_engage_does_not_hasten_it():
     A stream that stalls just after it was joined still reaches the plant over engage_time.
 
     The stream is at rest: after a timeout it is joined, stalls for 60 ms 30 ms into the
-    engage, and resumes.  Re-engaging what is left over what is left of engage_time is the
-    same cubic, so the joints follow the one Hermite blend over 0.5 s.
+    engage, and resumes.  The engage under way is kept (it lasts longer than the pause), so
+    the joints follow the one fade over 0.5 s.
     """
     rig = Rig()
     rig.follow(0.0, 100)
@@ -288,7 +284,7 @@ def test_a_stall_during_the_engage_does_not_hasten_it():
             rig.command(rig.stepper.t)
         positions.append(rig.tick())
     times = t0 + 0.01 * np.arange(1, 101)
-    want = hermite_offset(held, np.zeros(2), times - t0, 0.5)
+    want = (1.0 - smoothstep(times - t0, 0.5)) * held
     assert np.abs(held).max() > 0.1
     err = np.abs(np.array(positions) - want).max()
     assert err < 0.01 * np.abs(held).max(), err
@@ -324,19 +320,39 @@ def test_commands_queued_during_a_stall_give_no_runaway_reference(stall):
     assert np.abs(rig.plant.B.T @ rig.stepper.theta).max() < 1.0
 
 
-def test_engage_velocity_time_keeps_one_cubic_unless_the_velocity_would_carry_it_away():
-    # Joining the leech's stream from rest (0.53 rad away, 11.5 rad/s): the cubic's
-    # velocity term alone would stray 4/27 x 0.5 x 11.5 = 0.85 rad; faded within 0.1 s.
-    assert engage_velocity_time([0.53, -0.2], [11.5, 3.0], 0.5) == pytest.approx(0.1)
-    assert engage_velocity_time([0.2], [0.0], 0.5) == 0.5      # a stream at rest
-    assert engage_velocity_time([0.2], [30.0], 0.05) == 0.05   # never longer than the blend
-    # Re-engaging what is left of an engage under way (a stall of a stream at rest) is
-    # the same cubic wherever the stall falls.
-    T, dp0 = 0.5, np.array([0.06, 0.21])
-    for s in np.linspace(0.01, 0.99, 50):
-        dp = (2 * s ** 3 - 3 * s ** 2 + 1) * dp0
-        dv = (6 * s ** 2 - 6 * s) / T * dp0
-        assert engage_velocity_time(dp, dv, (1 - s) * T) == pytest.approx((1 - s) * T)
+def test_engage_into_a_fast_stream_stays_within_it():
+    """
+    Joining the leech's 66 rad/s stream from rest keeps the reference within the stream.
+
+    17 joints at 0.5 rad and 66.6 rad/s (a travelling wave): an offset faded out beneath
+    the moving stream carried the reference to ~1.45 rad (2.9 A) half a period in; the
+    fade stays within [rest, stream] per joint, with speed at most the stream's plus
+    1.5 gap / engage_time.
+    """
+    omega, ell = 66.6, 17
+    amp, lag = 0.5, np.linspace(0.0, 2.0 * np.pi, ell, endpoint=False)
+    pacing = Pacing(1.0)
+    pacing.anchor(0.0, 0.0)
+    wall = [0.0]
+    cs = CommandStream(np.zeros(ell), 1e-3, 0.01, 0.5, 0.5, time_base='paced',
+                       pacing=pacing, clock=lambda: (wall[0], BASE_NS + int(round(wall[0] * 1e9))))
+    reach, speed = np.zeros(2), np.zeros(2)       # during the engage, after it
+    for k in range(100):
+        t_k = 0.01 * k
+        wall[0] = t_k + 0.002
+        phase = omega * t_k + lag
+        ref = cs.command(t_k + 0.002, BASE_NS + int(round(t_k * 1e9)),
+                         position=amp * np.cos(phase), velocity=-amp * omega * np.sin(phase))
+        i = int(t_k >= 0.5)
+        for tt in t_k + 0.002 + np.linspace(0.0, 0.01, 11):
+            reach[i] = max(reach[i], float(np.abs(ref.position(tt)).max()))
+            speed[i] = max(speed[i], float(np.abs(ref.velocity(tt)).max()))
+    # The stream's own reference (its commands extrapolated and blended, 9.4 per period)
+    # overshoots A by up to A (omega 10 ms)^3 / 6 = 0.025 rad and more across a blend;
+    # the engage adds nothing to its reach, and to its speed at most 1.5 gap / T.
+    assert reach[1] < amp + 0.15, reach
+    assert reach[0] <= reach[1] + 1e-9, reach
+    assert speed[0] <= speed[1] + 1.5 * amp / 0.5, speed
 
 
 def test_clear_returns_to_rest_and_forgets_the_stream():

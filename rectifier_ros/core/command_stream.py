@@ -40,9 +40,12 @@ intervals, and is blended into the reference over one command interval
 (:class:`BlendedReference`).  A stream that starts (after start-up, a reset
 or a timeout) is joined over ``engage_time``, one that resumes after the
 plant held its shape (a pause longer than the extrapolation) over the
-pause, at most ``engage_time``: an offset from the current reference that
-decays on its own while the stream beneath it moves on.  In torque mode the
-effort is the input, held until ``timeout`` after the last command.
+pause, at most ``engage_time``: a :class:`CrossFade` from the reference
+held then into the stream, which moves on beneath it (an engage under way
+is kept unless the new one lasts longer).  The reference stays between the
+held shape and the stream, and its velocity within the two velocities plus
+``1.5 gap / engage_time``.  In torque mode the effort is the input, held
+until ``timeout`` after the last command.
 """
 
 import math
@@ -50,7 +53,7 @@ import math
 import numpy as np
 
 from .errors import InvalidArgumentError
-from .reference import BlendedReference, HeldReference
+from .reference import BlendedReference, CrossFade, HeldReference
 
 MODES = ('torque', 'shape')
 TIME_BASES = ('integrator', 'paced', 'arrival')
@@ -65,27 +68,10 @@ MAX_AHEAD = 0.03
 #: A command queued during a stall is extrapolated across at most this much of its
 #: delay (s) behind the integrator, plus two command intervals, and held from there.
 MAX_EXTRAPOLATION = 0.03
-#: When the velocity difference of an engage is large, it is faded within this time (s)
-#: and the position difference over the whole engage (see engage_velocity_time).
-ENGAGE_VELOCITY_TIME = 0.1
-
-
-def engage_velocity_time(dp, dv, blend):
-    """
-    Return the time over which an engage fades its velocity difference ``dv``.
-
-    The cubic Hermite offset ``h00 dp + T h10 dv`` over T = ``blend`` strays
-    up to 4/27 T |dv| from the stream for the velocity term alone: joining the
-    leech's stream from rest over 0.5 s (|dv| = 11 rad/s) that is 0.85 rad
-    beyond a 0.5 rad stream.  While that excursion stays within half the
-    position gap the one cubic is kept (re-engaging what is left of an engage
-    under way, e.g. after a stall of a stream at rest, is then the same cubic:
-    there it is at most 0.3 of the gap); otherwise the velocity difference
-    fades within ENGAGE_VELOCITY_TIME.
-    """
-    gap = float(np.max(np.abs(dp), initial=0.0))
-    spread = 4.0 / 27.0 * blend * float(np.max(np.abs(dv), initial=0.0))
-    return blend if spread <= 0.5 * gap else min(blend, ENGAGE_VELOCITY_TIME)
+#: Time constant (s) over which the stream's frequency estimate forgets its peaks.
+FREQUENCY_MEMORY = 0.5
+#: A refused stream is accepted again once its frequency is below this fraction of the bound.
+FREQUENCY_HYSTERESIS = 0.9
 
 
 def held_at(t, phi, phi_dot, t_c, hold, u_ff, phi_ddot):
@@ -179,17 +165,29 @@ class CommandStream:
         (time base ``'paced'``): the injected clock.
     feedforward : bool
         Shape mode: pass the commanded effort on as the reference's ``u_ff``.
+    max_frequency : float, optional
+        Shape mode: refuse a stream whose frequency exceeds this (rad/s; the
+        plant cannot follow it).  The frequency of a stream that sends
+        velocities is estimated as ``max |phi_ddot| / max |phi_dot|`` (norms
+        over the joints, peaks forgotten over FREQUENCY_MEMORY), exact for a
+        harmonic stream (the acceleration is differenced over the command
+        interval: low by sinc(omega interval / 2)).  A refused stream is held
+        where it is (:attr:`refusal` says why) and engaged again once its
+        frequency is below FREQUENCY_HYSTERESIS of the bound.  Also refused:
+        fewer than four commands per period (``omega interval > pi / 2``).
 
     """
 
     def __init__(self, rest, dt, tick, timeout, engage_time, mode='shape',
-                 time_base='arrival', pacing=None, clock=None, feedforward=False):
+                 time_base='arrival', pacing=None, clock=None, feedforward=False,
+                 max_frequency=None):
         self.configure(dt, tick, timeout, engage_time, mode, time_base, pacing, clock,
-                       feedforward)
+                       feedforward, max_frequency)
+        self.refused = 0
         self.clear(rest)
 
     def configure(self, dt, tick, timeout, engage_time, mode='shape', time_base='arrival',
-                  pacing=None, clock=None, feedforward=False):
+                  pacing=None, clock=None, feedforward=False, max_frequency=None):
         """Change the settings; the stream's state is kept (:meth:`clear` resets it)."""
         if mode not in MODES:
             raise InvalidArgumentError(f"`mode` must be 'torque' or 'shape', got {mode!r}")
@@ -203,6 +201,7 @@ class CommandStream:
         self.mode, self.time_base = mode, time_base
         self.pacing, self.clock = pacing, clock
         self.feedforward = bool(feedforward)
+        self.max_frequency = None if max_frequency is None else float(max_frequency)
 
     def clear(self, rest=None):
         """Forget every command: hold ``rest`` (default: the last rest position), no input."""
@@ -216,7 +215,17 @@ class CommandStream:
         self._draining = False          # taking in commands queued during a stall
         self._stream = None
         self._engage = None
+        self._peaks = None              # (t, max |phi_ddot|, max |phi_dot|) of the stream
+        self.frequency = 0.0            # the stream's frequency estimate (rad/s)
+        self.refusal = ''               # why the stream is refused ('' = it is not)
         self.reference = HeldReference(self.rest)
+
+    def hold(self, position):
+        """Forget the stream and hold ``position`` (the plant's, after a recovery)."""
+        refusal = self.refusal
+        self.clear()
+        self.refusal = refusal
+        self.reference = HeldReference(np.array(position, dtype=float))
 
     @property
     def active(self):
@@ -289,6 +298,37 @@ class CommandStream:
                     None if effort is None else np.array(effort, dtype=float))
         return self.reference
 
+    def _refuse(self, t, t_c, phi_ddot, velocity, interval):
+        """Update the frequency estimate; return whether the stream is refused."""
+        if self.max_frequency is None or velocity is None:
+            return False
+        acc = 0.0 if phi_ddot is None else float(np.linalg.norm(phi_ddot))
+        vel = float(np.linalg.norm(velocity))
+        if self._peaks is None:
+            self._peaks = (t_c, acc, vel)
+        else:
+            decay = math.exp(-max(t_c - self._peaks[0], 0.0) / FREQUENCY_MEMORY)
+            self._peaks = (t_c, max(acc, decay * self._peaks[1]),
+                           max(vel, decay * self._peaks[2]))
+        _, acc, vel = self._peaks
+        self.frequency = acc / vel if vel > 0 else 0.0
+        bound = self.max_frequency
+        if interval is not None:
+            bound = min(bound, 0.5 * math.pi / interval)
+        limit = bound * (FREQUENCY_HYSTERESIS if self.refusal else 1.0)
+        if self.frequency > limit:
+            if not self.refusal:
+                self.refused += 1
+                self._stream = self._engage = None
+                self.reference = self.reference.stopped(t)
+            self.refusal = (f'refusing the command stream: its frequency ~'
+                            f'{self.frequency:.4g} rad/s exceeds {bound:.4g} rad/s, what '
+                            'the plant follows (half the servo bandwidth, and four '
+                            'commands per period)')
+            return True
+        self.refusal = ''
+        return False
+
     def _place(self, t, t_c, phi, velocity, effort):
         """Make the command ``phi`` valid at ``t_c`` the reference from ``t`` on."""
         dt, timeout, tick = self.dt, self.timeout, self.tick
@@ -319,6 +359,10 @@ class CommandStream:
             phi_dot = (phi - last[0]) / interval
         else:
             phi_dot = np.zeros_like(phi)
+        if self._refuse(t, t_c, phi_ddot, velocity, interval):
+            self._last = (phi, t_c, velocity, math.inf)
+            self.t_cmd = min(t_c, t)
+            return
         # Extrapolate at the commanded velocity across the delivery delay plus two
         # command intervals (a late or lost command), or two ticks (the integrator steps
         # that far before it takes the next command in), never beyond the timeout.
@@ -343,25 +387,25 @@ class CommandStream:
         fresh = held_at(t, phi, phi_dot, min(t_c, t + MAX_AHEAD), hold, u_ff, phi_ddot)
         # Successive commands blend into each other over one command interval; a stream
         # that starts is joined over engage_time (one that resumes: over its pause, at
-        # most engage_time) by an offset from the current reference that decays on its
-        # own while the stream beneath it moves on.  Position and velocity stay
-        # continuous and the velocity is the rate of the path followed.
+        # most engage_time) by a fade from the reference held now into the stream, which
+        # moves on beneath it.  Position and velocity stay continuous and the velocity
+        # is the rate of the path followed.
         if starting or resumed:
             blend = self.engage_time if starting else min(self.engage_time, interval)
-            if self._engage is not None:      # never faster than the engage under way
-                blend = max(blend, self._engage[0] + self._engage[3] - t)
-            self._stream = fresh
-            dp = self.reference.position(t) - fresh.position(t)
-            dv = self.reference.velocity(t) - fresh.velocity(t)
             blend = max(blend, dt)
-            self._engage = (t, dp, dv, blend, engage_velocity_time(dp, dv, blend))
+            engage = self._engage
+            if engage is None or t >= engage.end or engage.end < t + blend:
+                # A new fade from the reference now (an engage under way is kept when it
+                # lasts at least as long: it then joins the new stream on its own schedule).
+                self._engage = CrossFade(fresh, self.reference, t, blend)
+            self._stream = fresh
         else:
             self._stream = BlendedReference(fresh, self._stream, t, max(spacing, dt))
         self.reference = self._stream
         if self._engage is not None:
-            t_s, dp, dv, t_blend, t_v = self._engage
-            if t < t_s + t_blend:
-                self.reference = BlendedReference.offset(self._stream, dp, dv, t_s, t_blend,
-                                                         t_v)
+            if t < self._engage.end:
+                self._engage.new = self._stream
+                self._engage.u_ff = self._stream.u_ff
+                self.reference = self._engage
             else:
                 self._engage = None

@@ -23,7 +23,8 @@ A reference has ``position(t)``, ``velocity(t)`` (its exact derivative),
 * :class:`HeldReference`: one command extrapolated (Taylor, to second
   order) over a hold window, then held;
 * :class:`BlendedReference`: a switch between two references, or a given
-  offset from one, faded out by the cubic Hermite basis.
+  offset from one, faded out by the cubic Hermite basis;
+* :class:`CrossFade`: a convex blend from one reference into another.
 
 :func:`sample_reference` samples any of them at many times.
 """
@@ -193,6 +194,78 @@ class BlendedReference:
         pos += h[:2].T @ dpdv
         vel += h[2:].T @ dpdv
         return pos, vel
+
+
+class CrossFade:
+    r"""
+    Fade from the reference ``old`` into ``new``: :math:`r = r_o + \alpha(r_n - r_o)`.
+
+    With :math:`\sigma = (t - t_s)/T` clipped to [0, 1] and the smoothstep
+    :math:`\alpha = 3\sigma^2 - 2\sigma^3` (:math:`\alpha' = 0` at both
+    ends), position and velocity are continuous at :math:`t_s` and
+    :math:`t_s + T`, the velocity
+
+    .. math::
+
+        \dot r = \dot r_o + \alpha(\dot r_n - \dot r_o) + \dot\alpha (r_n - r_o),
+        \qquad |\dot\alpha| \le \tfrac{3}{2T},
+
+    is the exact derivative of the position, and every joint of the
+    reference stays between the two references at every instant (a convex
+    combination): joining a fast stream from rest never carries the
+    reference beyond the stream's own range, whatever the stream's frequency
+    (an offset faded out beneath the moving stream adds to it, up to twice
+    its amplitude half a period into the blend).
+    """
+
+    def __init__(self, new, old, t_s, blend):
+        self.new, self.old = new, old
+        self.t_s = float(t_s)
+        self.blend = max(float(blend), 1e-12)
+        self.u_ff = new.u_ff
+
+    @property
+    def end(self):
+        """Return the time the fade is complete."""
+        return self.t_s + self.blend
+
+    def _alpha(self, t):
+        s = np.clip((np.asarray(t, dtype=float) - self.t_s) / self.blend, 0.0, 1.0)
+        on = (s > 0.0) & (s < 1.0)
+        return (3.0 - 2.0 * s) * s * s, np.where(on, 6.0 * s * (1.0 - s) / self.blend, 0.0)
+
+    def position(self, t):
+        """Return the reference position at ``t``."""
+        if t >= self.t_s + self.blend:
+            return self.new.position(t)
+        a, _ = self._alpha(t)
+        p_old = self.old.position(t)
+        return p_old + a * (self.new.position(t) - p_old)
+
+    def velocity(self, t):
+        """Return the reference velocity at ``t`` (the derivative of :meth:`position`)."""
+        if t >= self.t_s + self.blend:
+            return self.new.velocity(t)
+        a, da = self._alpha(t)
+        p_old, v_old = self.old.position(t), self.old.velocity(t)
+        return (v_old + a * (self.new.velocity(t) - v_old)
+                + da * (self.new.position(t) - p_old))
+
+    def stopped(self, t):
+        """Return a reference held at the position at ``t``, with no feedforward."""
+        return HeldReference(self.position(t), None, t, 0.0, None)
+
+    def sample(self, times):
+        """Return ``(positions, velocities)``, (T, l) each, at the times ``times`` (T,)."""
+        times = np.asarray(times, dtype=float)
+        pos, vel = sample_reference(self.new, times)
+        if times[0] >= self.end and np.all(times >= self.end):
+            return pos, vel
+        p_old, v_old = sample_reference(self.old, times)
+        a, da = self._alpha(times)
+        a, da = a[:, None], da[:, None]
+        gap = pos - p_old
+        return p_old + a * gap, v_old + a * (vel - v_old) + da * gap
 
 
 def sample_reference(reference, times):

@@ -43,8 +43,12 @@ class SimulationDivergedError(FloatingPointError):
     """
     The integrated state became non-finite (NaN or Inf).
 
-    The integrator keeps the last finite state; a smaller step (see
-    :func:`rk4_step_limit`) or a smaller input usually cures it.
+    The integrator keeps the last finite state.  The explicit step was beyond
+    the stability limit of the plant at the state reached: for a nonlinear
+    plant that limit falls as its velocities grow (:func:`rk4_step_limit` at
+    the nominal posture at rest does not bound it), so more
+    :attr:`PlantStepper.substeps` (see :func:`spectral_radius`), a smaller
+    step or a smaller input cures it.
     """
 
 
@@ -88,7 +92,9 @@ def _check_count(value, name, minimum):
 def _diverged(t, where):
     return SimulationDivergedError(
         f'state became non-finite at t = {t:.6g} s ({where}): the step is beyond the '
-        'stability limit of the plant (see rk4_step_limit) or the input is too large')
+        'stability limit of the plant at the state reached (it falls as the velocities '
+        'grow; rk4_step_limit at rest does not bound it): use more substeps or a smaller '
+        'step, or a smaller input')
 
 
 # -- classic RK4 steps --------------------------------------------------------
@@ -153,6 +159,11 @@ class PlantStepper:
         A string picks the backend (``'c'``, ``'numba'``, ``'auto'``; see
         :mod:`rectifier_ros.core.jit`); True uses the ``RECTIFIER_KERNEL`` choice.
 
+    Torque mode divides every step into :attr:`substeps` RK4 steps of
+    ``dt / substeps`` (default 1): the time and the step count stay on the
+    grid of ``dt``, and a non-finite state leaves the state at the last
+    finite whole step.
+
     """
 
     def __init__(self, plant, dt, mode='torque', x0=None, compiled=True):
@@ -167,7 +178,17 @@ class PlantStepper:
         self._kernel = None
         if compiled and self.mode == 'torque' and callable(get_kernel):
             self._kernel = get_kernel() if compiled is True else get_kernel(compiled)
+        self._m = 1
         self.reset(x0)
+
+    @property
+    def substeps(self):
+        """Return the RK4 steps each torque-mode step of ``dt`` is divided into."""
+        return self._m
+
+    @substeps.setter
+    def substeps(self, value):
+        self._m = _check_count(value, 'substeps', 1)
 
     @property
     def compiled(self):
@@ -191,6 +212,15 @@ class PlantStepper:
         self._t0 = t0
         self._k = 0
         self._u = np.zeros(self._l)
+
+    def snapshot(self):
+        """Return the state, step count and last input, for :meth:`restore`."""
+        return self._x.copy(), self._k, self._u.copy()
+
+    def restore(self, snapshot):
+        """Return to a :meth:`snapshot` (time and step count included)."""
+        x, k, u = snapshot
+        self._x, self._k, self._u = x.copy(), int(k), u.copy()
 
     @property
     def t(self):
@@ -275,9 +305,10 @@ class PlantStepper:
                 return False
             U, G = affine(self._stage_times(max(n, 1)), self._size)
             U = as_f64(U)
-            if U.shape != (2 * max(n, 1) + 1, self._l) or not np.isfinite(U).all():
+            rows = 2 * max(n, 1) * self._m + 1
+            if U.shape != (rows, self._l) or not np.isfinite(U).all():
                 raise InvalidArgumentError(
-                    f'`control.affine` must give finite inputs of shape ({2 * max(n, 1) + 1}, '
+                    f'`control.affine` must give finite inputs of shape ({rows}, '
                     f'{self._l}), got {U.shape}')
             self._kernel_run(U, G, n)
         elif callable(u):
@@ -294,6 +325,9 @@ class PlantStepper:
         return True
 
     def _step_torque(self, u, control, n):
+        if self._m > 1:
+            self._step_torque_sub(u, control, n)
+            return
         f, h, x = self._f_torque, self.dt, self._x
         if control is not None:
             if u is not None:
@@ -321,13 +355,48 @@ class PlantStepper:
             x = self._accept(_rk4_torque(f, t, x, h, uu, uu, uu), t + h)
         self._u = uu.copy()
 
+    def _step_torque_sub(self, u, control, n):
+        """Python torque-mode steps of ``dt``, each of :attr:`substeps` RK4 steps."""
+        f, m = self._f_torque, self._m
+        h = self.dt / m
+        if control is not None:
+            if u is not None:
+                raise InvalidArgumentError('give either `u` or `control`, not both')
+            if not callable(control):
+                raise InvalidArgumentError('`control` must be callable as control(t, x)')
+            _check_vector(control(self.t, self._x), 'control(t, x)', self._l)
+        elif callable(u):
+            _check_vector(u(self.t), 'u(t)', self._l)
+        else:
+            uu = np.zeros(self._l) if u is None else _check_vector(u, 'u', self._l)
+        x = self._x
+        for _ in range(n):
+            t0 = self.t
+            for j in range(m):
+                t = t0 + j * h
+                if control is not None:
+                    x, uc = _rk4_feedback(f, control, t, x, h)
+                elif callable(u):
+                    uc = np.asarray(u(t + h), dtype=float)
+                    x = _rk4_torque(f, t, x, h, u(t), u(t + 0.5 * h), uc)
+                else:
+                    uc = uu
+                    x = _rk4_torque(f, t, x, h, uu, uu, uu)
+            x = self._accept(x, t0 + self.dt)
+            self._u = np.array(uc, dtype=float)
+
     def _stage_times(self, n):
         """Return the RK4 stage times of the next ``n`` steps: t, t + h/2, ..., t + n h."""
+        if self._m > 1:
+            return self.t + (0.5 * self.dt / self._m) * np.arange(2 * n * self._m + 1)
         return self._t0 + (self._k + 0.5 * np.arange(2 * n + 1)) * self.dt
 
     def _kernel_run(self, U, G, n):
         """Take ``n`` compiled steps with stage inputs ``U`` and feedback gain ``G``."""
         if n == 0:
+            return
+        if self._m > 1:
+            self._kernel_run_sub(U, G, n)
             return
         x = self._x.copy()
         u_last = self._u.copy()
@@ -338,6 +407,24 @@ class PlantStepper:
         if done < n:
             raise _diverged(self.t + self.dt, f'step {self._k + 1}, dt = {self.dt:.3g} s')
         self._u = u_last
+
+    def _kernel_run_sub(self, U, G, n):
+        """Compiled steps of ``dt``, each of :attr:`substeps` RK4 steps, whole steps kept."""
+        m = self._m
+        h = self.dt / m
+        G = self._kernel.no_feedback if G is None else as_f64(G)
+        U = as_f64(U)
+        u_last = self._u.copy()
+        for i in range(n):
+            rows = U if U.shape[0] == 1 else U[2 * m * i:2 * m * (i + 1) + 1]
+            x = self._x.copy()
+            done = self._kernel.run(x, h, np.ascontiguousarray(rows), G, m, u_last)
+            if done < m:
+                raise _diverged(self.t + self.dt, f'step {self._k + 1}, dt = {self.dt:.3g} s '
+                                f'in {m} substeps')
+            self._x = x
+            self._k += 1
+            self._u = u_last.copy()
 
     def _step_shape(self, theta, theta_dot, n):
         nn = self._n
@@ -460,3 +547,36 @@ def rk4_step_limit(plant, mode='torque', x=None, u=None, control=None):
         if lam.real < -1e-9 * scale:
             limit = min(limit, _rk4_radius(lam / abs(lam)) / abs(lam))
     return limit
+
+
+def spectral_radius(f, x, fx=None, v=None, iterations=2):
+    r"""
+    Estimate the spectral radius of the Jacobian of ``f`` at ``x`` by power iteration.
+
+    Each iteration takes one forward difference :math:`J v \approx (f(x +
+    \epsilon v) - f(x)) / \epsilon` of the unit vector ``v`` and sets
+    :math:`\rho = \|J v\|`, :math:`v \leftarrow J v / \|J v\|`; warm-started
+    with the ``v`` it returns, the estimate converges to the eigenvalue of
+    largest modulus over successive calls (for a complex pair
+    :math:`\|J v\|` stays near :math:`|\lambda|`).  RK4 is stable for
+    :math:`h |\lambda| \lesssim 2.5` in the left half plane (see
+    :func:`rk4_step_limit` for the exact radius), so ``h * rho`` well below
+    that keeps a step stable at this state.  Returns ``(rho, v)``; ``fx`` is
+    ``f(x)`` if known.
+    """
+    x = np.asarray(x, dtype=float)
+    fx = f(x) if fx is None else fx
+    if v is None or not np.all(np.isfinite(v)) or not np.any(v):
+        v = np.ones_like(x)
+    v = v / np.linalg.norm(v)
+    eps = 1e-7 * max(1.0, float(np.linalg.norm(x)))
+    rho = 0.0
+    for _ in range(max(int(iterations), 1)):
+        w = (f(x + eps * v) - fx) / eps
+        norm = float(np.linalg.norm(w))
+        if not math.isfinite(norm):
+            return math.inf, v
+        if norm == 0.0:
+            return 0.0, v
+        rho, v = norm, w / norm
+    return rho, v
