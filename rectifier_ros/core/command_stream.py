@@ -48,6 +48,7 @@ held shape and the stream, and its velocity within the two velocities plus
 until ``timeout`` after the last command.
 """
 
+from collections import deque
 import math
 
 import numpy as np
@@ -68,26 +69,22 @@ MAX_AHEAD = 0.03
 #: A command queued during a stall is extrapolated across at most this much of its
 #: delay (s) behind the integrator, plus two command intervals, and held from there.
 MAX_EXTRAPOLATION = 0.03
-#: Time constant (s) over which the stream's frequency estimate forgets its peaks.
+#: Window (s) over which the stream's frequency estimate takes its peaks.
 FREQUENCY_MEMORY = 0.5
 #: A refused stream is accepted again once its frequency is below this fraction of the bound.
 FREQUENCY_HYSTERESIS = 0.9
 
 
-def held_at(t, phi, phi_dot, t_c, hold, u_ff, phi_ddot):
+def held_at(t, phi, phi_dot, t_c, hold, u_ff, phi_ddot, omega=0.0):
     """
     Return the HeldReference of a command valid at ``t_c``, expanded about ``t``.
 
     A command ahead of the integrator (``t_c > t``: the integrator waits for its
-    next tick) is re-expanded about ``t``, the same quadratic, so that it is
-    extrapolated back to the integrator's time instead of held until ``t_c``.
+    next tick) is re-expanded about ``t``, the same harmonic (or quadratic), so
+    that it is extrapolated back to the integrator's time instead of held until
+    ``t_c``.
     """
-    ahead = t_c - t
-    if ahead <= 0:
-        return HeldReference(phi, phi_dot, t_c, hold, u_ff, phi_ddot)
-    acc = np.zeros_like(phi) if phi_ddot is None else phi_ddot
-    return HeldReference(phi - ahead * (phi_dot - 0.5 * ahead * acc),
-                         phi_dot - ahead * acc, t, hold + ahead, u_ff, phi_ddot)
+    return HeldReference(phi, phi_dot, t_c, hold, u_ff, phi_ddot, omega).expanded_about(t)
 
 
 class Pacing:
@@ -169,9 +166,9 @@ class CommandStream:
         Shape mode: refuse a stream whose frequency exceeds this (rad/s; the
         plant cannot follow it).  The frequency of a stream that sends
         velocities is estimated as ``max |phi_ddot| / max |phi_dot|`` (norms
-        over the joints, peaks forgotten over FREQUENCY_MEMORY), exact for a
+        over the joints, peaks over the last FREQUENCY_MEMORY s), exact for a
         harmonic stream (the acceleration is differenced over the command
-        interval: low by sinc(omega interval / 2)).  A refused stream is held
+        interval, low by sinc(omega interval / 2), which is divided out).  A refused stream is held
         where it is (:attr:`refusal` says why) and engaged again once its
         frequency is below FREQUENCY_HYSTERESIS of the bound.  Also refused:
         fewer than four commands per period (``omega interval > pi / 2``).
@@ -215,7 +212,7 @@ class CommandStream:
         self._draining = False          # taking in commands queued during a stall
         self._stream = None
         self._engage = None
-        self._peaks = None              # (t, max |phi_ddot|, max |phi_dot|) of the stream
+        self._peaks = deque()           # (t_c, |phi_ddot|, |phi_dot|) of the recent commands
         self.frequency = 0.0            # the stream's frequency estimate (rad/s)
         self.refusal = ''               # why the stream is refused ('' = it is not)
         self.reference = HeldReference(self.rest)
@@ -300,18 +297,24 @@ class CommandStream:
 
     def _refuse(self, t, t_c, phi_ddot, velocity, interval):
         """Update the frequency estimate; return whether the stream is refused."""
-        if self.max_frequency is None or velocity is None:
+        if velocity is None:
             return False
-        acc = 0.0 if phi_ddot is None else float(np.linalg.norm(phi_ddot))
-        vel = float(np.linalg.norm(velocity))
-        if self._peaks is None:
-            self._peaks = (t_c, acc, vel)
-        else:
-            decay = math.exp(-max(t_c - self._peaks[0], 0.0) / FREQUENCY_MEMORY)
-            self._peaks = (t_c, max(acc, decay * self._peaks[1]),
-                           max(vel, decay * self._peaks[2]))
-        _, acc, vel = self._peaks
-        self.frequency = acc / vel if vel > 0 else 0.0
+        peaks = self._peaks
+        while peaks and (peaks[0][0] < t_c - FREQUENCY_MEMORY or peaks[0][0] > t_c):
+            peaks.popleft()
+        peaks.append((t_c, 0.0 if phi_ddot is None else float(np.linalg.norm(phi_ddot)),
+                      float(np.linalg.norm(velocity))))
+        acc = max(p[1] for p in peaks)
+        vel = max(p[2] for p in peaks)
+        ratio = acc / vel if vel > 0 else 0.0
+        # The differenced acceleration is low by sinc(w d / 2) (d: the interval).
+        omega = ratio
+        for _ in range(3 if interval is not None else 0):
+            x = 0.5 * omega * interval
+            omega = ratio * x / math.sin(x) if 0.0 < x < 0.5 * math.pi else omega
+        self.frequency = omega
+        if self.max_frequency is None:
+            return False
         bound = self.max_frequency
         if interval is not None:
             bound = min(bound, 0.5 * math.pi / interval)
@@ -363,6 +366,16 @@ class CommandStream:
             self._last = (phi, t_c, velocity, math.inf)
             self.t_cmd = min(t_c, t)
             return
+        # A stream with a frequency is extrapolated as a harmonic of it, its acceleration
+        # at the command taken from the two velocities: for a harmonic of frequency w,
+        # v(t - d) = cos(w d) v(t) - sin(w d) a(t) / w (the difference quotient is the
+        # acceleration half an interval earlier: w d / 2 of phase late).
+        omega = self.frequency if phi_ddot is not None else 0.0
+        if omega > 0.0 and omega * interval < 0.5 * math.pi:
+            wd = omega * interval
+            phi_ddot = omega * (math.cos(wd) * phi_dot - last[2]) / math.sin(wd)
+        else:
+            omega = 0.0
         # Extrapolate at the commanded velocity across the delivery delay plus two
         # command intervals (a late or lost command), or two ticks (the integrator steps
         # that far before it takes the next command in), never beyond the timeout.
@@ -384,7 +397,7 @@ class CommandStream:
         u_ff = effort if self.feedforward else None
         self._last = (phi, t_c, velocity, hold)
         self.t_cmd = min(t_c, t)
-        fresh = held_at(t, phi, phi_dot, min(t_c, t + MAX_AHEAD), hold, u_ff, phi_ddot)
+        fresh = held_at(t, phi, phi_dot, min(t_c, t + MAX_AHEAD), hold, u_ff, phi_ddot, omega)
         # Successive commands blend into each other over one command interval; a stream
         # that starts is joined over engage_time (one that resumes: over its pause, at
         # most engage_time) by a fade from the reference held now into the stream, which

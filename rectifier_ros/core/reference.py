@@ -41,17 +41,24 @@ class HeldReference:
 
     .. math::
 
-        \phi(t) = \phi_c + \dot\phi_c s + \tfrac12\ddot\phi_c s^2, \qquad
-        \dot\phi(t) = \dot\phi_c + \ddot\phi_c s \text{ for } t - t_c < h,
-        \text{ else } 0,
+        \phi(t) = \phi_c + \dot\phi_c \frac{\sin\omega s}{\omega}
+        + \ddot\phi_c \frac{1 - \cos\omega s}{\omega^2}, \qquad
+        \dot\phi(t) = \dot\phi_c \cos\omega s + \ddot\phi_c
+        \frac{\sin\omega s}{\omega} \text{ for } t - t_c < h, \text{ else } 0,
 
-    so the reference follows the commanded motion (a Taylor extrapolation)
-    through the hold window ``h`` (delivery delay plus a command interval or
-    two) and then holds its position: continuous in position.  ``u_ff`` is
-    an optional feedforward input.
+    the harmonic of frequency :math:`\omega` (``omega``) through the
+    command's position, velocity and acceleration: exact for a harmonic
+    stream of that frequency whatever its centre, bounded for every
+    :math:`s` (:math:`|\phi - \phi_c| \le |\dot\phi_c|/\omega +
+    2|\ddot\phi_c|/\omega^2`) and, for :math:`\omega = 0`, the Taylor
+    extrapolation :math:`\phi_c + \dot\phi_c s + \tfrac12\ddot\phi_c s^2`.
+    The reference follows the commanded motion through the hold window ``h``
+    (delivery delay plus a command interval or two) and then holds its
+    position: continuous in position.  ``u_ff`` is an optional feedforward input.
     """
 
-    def __init__(self, phi, phi_dot=None, t_c=0.0, hold=0.0, u_ff=None, phi_ddot=None):
+    def __init__(self, phi, phi_dot=None, t_c=0.0, hold=0.0, u_ff=None, phi_ddot=None,
+                 omega=0.0):
         self.phi = np.array(phi, dtype=float)
         zero = np.zeros_like(self.phi)
         self.phi_dot = zero if phi_dot is None else np.array(phi_dot, dtype=float)
@@ -59,19 +66,46 @@ class HeldReference:
         self.t_c = float(t_c)
         self.hold = max(float(hold), 0.0)
         self.u_ff = None if u_ff is None else np.array(u_ff, dtype=float)
+        self.omega = max(float(omega), 0.0)
         self._zero = zero
+
+    def _basis(self, s):
+        """Return ``(S, C, cos)``: sin(w s)/w, (1 - cos(w s))/w^2, cos(w s) (Taylor at w = 0)."""
+        w = self.omega
+        if w * self.hold < 1e-4:
+            return s, 0.5 * s * s, 1.0 - 0.5 * (w * s) ** 2
+        return np.sin(w * s) / w, (1.0 - np.cos(w * s)) / (w * w), np.cos(w * s)
 
     def position(self, t):
         """Return the reference position at ``t``."""
-        s = min(max(t - self.t_c, 0.0), self.hold)
-        return self.phi + s * (self.phi_dot + (0.5 * s) * self.phi_ddot)
+        S, C, _ = self._basis(min(max(t - self.t_c, 0.0), self.hold))
+        return self.phi + S * self.phi_dot + C * self.phi_ddot
 
     def velocity(self, t):
         """Return the reference velocity at ``t``."""
         s = t - self.t_c
         if s >= self.hold:
             return self._zero
-        return self.phi_dot + max(s, 0.0) * self.phi_ddot
+        S, _, c = self._basis(max(s, 0.0))
+        return c * self.phi_dot + S * self.phi_ddot
+
+    def expanded_about(self, t):
+        """
+        Return the same extrapolation written about an earlier time ``t <= t_c``.
+
+        The harmonic (or quadratic) through the command, evaluated back at
+        ``t``, held until the same instant ``t_c + hold``.
+        """
+        a = self.t_c - t
+        if a <= 0:
+            return self
+        w = self.omega
+        S, C, c = self._basis(-a)
+        phi = self.phi + S * self.phi_dot + C * self.phi_ddot
+        phi_dot = c * self.phi_dot + S * self.phi_ddot
+        phi_ddot = c * self.phi_ddot + (w * w * a if w * self.hold < 1e-4
+                                        else w * np.sin(w * a)) * self.phi_dot
+        return HeldReference(phi, phi_dot, t, self.hold + a, self.u_ff, phi_ddot, w)
 
     def stopped(self, t):
         """Return the reference held at its position at ``t``, with no feedforward."""
@@ -80,9 +114,10 @@ class HeldReference:
     def sample(self, times):
         """Return ``(positions, velocities)``, (T, l) each, at the times ``times`` (T,)."""
         d = np.asarray(times, dtype=float)[:, None] - self.t_c
-        s = np.clip(d, 0.0, self.hold)
-        pos = self.phi + s * (self.phi_dot + (0.5 * s) * self.phi_ddot)
-        vel = np.where(d >= self.hold, 0.0, self.phi_dot + np.maximum(d, 0.0) * self.phi_ddot)
+        S, C, _ = self._basis(np.clip(d, 0.0, self.hold))
+        pos = self.phi + S * self.phi_dot + C * self.phi_ddot
+        Sv, _, c = self._basis(np.maximum(d, 0.0))
+        vel = np.where(d >= self.hold, 0.0, c * self.phi_dot + Sv * self.phi_ddot)
         return pos, vel
 
 

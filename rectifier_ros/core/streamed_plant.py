@@ -97,6 +97,7 @@ class StreamedPlant:
         self.max_substeps = max(1, int(max_substeps))
         self.on_timeout, self.on_recovery = on_timeout, on_recovery
         self.recoveries = 0
+        self.last_recovery = ''
         self.retries = 0
         self.substeps_max = 1
         self._forget_estimate()
@@ -145,7 +146,11 @@ class StreamedPlant:
             if self.adaptive:
                 self._chunk(k)
             else:
-                self._step(k)
+                start = stepper.snapshot()
+                try:
+                    self._step(k)
+                except SimulationDivergedError as exc:
+                    self._recover(start, exc, 1)
             steps -= k
 
     def _step(self, k):
@@ -194,7 +199,7 @@ class StreamedPlant:
             except SimulationDivergedError as exc:
                 stepper.restore(start)
                 if m >= self.max_substeps:
-                    self._recover(start, exc)
+                    self._recover(start, exc, m)
                     return
                 self.retries += 1
                 m = min(4 * m, self.max_substeps)
@@ -209,16 +214,16 @@ class StreamedPlant:
             break
         self.substeps_max = max(self.substeps_max, m)
 
-    def _recover(self, start, exc):
+    def _recover(self, start, exc, substeps):
         """Drop a chunk that stayed non-finite: back to its start, hold that shape."""
         stepper = self.stepper
         stepper.restore(start)
-        plant = stepper.plant
-        self.commands.hold(plant.B.T @ stepper.theta)
+        self.commands.hold(stepper.plant.B.T @ stepper.theta)
         self._sync()
         self._forget_estimate()
         self.recoveries += 1
+        self.last_recovery = (f'{exc} (in {substeps} substeps per step): the plant returned '
+                              f'to its last finite state (t = {stepper.t:.6g} s), holds that '
+                              'shape and engages the command stream again')
         if self.on_recovery is not None:
-            self.on_recovery(f'{exc}; even in {self.max_substeps} substeps: the plant returned '
-                             f'to its last finite state (t = {stepper.t:.6g} s), holds that '
-                             'shape and engages the command stream again')
+            self.on_recovery(self.last_recovery)

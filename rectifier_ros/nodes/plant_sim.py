@@ -69,6 +69,7 @@ from ..core.plant import BilinearPlant
 from ..core.reference import HeldReference
 from ..core.servo import JointServo, servo_gains
 from ..core.stepper import PlantStepper, rk4_step_limit, SimulationDivergedError
+from ..core.streamed_plant import StreamedPlant
 from ..models.registry import ParameterSpec
 
 DYNAMICS = ('bilinear', 'nonlinear')
@@ -170,11 +171,13 @@ class PlantSim(Node):
         #: ``() -> (perf_counter s, node clock ns)``: the clocks read to place a command.
         self._clock_now = self._read_clocks
         self._counts = dict.fromkeys(('received', 'accepted', 'timeouts', 'overruns',
-                                      'divergences', 'resets'), 0)
+                                      'divergences', 'recoveries', 'refused', 'resets'), 0)
         self._dropped = dict.fromkeys(DROP_REASONS, 0)
         self._fault = ''
         self._pacing = Pacing()
         self._commands = None
+        self._driver = None
+        self._recovered = 0       # recoveries reported on /diagnostics so far
         self._commit(self._configure(parameter_values(self)))
         self._js_pub = self.create_publisher(JointState, 'joint_states', STREAM_QOS)
         self._odom_pub = self.create_publisher(Odometry, 'odom', STREAM_QOS)
@@ -258,6 +261,7 @@ class PlantSim(Node):
             engage_time=float(values['engage_time']),
             odom_frame=str(values['odom_frame']), base_frame=str(values['base_frame']),
             step_limit=limit,
+            max_frequency=0.5 * float(values['servo_bandwidth']) if servo else math.inf,
             b_inv_t=np.linalg.inv(plant.B.T) if exact else None)
 
     def _validate(self, candidate, changed):
@@ -292,6 +296,10 @@ class PlantSim(Node):
                 self._clear_commands()
             elif cfg.servo is not None:
                 cfg.servo.reference = self._commands.reference
+        self._driver = StreamedPlant(
+            self._stepper, self._commands, cfg.servo, cfg.b_inv_t,
+            chunk_steps=cfg.steps_per_publish, on_timeout=self._on_timeout,
+            on_recovery=self._on_recovery)
         if cfg.publish_clock and self._clock_pub is None:
             self._clock_pub = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS)
         elif not cfg.publish_clock and self._clock_pub is not None:
@@ -314,7 +322,8 @@ class PlantSim(Node):
         return {'dt': cfg.dt, 'tick': cfg.steps_per_publish * cfg.dt, 'timeout': cfg.timeout,
                 'engage_time': cfg.engage_time, 'mode': cfg.mode, 'time_base': time_base,
                 'pacing': self._pacing, 'clock': lambda: self._clock_now(),
-                'feedforward': cfg.feedforward and not cfg.exact}
+                'feedforward': cfg.feedforward and not cfg.exact,
+                'max_frequency': cfg.max_frequency}
 
     def _anchor(self, wall=None):
         self._pacing.anchor(time.perf_counter() if wall is None else wall, self._stepper.t)
@@ -380,43 +389,31 @@ class PlantSim(Node):
         return None
 
     # -- stepping -----------------------------------------------------------------
-    def _expire_command(self):
+    def _on_timeout(self):
         cfg = self._cfg
         self._counts['timeouts'] += 1
-        self._commands.expire(self._stepper.t)
-        if cfg.servo is not None:
-            cfg.servo.reference = self._commands.reference
         what = 'zero input' if cfg.mode == 'torque' else 'holding the shape'
         self.get_logger().info(f'command stream stopped for {cfg.timeout} s: {what}')
 
+    def _on_recovery(self, message):
+        self._counts['divergences'] += 1
+        self._counts['recoveries'] += 1
+        self.get_logger().error(message, throttle_duration_sec=1.0)
+
     def _advance(self, steps):
-        """Integrate ``steps`` steps, switching at the command timeout instant."""
-        cfg, stepper, commands = self._cfg, self._stepper, self._commands
-        while steps > 0:
-            k = commands.steps_before_timeout(stepper.t, steps)
-            if k == 0:
-                self._expire_command()
-                continue
-            if cfg.exact:
-                ref, bit = commands.reference, cfg.b_inv_t
-                stepper.step(theta=lambda t: bit @ ref.position(t),
-                             theta_dot=lambda t: bit @ ref.velocity(t), n=k)
-            elif cfg.servo is not None:
-                stepper.step(control=cfg.servo, n=k)
-            else:
-                stepper.step(u=commands.u, n=k)
-            steps -= k
+        """Integrate ``steps`` steps (see StreamedPlant.advance)."""
+        self._driver.advance(steps)
 
     def _on_tick(self):
         if self._fault.startswith('diverged'):
             return
         try:
             self._tick()
-        except SimulationDivergedError as exc:
+        except SimulationDivergedError as exc:   # StreamedPlant recovers; never expected
             self._counts['divergences'] += 1
             self._fault = f'diverged: {exc}'
             self.get_logger().error(f'{exc}; stepping stopped until ~/reset or a new '
-                                    'step_size')
+                                    'parameter set')
         except Exception as exc:  # noqa: B902 - never let a callback raise
             if not self.context.ok():
                 return                # shut down (SIGINT) while this tick published
@@ -525,8 +522,7 @@ class PlantSim(Node):
 
     def _on_reset(self, request, response):
         try:
-            self._stepper.reset()
-            self._clear_commands()
+            self._driver.reset()
             self._anchor()
             self._window = (time.perf_counter(), 0.0, self._compute)
             self._fault = ''
@@ -555,9 +551,16 @@ class PlantSim(Node):
             'real_time_factor_capacity': (sim - sim0) / spent if spent > 0 else 0.0,
             'time_lost_to_overruns': self._pacing.time_lost,
             'command_active': self._commands.active,
+            'stream_frequency': self._commands.frequency,
+            'stream_frequency_max': cfg.max_frequency,
+            'stream_refusal': self._commands.refusal,
+            'substeps': stepper.substeps, 'substeps_max': self._driver.substeps_max,
+            'step_retries': self._driver.retries,
+            'last_recovery': self._driver.last_recovery,
             'fault': self._fault,
         }
         self._counts['overruns'] = self._pacing.overruns
+        self._counts['refused'] = self._commands.refused
         out.update({f'commands_{k}': v for k, v in self._counts.items()})
         out.update({f'dropped_{k}': v for k, v in self._dropped.items()})
         return out
@@ -566,8 +569,14 @@ class PlantSim(Node):
         try:
             stats = self.statistics()
             self._window = (time.perf_counter(), self._stepper.t, self._compute)
+            recovered = self._counts['recoveries'] > self._recovered
+            self._recovered = self._counts['recoveries']
             if self._fault:
                 level, message = DiagnosticStatus.ERROR, self._fault
+            elif recovered:           # in the last second
+                level, message = DiagnosticStatus.WARN, self._driver.last_recovery
+            elif self._commands.refusal:
+                level, message = DiagnosticStatus.WARN, self._commands.refusal
             elif sum(self._dropped.values()):
                 level, message = DiagnosticStatus.WARN, 'malformed commands dropped'
             else:
