@@ -48,7 +48,6 @@ from faults_util import (gait_of, harmonic_fit, loop, loop_factory,  # noqa: F40
                          max_velocity, OSCILLATOR_PARAMS, ROOT, START_TIMEOUT, stream_figures)
 import numpy as np
 import pytest
-from rectifier_ros.core.command_stream import ENGAGE_VELOCITY_TIME
 from rectifier_ros.core.cpg import settling_rate
 
 RATE_HZ = OSCILLATOR_PARAMS['rate_hz']
@@ -231,14 +230,13 @@ def test_plant_killed_oscillator_unaffected_restart_resumes_from_reset(loop):  #
     assert math.hypot(first[2], first[3]) <= bound, (first, t_int, x_before)
     if t_int < 0.1:                                  # caught from the first messages
         # At rest at the nominal posture at integrator time 0, the joints then follow
-        # the C1 engage into the moving stream: they are off nominal by at most the
-        # servo's error plus half the engage's acceleration bound times t^2 (stream
-        # w^2 A, position fade 6 (2A) / T^2 over engage_time T = 0.5 s, velocity fade
-        # 4 w A / ENGAGE_VELOCITY_TIME).  (A plant that resumed the old one's shape
-        # would sit up to A = 0.52 rad off at once.)
-        amp, w = float(np.abs(power.phi_hat).max()), power.omega
-        accel = w * w * amp + 6 * 2 * amp / 0.5 ** 2 + 4 * w * amp / ENGAGE_VELOCITY_TIME
-        reach = 1e-2 + 0.5 * accel * t_int ** 2
+        # the engage, a fade from rest into the moving stream over engage_time T = 0.5 s
+        # (from its first command on; smoothstep alpha <= 3 (t/T)^2): off nominal by at
+        # most the servo's error plus alpha times the stream's reach (A, and 20 % for its
+        # extrapolation).  (A plant that resumed the old one's shape would sit up to
+        # A = 0.52 rad off at once.)
+        amp = float(np.abs(power.phi_hat).max())
+        reach = 1e-2 + 3.0 * (t_int / 0.5) ** 2 * 1.2 * amp
         assert np.abs(state[2]).max() < reach, (state[2], t_int, reach)
     loop.wait(lambda: m.odom[-1][2] < first[2] - 0.05, 30.0, 'the new plant swimming 5 cm')
     whole = check_stream(m.commands.between(t_kill - 0.5, time.monotonic()), [power],

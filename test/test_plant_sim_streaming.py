@@ -171,14 +171,30 @@ def test_reset_under_a_fast_stream_and_a_restart_at_once(ros_context):
         node.destroy_node()
 
 
-def _speeds(scenario, objective):
-    """Return the status and the speeds: the default, up to the fastest the pipeline accepts."""
+def _gaits(name, scenario, objective):
+    """
+    Return the planner's gaits of ``objective`` from the scenario's speed to the fastest.
+
+    The fastest is where the frequency reaches what the oscillator streams at 100 Hz (the
+    planner's frequency grows in proportion to the speed, its shape nearly fixed: leech
+    power 22.0 rad/s and 0.525 rad at -0.157 m/s, 66.6 rad/s and 0.498 rad at -0.5).
+    The leech is planned at every speed (0.05 s a plan); the bow posture (2-5 s a plan)
+    at its own speed, the faster gaits that plan's frequency scaled.
+    """
     base = scenario.plan(objective=objective)
     if base.status != 'ok':
-        return base.status, []
+        return []
     v0 = float(scenario.solve_kwargs()['speed'])
-    fastest = v0 * OMEGA_MAX / base.gait.omega
-    return 'ok', [v0] + [f * fastest for f in (0.25, 0.5, 0.75, 1.0)]
+    fastest = OMEGA_MAX / base.gait.omega
+    gaits = [base.gait]
+    for f in (0.25, 0.5, 0.75, 1.0):
+        if name == 'leech':
+            gait = planned(scenario, objective, f * fastest * v0)
+        else:
+            gait = base.gait.scaled(frequency_scale=f * fastest)
+        if gait is not None:
+            gaits.append(gait)
+    return gaits
 
 
 @pytest.mark.parametrize('name', LINK_CHAIN)
@@ -187,10 +203,9 @@ def test_every_accepted_link_chain_gait_streams_finite(ros_context, name):
     Every shipped link-chain scenario x objective x speed the pipeline accepts stays finite.
 
     Speeds: the scenario's, and up to the fastest the oscillator streams at 100 Hz (four
-    commands per period: 157 rad/s; the planner's frequency grows in proportion to the
-    speed).  Objectives whose gait the planner publishes (status ok; amplitude within its
-    default bound of 1 rad, or beyond it with allow_large_amplitude), joined at full speed
-    after ~/reset.  The plant follows a stream up to half its servo bandwidth (100 rad/s)
+    commands per period: 157 rad/s; see _gaits).  Objectives whose gait the planner
+    publishes (status ok; amplitude within its default bound of 1 rad, or beyond it with
+    allow_large_amplitude), joined at full speed after ~/reset.  The plant follows a stream up to half its servo bandwidth (100 rad/s)
     and refuses a faster one with the reason on /diagnostics, holding its shape: finite
     either way, never recovering from a non-finite state.  The straight leech's joints
     track gaits within the planner's amplitude bound to a quarter of their amplitude; the
@@ -205,13 +220,11 @@ def test_every_accepted_link_chain_gait_streams_finite(ros_context, name):
         stream = GaitStream(node, list(node._cfg.names), jitter=0.002, seed=3)
         for objective in [o if isinstance(o, str) else o[0] for o in list_objectives()]:
             try:
-                status, speeds = _speeds(sc, objective)
+                gaits = _gaits(name, sc, objective)
             except ValueError:          # the model has no such shape weight
                 continue
-            for speed in speeds:
-                gait = planned(sc, objective, speed)
-                if gait is None:
-                    continue
+            for gait in gaits:
+                speed = gait.speed
                 stream.reset()
                 times, phi, want = stream.run(gait, 0.8, phase=1.0)
                 runs += 1

@@ -23,7 +23,7 @@ from rectifier_ros.core.errors import InvalidArgumentError
 from rectifier_ros.core.gait import Gait
 from rectifier_ros.core.model import BilinearRectifier
 from rectifier_ros.core.plant import BilinearPlant, Plant
-from rectifier_ros.core.reference import BlendedReference, HeldReference
+from rectifier_ros.core.reference import BlendedReference, CrossFade, HeldReference
 from rectifier_ros.core.servo import JointServo, servo_gains
 from rectifier_ros.core.simulate import simulate
 from rectifier_ros.core.stepper import PlantStepper, rk4_step_limit, SimulationDivergedError
@@ -399,6 +399,62 @@ def test_blended_reference_is_continuous_and_consistent():
     for t in (0.21, 0.225, 0.249):
         num = (ref.position(t + 1e-6) - ref.position(t - 1e-6)) / 2e-6
         np.testing.assert_allclose(ref.velocity(t), num, atol=1e-7)
+
+
+def test_held_reference_extrapolates_a_harmonic_exactly():
+    # phi(t) = c + A cos(w t + p): through the command at t_c (position, velocity,
+    # acceleration) the harmonic extrapolation is exact at every s (rounding, 1e-12), far
+    # beyond where the quadratic fails (s = 30 ms at 66 rad/s: 0.3 rad off); omega = 0 is
+    # the quadratic; expanded about an earlier time it is the same function.
+    w, c, amp, p, t_c = 66.6, 0.2, 0.5, 0.3, 1.0
+
+    def exact(t):
+        return (c + amp * math.cos(w * t + p), -amp * w * math.sin(w * t + p),
+                -amp * w * w * math.cos(w * t + p))
+    phi, vel, acc = exact(t_c)
+    ref = HeldReference([phi], [vel], t_c, 0.1, None, [acc], omega=w)
+    quad = HeldReference([phi], [vel], t_c, 0.1, None, [acc])
+    for s in (0.0, 0.01, 0.03, 0.099):
+        assert ref.position(t_c + s)[0] == pytest.approx(exact(t_c + s)[0], abs=1e-12)
+        assert ref.velocity(t_c + s)[0] == pytest.approx(exact(t_c + s)[1], abs=1e-10)
+        assert quad.position(t_c + s)[0] == pytest.approx(
+            phi + vel * s + 0.5 * acc * s * s, abs=1e-12)
+    assert abs(quad.position(t_c + 0.03)[0] - exact(t_c + 0.03)[0]) > 0.1
+    back = ref.expanded_about(t_c - 0.02)
+    for t in (t_c - 0.02, t_c, t_c + 0.05):
+        assert back.position(t)[0] == pytest.approx(exact(t)[0], abs=1e-12)
+    assert back.t_c + back.hold == pytest.approx(ref.t_c + ref.hold)
+    times = t_c + np.linspace(-0.01, 0.2, 9)
+    pos, v = ref.sample(times)
+    np.testing.assert_allclose(pos[:, 0], [ref.position(t)[0] for t in times], atol=1e-15)
+    np.testing.assert_allclose(v[:, 0], [ref.velocity(t)[0] for t in times], atol=1e-12)
+
+
+def test_cross_fade_is_continuous_convex_and_consistent():
+    # From a held shape into a fast moving reference over 0.2 s: old in position and
+    # velocity at the start, new at the end, in between every joint between the two, the
+    # velocity the derivative of the position (central differences, h = 1e-6: ~1e-7) and
+    # at most the two speeds plus 1.5 gap / T; sample() agrees with the pointwise values.
+    old = HeldReference([0.4, -0.3])
+    new = HeldReference([0.0, 0.0], [30.0, -20.0], t_c=0.0, hold=1.0, omega=60.0,
+                        phi_ddot=[0.0, 0.0])
+    ref = CrossFade(new, old, t_s=0.1, blend=0.2)
+    np.testing.assert_allclose(ref.position(0.1), old.position(0.1), atol=1e-15)
+    np.testing.assert_allclose(ref.velocity(0.1), old.velocity(0.1), atol=1e-15)
+    np.testing.assert_allclose(ref.position(0.3), new.position(0.3), atol=1e-15)
+    np.testing.assert_allclose(ref.velocity(0.3), new.velocity(0.3), atol=1e-12)
+    times = np.linspace(0.1, 0.3, 41)
+    for t in times[1:-1]:
+        p, po, pn = ref.position(t), old.position(t), new.position(t)
+        assert np.all(p >= np.minimum(po, pn) - 1e-15) and np.all(p <= np.maximum(po, pn) + 1e-15)
+        num = (ref.position(t + 1e-6) - ref.position(t - 1e-6)) / 2e-6
+        np.testing.assert_allclose(ref.velocity(t), num, atol=1e-6)
+        gap = np.abs(pn - po)
+        assert np.all(np.abs(ref.velocity(t)) <= np.abs(new.velocity(t)) + 1.5 * gap / 0.2
+                      + 1e-9)
+    pos, vel = ref.sample(times)
+    np.testing.assert_allclose(pos, [ref.position(t) for t in times], atol=1e-14)
+    np.testing.assert_allclose(vel, [ref.velocity(t) for t in times], atol=1e-12)
 
 
 def test_servo_gains_place_the_closed_loop_poles():

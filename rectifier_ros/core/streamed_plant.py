@@ -37,8 +37,9 @@ chunk :math:`\rho` is estimated again, and a chunk that ended beyond
 ``ACCEPT_STEP_RADIUS`` or non-finite is taken again from its start with
 more substeps (up to ``max_substeps``).  A chunk that is non-finite even
 then is dropped: the plant returns to the state at its start (the last
-finite state), holds that shape, and engages the stream again
-(:attr:`recoveries`).
+finite state) at rest, holds that shape, engages the stream again
+(:attr:`recoveries`) and steps on; should that fail too, from the nominal
+posture at rest.
 """
 
 import math
@@ -143,14 +144,7 @@ class StreamedPlant:
                     self.on_timeout()
                 continue
             k = min(k, self.chunk_steps)
-            if self.adaptive:
-                self._chunk(k)
-            else:
-                start = stepper.snapshot()
-                try:
-                    self._step(k)
-                except SimulationDivergedError as exc:
-                    self._recover(start, exc, 1)
+            self._chunk(k)
             steps -= k
 
     def _step(self, k):
@@ -185,45 +179,64 @@ class StreamedPlant:
         return self._rho
 
     def _substeps_for(self, rho):
+        if not math.isfinite(rho):
+            return self.max_substeps
         need = math.ceil(self.stepper.dt * rho / TARGET_STEP_RADIUS - 1e-9)
         return min(max(need, 1), self.max_substeps)
 
     def _chunk(self, k):
+        """Take ``k`` steps; a chunk that stays non-finite is dropped and stepping resumes."""
+        for fallback in ('the last finite state, at rest', 'the nominal posture, at rest'):
+            exc = self._integrate(k)
+            if exc is None:
+                return
+            self._recover(fallback, exc)
+        self._integrate(k)      # a plant non-finite even at rest: leave it there this chunk
+
+    def _integrate(self, k):
+        """Take ``k`` steps in adaptive substeps; None, or the error of a dropped chunk."""
         stepper = self.stepper
         start = stepper.snapshot()
-        m = self._substeps_for(self.spectral_radius())
+        m = self._substeps_for(self.spectral_radius()) if self.adaptive else 1
         while True:
             stepper.substeps = m
             try:
                 self._step(k)
             except SimulationDivergedError as exc:
                 stepper.restore(start)
-                if m >= self.max_substeps:
-                    self._recover(start, exc, m)
-                    return
+                self._forget_estimate()
+                if not self.adaptive or m >= self.max_substeps:
+                    return exc
                 self.retries += 1
                 m = min(4 * m, self.max_substeps)
-                self._forget_estimate()
                 continue
+            if not self.adaptive:
+                return None
             rho = self.spectral_radius(force=True)
             if stepper.dt / m * rho > ACCEPT_STEP_RADIUS and m < self.max_substeps:
                 stepper.restore(start)
                 self.retries += 1
                 m = min(max(2 * m, self._substeps_for(rho)), self.max_substeps)
                 continue
-            break
-        self.substeps_max = max(self.substeps_max, m)
+            self.substeps_max = max(self.substeps_max, m)
+            return None
 
-    def _recover(self, start, exc, substeps):
-        """Drop a chunk that stayed non-finite: back to its start, hold that shape."""
+    def _recover(self, fallback, exc):
+        """After a dropped chunk: go to ``fallback``, hold that shape, say so."""
         stepper = self.stepper
-        stepper.restore(start)
+        x, k, u = stepper.snapshot()
+        n = stepper.plant.n
+        if fallback.startswith('the nominal'):
+            x = stepper.plant.initial_state()
+        else:
+            x[n:2 * n] = 0.0              # the shape's velocities: the plant at rest there
+        stepper.restore((x, k, np.zeros_like(u)))
         self.commands.hold(stepper.plant.B.T @ stepper.theta)
         self._sync()
         self._forget_estimate()
         self.recoveries += 1
-        self.last_recovery = (f'{exc} (in {substeps} substeps per step): the plant returned '
-                              f'to its last finite state (t = {stepper.t:.6g} s), holds that '
-                              'shape and engages the command stream again')
+        self.last_recovery = (f'{exc} (in up to {self.max_substeps} substeps per step): the '
+                              f'plant returned to {fallback} (t = {stepper.t:.6g} s), holds '
+                              'that shape and engages the command stream again')
         if self.on_recovery is not None:
             self.on_recovery(self.last_recovery)
