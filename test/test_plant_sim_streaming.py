@@ -205,12 +205,13 @@ def test_every_accepted_link_chain_gait_streams_finite(ros_context, name):
     Speeds: the scenario's, and up to the fastest the oscillator streams at 100 Hz (four
     commands per period: 157 rad/s; see _gaits).  Objectives whose gait the planner
     publishes (status ok; amplitude within its default bound of 1 rad, or beyond it with
-    allow_large_amplitude), joined at full speed after ~/reset.  The plant follows a stream up to half its servo bandwidth (100 rad/s)
-    and refuses a faster one with the reason on /diagnostics, holding its shape: finite
-    either way, never recovering from a non-finite state.  The straight leech's joints
-    track gaits within the planner's amplitude bound to a quarter of their amplitude; the
-    bow posture's nonlinear plant does not track its gaits behind this servo even offline
-    with the exact reference (1.5 rad off at its scenario speed, converged in the step;
+    allow_large_amplitude), joined at full speed after ~/reset.  The plant follows a
+    stream up to half its servo bandwidth (100 rad/s) and refuses a faster one with the
+    reason on /diagnostics, holding its shape: finite either way, never recovering from a
+    non-finite state.  The straight leech's joints track gaits within the planner's
+    amplitude bound to a quarter of their amplitude; the bow posture's nonlinear plant does
+    not track its gaits behind this servo even offline with the exact reference (1.5 rad
+    off at its scenario speed, converged in the step;
     4.6 rad at 78 rad/s), so there only finiteness is checked.
     """
     sc = load_scenario(name)
