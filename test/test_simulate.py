@@ -26,7 +26,8 @@ from rectifier_ros.core.plant import BilinearPlant, Plant
 from rectifier_ros.core.reference import BlendedReference, CrossFade, HeldReference
 from rectifier_ros.core.servo import JointServo, servo_gains
 from rectifier_ros.core.simulate import simulate
-from rectifier_ros.core.stepper import PlantStepper, rk4_step_limit, SimulationDivergedError
+from rectifier_ros.core.stability import rk4_step_limit
+from rectifier_ros.core.stepper import PlantStepper, SimulationDivergedError
 from scipy.linalg import expm
 
 ROT = np.array([[0.0, 1.0], [-1.0, 0.0]])

@@ -31,7 +31,8 @@ from rectifier_ros.core.model import BilinearRectifier
 from rectifier_ros.core.plant import BilinearPlant, Plant
 from rectifier_ros.core.reference import HeldReference
 from rectifier_ros.core.servo import JointServo, servo_gains
-from rectifier_ros.core.stepper import PlantStepper, SimulationDivergedError, spectral_radius
+from rectifier_ros.core.stability import spectral_radius
+from rectifier_ros.core.stepper import PlantStepper, SimulationDivergedError
 from rectifier_ros.core.streamed_plant import StreamedPlant
 
 

@@ -31,8 +31,9 @@ from scipy.integrate import solve_ivp
 
 from .errors import InvalidArgumentError
 from .plant import as_f64
+from .stability import rk4_step_limit
 from .stepper import _check_count, _check_mode, _check_step, _check_vector
-from .stepper import PlantStepper, rk4_step_limit, SimulationDivergedError
+from .stepper import PlantStepper, SimulationDivergedError
 
 #: Methods of :func:`simulate`: fixed-step ``'rk4'`` or a solve_ivp method.
 METHODS = ('rk4', 'RK45', 'RK23', 'DOP853', 'Radau', 'BDF', 'LSODA')

@@ -68,7 +68,8 @@ from ..core.errors import InvalidArgumentError
 from ..core.plant import BilinearPlant
 from ..core.reference import HeldReference
 from ..core.servo import JointServo, servo_gains
-from ..core.stepper import PlantStepper, rk4_step_limit, SimulationDivergedError
+from ..core.stability import rk4_step_limit
+from ..core.stepper import PlantStepper, SimulationDivergedError
 from ..core.streamed_plant import StreamedPlant
 from ..models.registry import ParameterSpec
 
@@ -488,36 +489,21 @@ class PlantSim(Node):
         self._odom_pub.publish(self._odometry(now, theta, theta_dot))
 
     def _odometry(self, now, theta, theta_dot):
-        cfg, stepper, plant = self._cfg, self._stepper, self._cfg.plant
+        cfg = self._cfg
         odom = Odometry()
         odom.header.stamp = now
         odom.header.frame_id = cfg.odom_frame
         odom.child_frame_id = cfg.base_frame
-        pos = stepper.w + plant.com_offset(theta)
-        eps = 1e-6
-        vel = stepper.v + (plant.com_offset(theta + eps * theta_dot)
-                           - plant.com_offset(theta - eps * theta_dot)) / (2 * eps)
-        heading = getattr(plant, 'heading', None)
-        yaw = rate = 0.0
-        if callable(heading):
-            yaw = float(heading(theta))
-            rate = float(heading(theta + eps * theta_dot)
-                         - heading(theta - eps * theta_dot)) / (2 * eps)
-            odom.pose.pose.orientation.z = math.sin(yaw / 2)
-            odom.pose.pose.orientation.w = math.cos(yaw / 2)
-            odom.twist.twist.angular.z = rate
-        else:
-            odom.pose.pose.orientation.w = 1.0
+        pos, vel, yaw, rate = self._driver.body_motion()
+        odom.pose.pose.orientation.z = math.sin(yaw / 2)
+        odom.pose.pose.orientation.w = math.cos(yaw / 2)
+        odom.twist.twist.angular.z = rate
         p = odom.pose.pose.position
         for attr, value in zip(('x', 'y', 'z'), pos):
             setattr(p, attr, float(value))
-        # Twist in the child frame (nav_msgs convention): rotate by -yaw.
-        vx = float(vel[0])
-        vy = float(vel[1]) if len(vel) > 1 else 0.0
-        c, s = math.cos(yaw), math.sin(yaw)
         lin = odom.twist.twist.linear
-        lin.x, lin.y = c * vx + s * vy, -s * vx + c * vy
-        lin.z = float(vel[2]) if len(vel) > 2 else 0.0
+        for attr, value in zip(('x', 'y', 'z'), vel):
+            setattr(lin, attr, float(value))
         return odom
 
     def _on_reset(self, request, response):
@@ -592,10 +578,8 @@ def main(args=None):
     """
     Run the node (``ros2 run rectifier_ros plant_sim [--executor=events|single]``).
 
-    The default is the EventsExecutor: in the loop with 1 kHz commands the
-    SingleThreadedExecutor's own work took ~80 % of the plant's CPU (py-spy),
-    0.70 of a core against 0.30, which the oscillator on the same two cores
-    then lacked (983-996 Hz against 997-998 Hz).
+    The default is the EventsExecutor: next to a fast oscillator the
+    SingleThreadedExecutor's own work takes most of the plant's CPU.
     """
     return run_node(PlantSim, args, executor_factory=executor_from_argv(args),
                     sigint_shutdown=True)
