@@ -33,7 +33,9 @@ unstable there.  Each chunk of steps (at most ``chunk_steps``) is therefore
 divided into substeps from the spectral radius :math:`\rho` at its start
 (:func:`~rectifier_ros.core.stability.spectral_radius`, warm-started power
 iteration), ``substeps = ceil(dt rho / TARGET_STEP_RADIUS)``; after the
-chunk :math:`\rho` is estimated again, and a chunk that ended beyond
+chunk :math:`\rho` is estimated again (at once if the chunk ran within a
+quarter of ``ACCEPT_STEP_RADIUS``, else every ``ESTIMATE_INTERVAL`` or when
+the shape's speed has grown), and a chunk that ended beyond
 ``ACCEPT_STEP_RADIUS`` or non-finite is taken again from its start with
 more substeps (up to ``max_substeps``).  A chunk that is non-finite even
 then is dropped: the plant returns to the state at its start (the last
@@ -213,7 +215,10 @@ class StreamedPlant:
                 continue
             if not self.adaptive:
                 return None
-            rho = self.spectral_radius(force=True)
+            # Estimated again at once when the chunk ran near the limit; otherwise when due
+            # (ESTIMATE_INTERVAL, or the shape's speed grew by ESTIMATE_VELOCITY_GROWTH).
+            near = stepper.dt / m * (self._rho or 0.0) > 0.25 * ACCEPT_STEP_RADIUS
+            rho = self.spectral_radius(force=near)
             if stepper.dt / m * rho > ACCEPT_STEP_RADIUS and m < self.max_substeps:
                 stepper.restore(start)
                 self.retries += 1
