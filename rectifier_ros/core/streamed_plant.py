@@ -129,6 +129,11 @@ class StreamedPlant:
         self.clear()
         self._forget_estimate()
 
+    @property
+    def spectral_radius_last(self):
+        """Return the last closed-loop spectral radius estimate (1/s; 0 before the first)."""
+        return 0.0 if self._rho is None else float(self._rho)
+
     def _forget_estimate(self):
         self._rho, self._v = None, None
         self._rho_t = -math.inf

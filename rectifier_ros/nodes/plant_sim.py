@@ -541,6 +541,7 @@ class PlantSim(Node):
             'stream_frequency_max': cfg.max_frequency,
             'stream_refusal': self._commands.refusal,
             'substeps': stepper.substeps, 'substeps_max': self._driver.substeps_max,
+            'spectral_radius': self._driver.spectral_radius_last,
             'step_retries': self._driver.retries,
             'last_recovery': self._driver.last_recovery,
             'fault': self._fault,
