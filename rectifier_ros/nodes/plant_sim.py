@@ -101,7 +101,8 @@ PARAMETERS = (
     ParameterSpec('joint_names', [], "actuator names in model order; empty = the model's",
                   kind='string_array'),
     ParameterSpec('servo_bandwidth', 200.0, 'shape mode joint servo: closed-loop pole '
-                  '(rad/s)', min=1e-3, max=1e6),
+                  '(rad/s); command streams faster than half of it are refused',
+                  min=1e-3, max=1e6),
     ParameterSpec('servo_damping', 1.0, 'shape mode joint servo: damping ratio',
                   min=0.0, max=100.0),
     ParameterSpec('servo_feedforward', True, 'shape mode joint servo: add the command effort '
