@@ -24,24 +24,25 @@ actuators than shape variables) the :class:`~rectifier_ros.core.servo.JointServo
 that follows that reference in torque mode.
 
 The explicit RK4 step is stable while :math:`h\,|\lambda| \lesssim 2.5` for
-every eigenvalue of the closed-loop Jacobian.  For a nonlinear plant those
-eigenvalues depend on the state: a link chain curled by a fast, large
-stroke has a closed-loop spectral radius several times that at rest
-(leech, servo at 200 rad/s: 240 1/s at rest, 4000 1/s in a curl its
-engage into a 66 rad/s stream reaches), so a step size chosen at rest is
-unstable there.  Each chunk of steps (at most ``chunk_steps``) is therefore
-divided into substeps from the spectral radius :math:`\rho` at its start
+every eigenvalue of the closed-loop Jacobian. For a nonlinear plant those
+eigenvalues depend on the state: a link chain curled by a fast, large stroke
+has a closed-loop spectral radius many times that at rest (leech, servo at
+200 rad/s: 240 1/s at rest, ~4000 1/s with its joints curled to 1.4 rad), so
+a step size chosen at rest is unstable there. Each chunk of steps (at most
+``chunk_steps``) is therefore divided into substeps from the spectral radius
+:math:`\rho` at its start
 (:func:`~rectifier_ros.core.stability.spectral_radius`, warm-started power
-iteration), ``substeps = ceil(dt rho / TARGET_STEP_RADIUS)``; after the
+iteration; the closed loop's, so the servo gains are in it) and from the
+stream's frequency :math:`\omega`, ``substeps = max(ceil(dt rho /
+TARGET_STEP_RADIUS), ceil(dt omega / MAX_PHASE_PER_SUBSTEP))``; after the
 chunk :math:`\rho` is estimated again (at once if the chunk ran within a
 quarter of ``ACCEPT_STEP_RADIUS``, else every ``ESTIMATE_INTERVAL`` or when
 the shape's speed has grown), and a chunk that ended beyond
-``ACCEPT_STEP_RADIUS`` or non-finite is taken again from its start with
-more substeps (up to ``max_substeps``).  A chunk that is non-finite even
-then is dropped: the plant returns to the state at its start (the last
-finite state) at rest, holds that shape, engages the stream again
-(:attr:`recoveries`) and steps on; should that fail too, from the nominal
-posture at rest.
+``ACCEPT_STEP_RADIUS`` or non-finite is taken again from its start with more
+substeps (up to ``max_substeps``). A chunk that is non-finite even then is
+dropped: the plant returns to the state at its start (the last finite state)
+at rest, holds that shape, engages the stream again (:attr:`recoveries`) and
+steps on; should that fail too, from the nominal posture at rest.
 """
 
 import math
@@ -57,6 +58,8 @@ TARGET_STEP_RADIUS = 1.0
 ACCEPT_STEP_RADIUS = 2.0
 #: Most substeps per step.
 MAX_SUBSTEPS = 64
+#: Most phase (rad) of the command stream's frequency per substep (accuracy).
+MAX_PHASE_PER_SUBSTEP = 0.2
 #: The spectral radius is estimated again after at most this much integrator time (s) ...
 ESTIMATE_INTERVAL = 0.05
 #: ... or once the largest shape velocity has grown by this factor since the estimate.
@@ -187,9 +190,12 @@ class StreamedPlant:
         return self._rho
 
     def _substeps_for(self, rho):
+        """Substeps for stability (``dt rho``) and accuracy (the stream's phase per step)."""
         if not math.isfinite(rho):
             return self.max_substeps
-        need = math.ceil(self.stepper.dt * rho / TARGET_STEP_RADIUS - 1e-9)
+        dt = self.stepper.dt
+        need = max(math.ceil(dt * rho / TARGET_STEP_RADIUS - 1e-9),
+                   math.ceil(dt * self.commands.frequency / MAX_PHASE_PER_SUBSTEP - 1e-9))
         return min(max(need, 1), self.max_substeps)
 
     def _chunk(self, k):

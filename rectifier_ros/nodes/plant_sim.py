@@ -385,9 +385,7 @@ class PlantSim(Node):
             return self._drop('missing_field', f'{cfg.mode} mode needs {needed}')
         stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         self._counts['accepted'] += 1
-        reference = self._commands.command(self._stepper.t, stamp_ns, **fields)
-        if cfg.servo is not None:
-            cfg.servo.reference = reference
+        self._driver.command(stamp_ns, **fields)
         return None
 
     # -- stepping -----------------------------------------------------------------
