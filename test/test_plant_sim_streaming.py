@@ -175,9 +175,11 @@ def _gaits(name, scenario, objective):
     """
     Return the planner's gaits of ``objective`` from the scenario's speed to the fastest.
 
-    The fastest is where the frequency reaches what the oscillator streams at 100 Hz (the
-    planner's frequency grows in proportion to the speed, its shape nearly fixed: leech
-    power 22.0 rad/s and 0.525 rad at -0.157 m/s, 66.6 rad/s and 0.498 rad at -0.5).
+    The fastest is where the frequency reaches what the oscillator streams at 100 Hz, as
+    the planner's frequency grows with the speed: in proportion for power, its shape
+    nearly fixed (leech: 22.0 rad/s and 0.525 rad at -0.157 m/s, 66.6 rad/s and 0.498 rad
+    at -0.5), faster for others (the leech's shape objective passes 157 rad/s at half
+    the speed so estimated: those gaits, beyond the oscillator, are refused by the plant).
     The leech is planned at every speed (0.05 s a plan); the bow posture (2-5 s a plan)
     at its own speed, the faster gaits that plan's frequency scaled.
     """
