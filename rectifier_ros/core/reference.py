@@ -22,8 +22,8 @@ A reference has ``position(t)``, ``velocity(t)`` (its exact derivative),
 
 * :class:`HeldReference`: one command extrapolated (Taylor, to second
   order) over a hold window, then held;
-* :class:`BlendedReference`: a switch between two references, or a given
-  offset from one, faded out by the cubic Hermite basis;
+* :class:`BlendedReference`: a switch between two references, their
+  difference faded out by the cubic Hermite basis;
 * :class:`CrossFade`: a convex blend from one reference into another.
 
 :func:`sample_reference` samples any of them at many times.
@@ -139,40 +139,15 @@ class BlendedReference:
     stays consistent with its own rate (the thrust term of (2.6),
     :math:`A(\vartheta)^\top\dot\vartheta`, then integrates the path that is
     actually followed, without the jumps of a piecewise extrapolation).
-    The velocity term may fade over a shorter time :math:`T_v \le T_b`
-    (:math:`T_v h_{10}((t - t_s)/T_v)\Delta v`): its excursion is
-    :math:`\tfrac{4}{27}T_v|\Delta v|`, which over a long engage blend can
-    exceed the stream's own amplitude.
     """
 
     def __init__(self, new, old, t_s, blend):
         self.new = new
         self.t_s = float(t_s)
         self.blend = max(float(blend), 1e-12)
-        self.vblend = self.blend
         self.dp = old.position(t_s) - new.position(t_s)
         self.dv = old.velocity(t_s) - new.velocity(t_s)
         self.u_ff = new.u_ff
-
-    @classmethod
-    def offset(cls, new, dp, dv, t_s, blend, velocity_blend=None):
-        """
-        Return ``new`` plus a given difference ``(dp, dv)`` at ``t_s``, faded out over ``blend``.
-
-        The plant's engage blend keeps one such offset while the stream beneath
-        it keeps changing, so a restarted stream is joined over the whole blend;
-        ``velocity_blend`` (at most ``blend``) fades the velocity difference faster.
-        """
-        ref = cls.__new__(cls)
-        ref.new = new
-        ref.t_s = float(t_s)
-        ref.blend = max(float(blend), 1e-12)
-        ref.vblend = ref.blend if velocity_blend is None else min(
-            max(float(velocity_blend), 1e-12), ref.blend)
-        ref.dp = np.array(dp, dtype=float)
-        ref.dv = np.array(dv, dtype=float)
-        ref.u_ff = new.u_ff
-        return ref
 
     def position(self, t):
         """Return the reference position at ``t``."""
@@ -180,11 +155,8 @@ class BlendedReference:
         if s >= 1.0:
             return self.new.position(t)
         s = max(s, 0.0)
-        out = self.new.position(t) + (2 * s ** 3 - 3 * s ** 2 + 1) * self.dp
-        v = max((t - self.t_s) / self.vblend, 0.0)
-        if v < 1.0:
-            out = out + (self.vblend * (v ** 3 - 2 * v ** 2 + v)) * self.dv
-        return out
+        return (self.new.position(t) + (2 * s ** 3 - 3 * s ** 2 + 1) * self.dp
+                + (self.blend * (s ** 3 - 2 * s ** 2 + s)) * self.dv)
 
     def velocity(self, t):
         """Return the reference velocity at ``t`` (the derivative of :meth:`position`)."""
@@ -192,11 +164,8 @@ class BlendedReference:
         if s >= 1.0:
             return self.new.velocity(t)
         s = max(s, 0.0)
-        out = self.new.velocity(t) + ((6 * s ** 2 - 6 * s) / self.blend) * self.dp
-        v = max((t - self.t_s) / self.vblend, 0.0)
-        if v < 1.0:
-            out = out + (3 * v ** 2 - 4 * v + 1) * self.dv
-        return out
+        return (self.new.velocity(t) + ((6 * s ** 2 - 6 * s) / self.blend) * self.dp
+                + (3 * s ** 2 - 4 * s + 1) * self.dv)
 
     def stopped(self, t):
         """Return a reference held at the position at ``t``, with no feedforward."""
@@ -212,19 +181,13 @@ class BlendedReference:
         # Hermite basis in Horner form; s >= 1 rows get zero weights (the blend is over).
         on = s < 1.0
         s = np.where(on, np.maximum(s, 0.0), 1.0)
-        b, bv = self.blend, self.vblend
-        v = (times - self.t_s) / bv
-        von = v < 1.0
-        v = np.where(von, np.maximum(v, 0.0), 1.0)
+        b = self.blend
         h = np.empty((4, s.size))
         h[0] = (2.0 * s - 3.0) * s * s + 1.0          # h00
-        h[1] = bv * ((v - 2.0) * v + 1.0) * v         # T_v h10
+        h[1] = b * ((s - 2.0) * s + 1.0) * s          # T_b h10
         h[2] = (6.0 * s - 6.0) * s / b                # h00'
-        h[3] = (3.0 * v - 4.0) * v + 1.0              # T_v h10' / T_v
-        h[0, ~on] = 0.0
-        h[2, ~on] = 0.0
-        h[1, ~von] = 0.0
-        h[3, ~von] = 0.0
+        h[3] = (3.0 * s - 4.0) * s + 1.0              # T_b h10' / T_b
+        h[:, ~on] = 0.0
         dpdv = np.stack((self.dp, self.dv))
         pos += h[:2].T @ dpdv
         vel += h[2:].T @ dpdv
