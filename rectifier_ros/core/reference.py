@@ -22,8 +22,9 @@ A reference has ``position(t)``, ``velocity(t)`` (its exact derivative),
 
 * :class:`HeldReference`: one command extrapolated (Taylor, to second
   order) over a hold window, then held;
-* :class:`BlendedReference`: a switch between two references, or a given
-  offset from one, faded out by the cubic Hermite basis.
+* :class:`BlendedReference`: a switch between two references, their
+  difference faded out by the cubic Hermite basis;
+* :class:`CrossFade`: a convex blend from one reference into another.
 
 :func:`sample_reference` samples any of them at many times.
 """
@@ -40,17 +41,24 @@ class HeldReference:
 
     .. math::
 
-        \phi(t) = \phi_c + \dot\phi_c s + \tfrac12\ddot\phi_c s^2, \qquad
-        \dot\phi(t) = \dot\phi_c + \ddot\phi_c s \text{ for } t - t_c < h,
-        \text{ else } 0,
+        \phi(t) = \phi_c + \dot\phi_c \frac{\sin\omega s}{\omega}
+        + \ddot\phi_c \frac{1 - \cos\omega s}{\omega^2}, \qquad
+        \dot\phi(t) = \dot\phi_c \cos\omega s + \ddot\phi_c
+        \frac{\sin\omega s}{\omega} \text{ for } t - t_c < h, \text{ else } 0,
 
-    so the reference follows the commanded motion (a Taylor extrapolation)
-    through the hold window ``h`` (delivery delay plus a command interval or
-    two) and then holds its position: continuous in position.  ``u_ff`` is
-    an optional feedforward input.
+    the harmonic of frequency :math:`\omega` (``omega``) through the
+    command's position, velocity and acceleration: exact for a harmonic
+    stream of that frequency whatever its centre, bounded for every
+    :math:`s` (:math:`|\phi - \phi_c| \le |\dot\phi_c|/\omega +
+    2|\ddot\phi_c|/\omega^2`) and, for :math:`\omega = 0`, the Taylor
+    extrapolation :math:`\phi_c + \dot\phi_c s + \tfrac12\ddot\phi_c s^2`.
+    The reference follows the commanded motion through the hold window ``h``
+    (delivery delay plus a command interval or two) and then holds its
+    position: continuous in position.  ``u_ff`` is an optional feedforward input.
     """
 
-    def __init__(self, phi, phi_dot=None, t_c=0.0, hold=0.0, u_ff=None, phi_ddot=None):
+    def __init__(self, phi, phi_dot=None, t_c=0.0, hold=0.0, u_ff=None, phi_ddot=None,
+                 omega=0.0):
         self.phi = np.array(phi, dtype=float)
         zero = np.zeros_like(self.phi)
         self.phi_dot = zero if phi_dot is None else np.array(phi_dot, dtype=float)
@@ -58,19 +66,46 @@ class HeldReference:
         self.t_c = float(t_c)
         self.hold = max(float(hold), 0.0)
         self.u_ff = None if u_ff is None else np.array(u_ff, dtype=float)
+        self.omega = max(float(omega), 0.0)
         self._zero = zero
+
+    def _basis(self, s):
+        """Return ``(S, C, cos)``: sin(w s)/w, (1 - cos(w s))/w^2, cos(w s) (Taylor at w = 0)."""
+        w = self.omega
+        if w * self.hold < 1e-4:
+            return s, 0.5 * s * s, 1.0 - 0.5 * (w * s) ** 2
+        return np.sin(w * s) / w, (1.0 - np.cos(w * s)) / (w * w), np.cos(w * s)
 
     def position(self, t):
         """Return the reference position at ``t``."""
-        s = min(max(t - self.t_c, 0.0), self.hold)
-        return self.phi + s * (self.phi_dot + (0.5 * s) * self.phi_ddot)
+        S, C, _ = self._basis(min(max(t - self.t_c, 0.0), self.hold))
+        return self.phi + S * self.phi_dot + C * self.phi_ddot
 
     def velocity(self, t):
         """Return the reference velocity at ``t``."""
         s = t - self.t_c
         if s >= self.hold:
             return self._zero
-        return self.phi_dot + max(s, 0.0) * self.phi_ddot
+        S, _, c = self._basis(max(s, 0.0))
+        return c * self.phi_dot + S * self.phi_ddot
+
+    def expanded_about(self, t):
+        """
+        Return the same extrapolation written about an earlier time ``t <= t_c``.
+
+        The harmonic (or quadratic) through the command, evaluated back at
+        ``t``, held until the same instant ``t_c + hold``.
+        """
+        a = self.t_c - t
+        if a <= 0:
+            return self
+        w = self.omega
+        S, C, c = self._basis(-a)
+        phi = self.phi + S * self.phi_dot + C * self.phi_ddot
+        phi_dot = c * self.phi_dot + S * self.phi_ddot
+        phi_ddot = c * self.phi_ddot + (w * w * a if w * self.hold < 1e-4
+                                        else w * np.sin(w * a)) * self.phi_dot
+        return HeldReference(phi, phi_dot, t, self.hold + a, self.u_ff, phi_ddot, w)
 
     def stopped(self, t):
         """Return the reference held at its position at ``t``, with no feedforward."""
@@ -79,9 +114,10 @@ class HeldReference:
     def sample(self, times):
         """Return ``(positions, velocities)``, (T, l) each, at the times ``times`` (T,)."""
         d = np.asarray(times, dtype=float)[:, None] - self.t_c
-        s = np.clip(d, 0.0, self.hold)
-        pos = self.phi + s * (self.phi_dot + (0.5 * s) * self.phi_ddot)
-        vel = np.where(d >= self.hold, 0.0, self.phi_dot + np.maximum(d, 0.0) * self.phi_ddot)
+        S, C, _ = self._basis(np.clip(d, 0.0, self.hold))
+        pos = self.phi + S * self.phi_dot + C * self.phi_ddot
+        Sv, _, c = self._basis(np.maximum(d, 0.0))
+        vel = np.where(d >= self.hold, 0.0, c * self.phi_dot + Sv * self.phi_ddot)
         return pos, vel
 
 
@@ -103,40 +139,15 @@ class BlendedReference:
     stays consistent with its own rate (the thrust term of (2.6),
     :math:`A(\vartheta)^\top\dot\vartheta`, then integrates the path that is
     actually followed, without the jumps of a piecewise extrapolation).
-    The velocity term may fade over a shorter time :math:`T_v \le T_b`
-    (:math:`T_v h_{10}((t - t_s)/T_v)\Delta v`): its excursion is
-    :math:`\tfrac{4}{27}T_v|\Delta v|`, which over a long engage blend can
-    exceed the stream's own amplitude.
     """
 
     def __init__(self, new, old, t_s, blend):
         self.new = new
         self.t_s = float(t_s)
         self.blend = max(float(blend), 1e-12)
-        self.vblend = self.blend
         self.dp = old.position(t_s) - new.position(t_s)
         self.dv = old.velocity(t_s) - new.velocity(t_s)
         self.u_ff = new.u_ff
-
-    @classmethod
-    def offset(cls, new, dp, dv, t_s, blend, velocity_blend=None):
-        """
-        Return ``new`` plus a given difference ``(dp, dv)`` at ``t_s``, faded out over ``blend``.
-
-        The plant's engage blend keeps one such offset while the stream beneath
-        it keeps changing, so a restarted stream is joined over the whole blend;
-        ``velocity_blend`` (at most ``blend``) fades the velocity difference faster.
-        """
-        ref = cls.__new__(cls)
-        ref.new = new
-        ref.t_s = float(t_s)
-        ref.blend = max(float(blend), 1e-12)
-        ref.vblend = ref.blend if velocity_blend is None else min(
-            max(float(velocity_blend), 1e-12), ref.blend)
-        ref.dp = np.array(dp, dtype=float)
-        ref.dv = np.array(dv, dtype=float)
-        ref.u_ff = new.u_ff
-        return ref
 
     def position(self, t):
         """Return the reference position at ``t``."""
@@ -144,11 +155,8 @@ class BlendedReference:
         if s >= 1.0:
             return self.new.position(t)
         s = max(s, 0.0)
-        out = self.new.position(t) + (2 * s ** 3 - 3 * s ** 2 + 1) * self.dp
-        v = max((t - self.t_s) / self.vblend, 0.0)
-        if v < 1.0:
-            out = out + (self.vblend * (v ** 3 - 2 * v ** 2 + v)) * self.dv
-        return out
+        return (self.new.position(t) + (2 * s ** 3 - 3 * s ** 2 + 1) * self.dp
+                + (self.blend * (s ** 3 - 2 * s ** 2 + s)) * self.dv)
 
     def velocity(self, t):
         """Return the reference velocity at ``t`` (the derivative of :meth:`position`)."""
@@ -156,11 +164,8 @@ class BlendedReference:
         if s >= 1.0:
             return self.new.velocity(t)
         s = max(s, 0.0)
-        out = self.new.velocity(t) + ((6 * s ** 2 - 6 * s) / self.blend) * self.dp
-        v = max((t - self.t_s) / self.vblend, 0.0)
-        if v < 1.0:
-            out = out + (3 * v ** 2 - 4 * v + 1) * self.dv
-        return out
+        return (self.new.velocity(t) + ((6 * s ** 2 - 6 * s) / self.blend) * self.dp
+                + (3 * s ** 2 - 4 * s + 1) * self.dv)
 
     def stopped(self, t):
         """Return a reference held at the position at ``t``, with no feedforward."""
@@ -176,23 +181,89 @@ class BlendedReference:
         # Hermite basis in Horner form; s >= 1 rows get zero weights (the blend is over).
         on = s < 1.0
         s = np.where(on, np.maximum(s, 0.0), 1.0)
-        b, bv = self.blend, self.vblend
-        v = (times - self.t_s) / bv
-        von = v < 1.0
-        v = np.where(von, np.maximum(v, 0.0), 1.0)
+        b = self.blend
         h = np.empty((4, s.size))
         h[0] = (2.0 * s - 3.0) * s * s + 1.0          # h00
-        h[1] = bv * ((v - 2.0) * v + 1.0) * v         # T_v h10
+        h[1] = b * ((s - 2.0) * s + 1.0) * s          # T_b h10
         h[2] = (6.0 * s - 6.0) * s / b                # h00'
-        h[3] = (3.0 * v - 4.0) * v + 1.0              # T_v h10' / T_v
-        h[0, ~on] = 0.0
-        h[2, ~on] = 0.0
-        h[1, ~von] = 0.0
-        h[3, ~von] = 0.0
+        h[3] = (3.0 * s - 4.0) * s + 1.0              # T_b h10' / T_b
+        h[:, ~on] = 0.0
         dpdv = np.stack((self.dp, self.dv))
         pos += h[:2].T @ dpdv
         vel += h[2:].T @ dpdv
         return pos, vel
+
+
+class CrossFade:
+    r"""
+    Fade from the reference ``old`` into ``new``: :math:`r = r_o + \alpha(r_n - r_o)`.
+
+    With :math:`\sigma = (t - t_s)/T` clipped to [0, 1] and the smoothstep
+    :math:`\alpha = 3\sigma^2 - 2\sigma^3` (:math:`\alpha' = 0` at both
+    ends), position and velocity are continuous at :math:`t_s` and
+    :math:`t_s + T`, the velocity
+
+    .. math::
+
+        \dot r = \dot r_o + \alpha(\dot r_n - \dot r_o) + \dot\alpha (r_n - r_o),
+        \qquad |\dot\alpha| \le \tfrac{3}{2T},
+
+    is the exact derivative of the position, and every joint of the
+    reference stays between the two references at every instant (a convex
+    combination): joining a fast stream from rest never carries the
+    reference beyond the stream's own range, whatever the stream's frequency
+    (an offset faded out beneath the moving stream adds to it, up to twice
+    its amplitude half a period into the blend).
+    """
+
+    def __init__(self, new, old, t_s, blend):
+        self.new, self.old = new, old
+        self.t_s = float(t_s)
+        self.blend = max(float(blend), 1e-12)
+        self.u_ff = new.u_ff
+
+    @property
+    def end(self):
+        """Return the time the fade is complete."""
+        return self.t_s + self.blend
+
+    def _alpha(self, t):
+        s = np.clip((np.asarray(t, dtype=float) - self.t_s) / self.blend, 0.0, 1.0)
+        on = (s > 0.0) & (s < 1.0)
+        return (3.0 - 2.0 * s) * s * s, np.where(on, 6.0 * s * (1.0 - s) / self.blend, 0.0)
+
+    def position(self, t):
+        """Return the reference position at ``t``."""
+        if t >= self.t_s + self.blend:
+            return self.new.position(t)
+        a, _ = self._alpha(t)
+        p_old = self.old.position(t)
+        return p_old + a * (self.new.position(t) - p_old)
+
+    def velocity(self, t):
+        """Return the reference velocity at ``t`` (the derivative of :meth:`position`)."""
+        if t >= self.t_s + self.blend:
+            return self.new.velocity(t)
+        a, da = self._alpha(t)
+        p_old, v_old = self.old.position(t), self.old.velocity(t)
+        return (v_old + a * (self.new.velocity(t) - v_old)
+                + da * (self.new.position(t) - p_old))
+
+    def stopped(self, t):
+        """Return a reference held at the position at ``t``, with no feedforward."""
+        return HeldReference(self.position(t), None, t, 0.0, None)
+
+    def sample(self, times):
+        """Return ``(positions, velocities)``, (T, l) each, at the times ``times`` (T,)."""
+        times = np.asarray(times, dtype=float)
+        pos, vel = sample_reference(self.new, times)
+        if times[0] >= self.end and np.all(times >= self.end):
+            return pos, vel
+        p_old, v_old = sample_reference(self.old, times)
+        a, da = self._alpha(times)
+        a, da = a[:, None], da[:, None]
+        gap = pos - p_old
+        return p_old + a * gap, v_old + a * (vel - v_old) + da * gap
 
 
 def sample_reference(reference, times):

@@ -25,8 +25,8 @@ Two input modes, as in (2.3)/(2.6):
   imposes an observed motion (section 4.2.1).
 
 :class:`PlantStepper` steps a plant for real-time use (the plant node) and
-for :func:`~rectifier_ros.core.simulate.simulate`; :func:`rk4_step_limit`
-estimates the largest stable step from the linearized right-hand side.
+for :func:`~rectifier_ros.core.simulate.simulate`; the stability of its step
+is estimated in :mod:`rectifier_ros.core.stability`.
 """
 
 import math
@@ -43,8 +43,13 @@ class SimulationDivergedError(FloatingPointError):
     """
     The integrated state became non-finite (NaN or Inf).
 
-    The integrator keeps the last finite state; a smaller step (see
-    :func:`rk4_step_limit`) or a smaller input usually cures it.
+    The integrator keeps the last finite state.  The explicit step was beyond
+    the stability limit of the plant at the state reached: for a nonlinear
+    plant that limit falls as its velocities grow (``rk4_step_limit`` at
+    the nominal posture at rest does not bound it), so more
+    :attr:`PlantStepper.substeps` (see
+    :func:`~rectifier_ros.core.stability.spectral_radius`), a smaller step or a
+    smaller input cures it.
     """
 
 
@@ -88,7 +93,9 @@ def _check_count(value, name, minimum):
 def _diverged(t, where):
     return SimulationDivergedError(
         f'state became non-finite at t = {t:.6g} s ({where}): the step is beyond the '
-        'stability limit of the plant (see rk4_step_limit) or the input is too large')
+        'stability limit of the plant at the state reached (it falls as the velocities '
+        'grow; rk4_step_limit at rest does not bound it): use more substeps or a smaller '
+        'step, or a smaller input')
 
 
 # -- classic RK4 steps --------------------------------------------------------
@@ -134,10 +141,11 @@ class PlantStepper:
     plant : Plant
         The plant; its state is ``x = [theta (n), theta_dot (n), w (p), v (p)]``.
     dt : float
-        Step size in s (> 0).  Explicit RK4 is stable only for
-        ``dt <= rk4_step_limit(plant, mode)``; a step that produces a
-        non-finite state raises :class:`SimulationDivergedError` and leaves
-        the state at its last finite value.
+        Step size in s (> 0).  Explicit RK4 is stable only for ``dt <=
+        rk4_step_limit(plant, mode)`` (:mod:`rectifier_ros.core.stability`); a
+        step that produces a non-finite state raises
+        :class:`SimulationDivergedError` and leaves the state at its last finite
+        value.
     mode : {'torque', 'shape'}
         ``'torque'`` integrates (2.3)/(2.6) under an input ``u``;
         ``'shape'`` takes a prescribed ``theta(t)`` and integrates ``w, v``.
@@ -153,6 +161,11 @@ class PlantStepper:
         A string picks the backend (``'c'``, ``'numba'``, ``'auto'``; see
         :mod:`rectifier_ros.core.jit`); True uses the ``RECTIFIER_KERNEL`` choice.
 
+    Torque mode divides every step into :attr:`substeps` RK4 steps of
+    ``dt / substeps`` (default 1): the time and the step count stay on the
+    grid of ``dt``, and a non-finite state leaves the state at the last
+    finite whole step.
+
     """
 
     def __init__(self, plant, dt, mode='torque', x0=None, compiled=True):
@@ -167,7 +180,17 @@ class PlantStepper:
         self._kernel = None
         if compiled and self.mode == 'torque' and callable(get_kernel):
             self._kernel = get_kernel() if compiled is True else get_kernel(compiled)
+        self._m = 1
         self.reset(x0)
+
+    @property
+    def substeps(self):
+        """Return the RK4 steps each torque-mode step of ``dt`` is divided into."""
+        return self._m
+
+    @substeps.setter
+    def substeps(self, value):
+        self._m = _check_count(value, 'substeps', 1)
 
     @property
     def compiled(self):
@@ -191,6 +214,15 @@ class PlantStepper:
         self._t0 = t0
         self._k = 0
         self._u = np.zeros(self._l)
+
+    def snapshot(self):
+        """Return the state, step count and last input, for :meth:`restore`."""
+        return self._x.copy(), self._k, self._u.copy()
+
+    def restore(self, snapshot):
+        """Return to a :meth:`snapshot` (time and step count included)."""
+        x, k, u = snapshot
+        self._x, self._k, self._u = x.copy(), int(k), u.copy()
 
     @property
     def t(self):
@@ -275,9 +307,10 @@ class PlantStepper:
                 return False
             U, G = affine(self._stage_times(max(n, 1)), self._size)
             U = as_f64(U)
-            if U.shape != (2 * max(n, 1) + 1, self._l) or not np.isfinite(U).all():
+            rows = 2 * max(n, 1) * self._m + 1
+            if U.shape != (rows, self._l) or not np.isfinite(U).all():
                 raise InvalidArgumentError(
-                    f'`control.affine` must give finite inputs of shape ({2 * max(n, 1) + 1}, '
+                    f'`control.affine` must give finite inputs of shape ({rows}, '
                     f'{self._l}), got {U.shape}')
             self._kernel_run(U, G, n)
         elif callable(u):
@@ -294,6 +327,9 @@ class PlantStepper:
         return True
 
     def _step_torque(self, u, control, n):
+        if self._m > 1:
+            self._step_torque_sub(u, control, n)
+            return
         f, h, x = self._f_torque, self.dt, self._x
         if control is not None:
             if u is not None:
@@ -321,13 +357,48 @@ class PlantStepper:
             x = self._accept(_rk4_torque(f, t, x, h, uu, uu, uu), t + h)
         self._u = uu.copy()
 
+    def _step_torque_sub(self, u, control, n):
+        """Python torque-mode steps of ``dt``, each of :attr:`substeps` RK4 steps."""
+        f, m = self._f_torque, self._m
+        h = self.dt / m
+        if control is not None:
+            if u is not None:
+                raise InvalidArgumentError('give either `u` or `control`, not both')
+            if not callable(control):
+                raise InvalidArgumentError('`control` must be callable as control(t, x)')
+            _check_vector(control(self.t, self._x), 'control(t, x)', self._l)
+        elif callable(u):
+            _check_vector(u(self.t), 'u(t)', self._l)
+        else:
+            uu = np.zeros(self._l) if u is None else _check_vector(u, 'u', self._l)
+        x = self._x
+        for _ in range(n):
+            t0 = self.t
+            for j in range(m):
+                t = t0 + j * h
+                if control is not None:
+                    x, uc = _rk4_feedback(f, control, t, x, h)
+                elif callable(u):
+                    uc = np.asarray(u(t + h), dtype=float)
+                    x = _rk4_torque(f, t, x, h, u(t), u(t + 0.5 * h), uc)
+                else:
+                    uc = uu
+                    x = _rk4_torque(f, t, x, h, uu, uu, uu)
+            x = self._accept(x, t0 + self.dt)
+            self._u = np.array(uc, dtype=float)
+
     def _stage_times(self, n):
         """Return the RK4 stage times of the next ``n`` steps: t, t + h/2, ..., t + n h."""
+        if self._m > 1:
+            return self.t + (0.5 * self.dt / self._m) * np.arange(2 * n * self._m + 1)
         return self._t0 + (self._k + 0.5 * np.arange(2 * n + 1)) * self.dt
 
     def _kernel_run(self, U, G, n):
         """Take ``n`` compiled steps with stage inputs ``U`` and feedback gain ``G``."""
         if n == 0:
+            return
+        if self._m > 1:
+            self._kernel_run_sub(U, G, n)
             return
         x = self._x.copy()
         u_last = self._u.copy()
@@ -338,6 +409,24 @@ class PlantStepper:
         if done < n:
             raise _diverged(self.t + self.dt, f'step {self._k + 1}, dt = {self.dt:.3g} s')
         self._u = u_last
+
+    def _kernel_run_sub(self, U, G, n):
+        """Compiled steps of ``dt``, each of :attr:`substeps` RK4 steps, whole steps kept."""
+        m = self._m
+        h = self.dt / m
+        G = self._kernel.no_feedback if G is None else as_f64(G)
+        U = as_f64(U)
+        u_last = self._u.copy()
+        for i in range(n):
+            rows = U if U.shape[0] == 1 else U[2 * m * i:2 * m * (i + 1) + 1]
+            x = self._x.copy()
+            done = self._kernel.run(x, h, np.ascontiguousarray(rows), G, m, u_last)
+            if done < m:
+                raise _diverged(self.t + self.dt, f'step {self._k + 1}, dt = {self.dt:.3g} s '
+                                f'in {m} substeps')
+            self._x = x
+            self._k += 1
+            self._u = u_last.copy()
 
     def _step_shape(self, theta, theta_dot, n):
         nn = self._n
@@ -397,66 +486,3 @@ class PlantStepper:
         self._x = xn
         self._k += 1
         return xn
-
-
-# -- stability of the explicit step -----------------------------------------------
-def _rk4_radius(direction):
-    """Largest ``r`` with ``|R(r * direction)| <= 1`` for the RK4 polynomial R."""
-    lo, hi = 0.0, 4.0
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        z = mid * direction
-        if abs(1 + z + z * z / 2 + z ** 3 / 6 + z ** 4 / 24) <= 1.0 + 1e-12:
-            lo = mid
-        else:
-            hi = mid
-    return lo
-
-
-def rk4_step_limit(plant, mode='torque', x=None, u=None, control=None):
-    r"""
-    Estimate the largest stable RK4 step of ``plant`` near the state ``x``.
-
-    The right-hand side is linearized by central differences at ``x``
-    (default: nominal posture at rest) and input ``u`` (default zero) or,
-    in torque mode, the state feedback ``u = control(0, x)`` (closed loop); for
-    every eigenvalue :math:`\lambda` with :math:`\Re\lambda < 0` the step
-    :math:`h` must keep :math:`|R(h\lambda)| \le 1` with
-    :math:`R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24`.  Returns the smallest
-    such bound in s (``inf`` if the linearization has no decaying mode).
-    For a nonlinear plant this is a local estimate: stay well below it.
-    """
-    mode = _check_mode(mode)
-    n, p, ell = int(plant.n), int(plant.p), int(plant.n_actuators)
-    x = plant.initial_state() if x is None else _check_vector(x, 'x', 2 * n + 2 * p)
-    u = np.zeros(ell) if u is None else _check_vector(u, 'u', ell)
-    if mode == 'torque' and control is not None:
-        def f(z):
-            return plant.rhs_torque(0.0, z, control(0.0, z))
-        z0 = np.array(x, dtype=float)
-    elif mode == 'torque':
-        def f(z):
-            return plant.rhs_torque(0.0, z, u)
-        z0 = np.array(x, dtype=float)
-    else:
-        theta, theta_dot = x[:n], x[n:2 * n]
-
-        def f(z):
-            return plant.rhs_shape(0.0, z, theta, theta_dot)
-        z0 = np.array(x[2 * n:], dtype=float)
-    jac = np.empty((z0.size, z0.size))
-    for i in range(z0.size):
-        eps = 1e-6 * max(1.0, abs(z0[i]))
-        zp, zm = z0.copy(), z0.copy()
-        zp[i] += eps
-        zm[i] -= eps
-        jac[:, i] = (f(zp) - f(zm)) / (2 * eps)
-    if not np.all(np.isfinite(jac)):
-        raise _diverged(0.0, 'linearization for the step limit')
-    eig = np.linalg.eigvals(jac)
-    scale = max(np.max(np.abs(eig)), np.finfo(float).tiny)
-    limit = math.inf
-    for lam in eig:
-        if lam.real < -1e-9 * scale:
-            limit = min(limit, _rk4_radius(lam / abs(lam)) / abs(lam))
-    return limit

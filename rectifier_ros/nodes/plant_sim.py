@@ -71,7 +71,9 @@ from ..core.errors import InvalidArgumentError
 from ..core.plant import BilinearPlant
 from ..core.reference import HeldReference
 from ..core.servo import JointServo, servo_gains
-from ..core.stepper import PlantStepper, rk4_step_limit, SimulationDivergedError
+from ..core.stability import rk4_step_limit
+from ..core.stepper import PlantStepper, SimulationDivergedError
+from ..core.streamed_plant import StreamedPlant
 from ..models.registry import ParameterSpec
 
 DYNAMICS = ('bilinear', 'nonlinear')
@@ -103,7 +105,8 @@ PARAMETERS = (
     ParameterSpec('joint_names', [], "actuator names in model order; empty = the model's",
                   kind='string_array'),
     ParameterSpec('servo_bandwidth', 200.0, 'shape mode joint servo: closed-loop pole '
-                  '(rad/s)', min=1e-3, max=1e6),
+                  '(rad/s); command streams faster than half of it are refused',
+                  min=1e-3, max=1e6),
     ParameterSpec('servo_damping', 1.0, 'shape mode joint servo: damping ratio',
                   min=0.0, max=100.0),
     ParameterSpec('servo_feedforward', True, 'shape mode joint servo: add the command effort '
@@ -161,11 +164,13 @@ class PlantSim(Node):
         #: ``() -> (perf_counter s, node clock ns)``: the clocks read to place a command.
         self._clock_now = self._read_clocks
         self._counts = dict.fromkeys(('received', 'accepted', 'timeouts', 'overruns',
-                                      'divergences', 'resets'), 0)
+                                      'divergences', 'recoveries', 'refused', 'resets'), 0)
         self._dropped = dict.fromkeys(DROP_REASONS, 0)
         self._fault = ''
         self._pacing = Pacing()
         self._commands = None
+        self._driver = None
+        self._recovered = 0       # recoveries reported on /diagnostics so far
         self._commit(self._configure(parameter_values(self)))
         self._js_pub = self.create_publisher(JointState, 'joint_states', STREAM_QOS)
         self._odom_pub = self.create_publisher(Odometry, 'odom', STREAM_QOS)
@@ -267,6 +272,7 @@ class PlantSim(Node):
             engage_time=float(values['engage_time']),
             odom_frame=str(values['odom_frame']), base_frame=str(values['base_frame']),
             step_limit=limit,
+            max_frequency=0.5 * float(values['servo_bandwidth']) if servo else math.inf,
             b_inv_t=np.linalg.inv(plant.B.T) if exact else None)
 
     def _validate(self, candidate, changed):
@@ -301,6 +307,10 @@ class PlantSim(Node):
                 self._clear_commands()
             elif cfg.servo is not None:
                 cfg.servo.reference = self._commands.reference
+        self._driver = StreamedPlant(
+            self._stepper, self._commands, cfg.servo, cfg.b_inv_t,
+            chunk_steps=cfg.steps_per_publish, on_timeout=self._on_timeout,
+            on_recovery=self._on_recovery)
         if cfg.publish_clock and self._clock_pub is None:
             self._clock_pub = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS)
         elif not cfg.publish_clock and self._clock_pub is not None:
@@ -323,7 +333,8 @@ class PlantSim(Node):
         return {'dt': cfg.dt, 'tick': cfg.steps_per_publish * cfg.dt, 'timeout': cfg.timeout,
                 'engage_time': cfg.engage_time, 'mode': cfg.mode, 'time_base': time_base,
                 'pacing': self._pacing, 'clock': lambda: self._clock_now(),
-                'feedforward': cfg.feedforward and not cfg.exact}
+                'feedforward': cfg.feedforward and not cfg.exact,
+                'max_frequency': cfg.max_frequency}
 
     def _anchor(self, wall=None):
         self._pacing.anchor(time.perf_counter() if wall is None else wall, self._stepper.t)
@@ -387,52 +398,38 @@ class PlantSim(Node):
             return self._drop('missing_field', f'{cfg.mode} mode needs {needed}')
         stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         self._counts['accepted'] += 1
-        reference = self._commands.command(self._stepper.t, stamp_ns, **fields)
-        if cfg.servo is not None:
-            cfg.servo.reference = reference
+        self._driver.command(stamp_ns, **fields)
         return None
 
     def _model_name(self):
         return self._cfg.plant.name if self._cfg is not None else '?'
 
     # -- stepping -----------------------------------------------------------------
-    def _expire_command(self):
+    def _on_timeout(self):
         cfg = self._cfg
         self._counts['timeouts'] += 1
-        self._commands.expire(self._stepper.t)
-        if cfg.servo is not None:
-            cfg.servo.reference = self._commands.reference
         what = 'zero input' if cfg.mode == 'torque' else 'holding the shape'
         self.get_logger().info(f'command stream stopped for {cfg.timeout} s: {what}')
 
+    def _on_recovery(self, message):
+        self._counts['divergences'] += 1
+        self._counts['recoveries'] += 1
+        self.get_logger().error(message, throttle_duration_sec=1.0)
+
     def _advance(self, steps):
-        """Integrate ``steps`` steps, switching at the command timeout instant."""
-        cfg, stepper, commands = self._cfg, self._stepper, self._commands
-        while steps > 0:
-            k = commands.steps_before_timeout(stepper.t, steps)
-            if k == 0:
-                self._expire_command()
-                continue
-            if cfg.exact:
-                ref, bit = commands.reference, cfg.b_inv_t
-                stepper.step(theta=lambda t: bit @ ref.position(t),
-                             theta_dot=lambda t: bit @ ref.velocity(t), n=k)
-            elif cfg.servo is not None:
-                stepper.step(control=cfg.servo, n=k)
-            else:
-                stepper.step(u=commands.u, n=k)
-            steps -= k
+        """Integrate ``steps`` steps (see StreamedPlant.advance)."""
+        self._driver.advance(steps)
 
     def _on_tick(self):
         if self._fault.startswith('diverged'):
             return
         try:
             self._tick()
-        except SimulationDivergedError as exc:
+        except SimulationDivergedError as exc:   # StreamedPlant recovers; never expected
             self._counts['divergences'] += 1
             self._fault = f'diverged: {exc}'
             self.get_logger().error(f'{exc}; stepping stopped until ~/reset or a new '
-                                    'step_size')
+                                    'parameter set')
         except Exception as exc:  # noqa: B902 - never let a callback raise
             if not self.context.ok():
                 return                # shut down (SIGINT) while this tick published
@@ -507,42 +504,26 @@ class PlantSim(Node):
         self._odom_pub.publish(self._odometry(now, theta, theta_dot))
 
     def _odometry(self, now, theta, theta_dot):
-        cfg, stepper, plant = self._cfg, self._stepper, self._cfg.plant
+        cfg = self._cfg
         odom = Odometry()
         odom.header.stamp = now
         odom.header.frame_id = cfg.odom_frame
         odom.child_frame_id = cfg.base_frame
-        pos = stepper.w + plant.com_offset(theta)
-        eps = 1e-6
-        vel = stepper.v + (plant.com_offset(theta + eps * theta_dot)
-                           - plant.com_offset(theta - eps * theta_dot)) / (2 * eps)
-        heading = getattr(plant, 'heading', None)
-        yaw = rate = 0.0
-        if callable(heading):
-            yaw = float(heading(theta))
-            rate = float(heading(theta + eps * theta_dot)
-                         - heading(theta - eps * theta_dot)) / (2 * eps)
-            odom.pose.pose.orientation.z = math.sin(yaw / 2)
-            odom.pose.pose.orientation.w = math.cos(yaw / 2)
-            odom.twist.twist.angular.z = rate
-        else:
-            odom.pose.pose.orientation.w = 1.0
+        pos, vel, yaw, rate = self._driver.body_motion()
+        odom.pose.pose.orientation.z = math.sin(yaw / 2)
+        odom.pose.pose.orientation.w = math.cos(yaw / 2)
+        odom.twist.twist.angular.z = rate
         p = odom.pose.pose.position
         for attr, value in zip(('x', 'y', 'z'), pos):
             setattr(p, attr, float(value))
-        # Twist in the child frame (nav_msgs convention): rotate by -yaw.
-        vx = float(vel[0])
-        vy = float(vel[1]) if len(vel) > 1 else 0.0
-        c, s = math.cos(yaw), math.sin(yaw)
         lin = odom.twist.twist.linear
-        lin.x, lin.y = c * vx + s * vy, -s * vx + c * vy
-        lin.z = float(vel[2]) if len(vel) > 2 else 0.0
+        for attr, value in zip(('x', 'y', 'z'), vel):
+            setattr(lin, attr, float(value))
         return odom
 
     def _on_reset(self, request, response):
         try:
-            self._stepper.reset()
-            self._clear_commands()
+            self._driver.reset()
             self._anchor()
             self._window = (time.perf_counter(), 0.0, self._compute)
             self._fault = ''
@@ -573,9 +554,17 @@ class PlantSim(Node):
             'command_active': self._commands.active,
             'model': self._family or cfg.plant.name, 'joints': len(cfg.names),
             'last_drop': self._last_drop,
+            'stream_frequency': self._commands.frequency,
+            'stream_frequency_max': cfg.max_frequency,
+            'stream_refusal': self._commands.refusal,
+            'substeps': stepper.substeps, 'substeps_max': self._driver.substeps_max,
+            'spectral_radius': self._driver.spectral_radius_last,
+            'step_retries': self._driver.retries,
+            'last_recovery': self._driver.last_recovery,
             'fault': self._fault,
         }
         self._counts['overruns'] = self._pacing.overruns
+        self._counts['refused'] = self._commands.refused
         out.update({f'commands_{k}': v for k, v in self._counts.items()})
         out.update({f'dropped_{k}': v for k, v in self._dropped.items()})
         return out
@@ -584,8 +573,14 @@ class PlantSim(Node):
         try:
             stats = self.statistics()
             self._window = (time.perf_counter(), self._stepper.t, self._compute)
+            recovered = self._counts['recoveries'] > self._recovered
+            self._recovered = self._counts['recoveries']
             if self._fault:
                 level, message = DiagnosticStatus.ERROR, self._fault
+            elif recovered:           # in the last second
+                level, message = DiagnosticStatus.WARN, self._driver.last_recovery
+            elif self._commands.refusal:
+                level, message = DiagnosticStatus.WARN, self._commands.refusal
             elif self._dropped['wrong_joint_count'] or self._dropped['unknown_joint']:
                 level = DiagnosticStatus.WARN
                 message = f'joint_commands of another model dropped ({self._last_drop})'
@@ -604,10 +599,8 @@ def main(args=None):
     """
     Run the node (``ros2 run rectifier_ros plant_sim [--executor=events|single]``).
 
-    The default is the EventsExecutor: in the loop with 1 kHz commands the
-    SingleThreadedExecutor's own work took ~80 % of the plant's CPU (py-spy),
-    0.70 of a core against 0.30, which the oscillator on the same two cores
-    then lacked (983-996 Hz against 997-998 Hz).
+    The default is the EventsExecutor: next to a fast oscillator the
+    SingleThreadedExecutor's own work takes most of the plant's CPU.
     """
     return run_node(PlantSim, args, executor_factory=executor_from_argv(args),
                     sigint_shutdown=True)

@@ -27,7 +27,8 @@ tends to the collocation's.
 import numpy as np
 
 from ..core.servo import JointServo, servo_gains
-from ..core.stepper import PlantStepper, rk4_step_limit, SimulationDivergedError
+from ..core.stability import rk4_step_limit
+from ..core.stepper import PlantStepper, SimulationDivergedError
 
 
 class _FeedforwardServo(JointServo):
