@@ -21,12 +21,15 @@ chain (total mass and length fixed when ``n_links`` changes:
 unless the inertia is explicit), its nominal posture and, when a speed is
 given, the posture check or the stiffness of (2.5); then the bilinear
 rectifier (2.6) about that posture and the nonlinear plant (2.3) with the
-same stiffness and actuators.
+same stiffness and actuators, in the world frame or (``frame: body``) in the
+body frame of :mod:`.body_frame` and :mod:`.body_bilinear`.
 """
 
 import numpy as np
 
 from .bilinear import bilinearize
+from .body_bilinear import body_bilinearize
+from .body_frame import BodyFramePlant
 from .model import LinkChain
 from .plant import actuated_columns, LinkChainPlant
 from .posture import bow_posture, check_posture, nominal_stiffness, straight_posture
@@ -117,8 +120,17 @@ def build(params):
         raise InvalidModelError(f'joint_prefix {params["joint_prefix"]!r} gives invalid names')
     actuated = [int(k) + 1 for k in cols]
     info['actuated_joints'] = actuated
-    bilinear = bilinearize(chain, eta, actuated_joints=actuated, actuator_names=names,
-                           name=f'link chain n={n} ({params["posture"]})')
-    plant = LinkChainPlant(chain, eta, actuated_joints=actuated, actuator_names=names)
-    return ModelBundle(bilinear=bilinear, nonlinear=plant, info=info,
-                       extras={'chain': chain})
+    label = f'link chain n={n} ({params["posture"]})'
+    info['frame'] = params['frame']
+    extras = {'chain': chain}
+    if params['frame'] == 'body':
+        bilinear = body_bilinearize(chain, eta, actuated_joints=actuated, actuator_names=names,
+                                    name=f'{label}, body frame')
+        plant = BodyFramePlant(chain, eta, actuated_joints=actuated, actuator_names=names)
+        info['yaw_radius'] = plant.frame.yaw_radius
+        extras['body_frame'] = plant.frame
+    else:
+        bilinear = bilinearize(chain, eta, actuated_joints=actuated, actuator_names=names,
+                               name=label)
+        plant = LinkChainPlant(chain, eta, actuated_joints=actuated, actuator_names=names)
+    return ModelBundle(bilinear=bilinear, nonlinear=plant, info=info, extras=extras)

@@ -65,4 +65,9 @@ PARAMETERS = (
                   'actuated joints as 1-based joint numbers (joint i joins links i and i+1); '
                   '[] = all', kind='double_array'),
     ParameterSpec('joint_prefix', 'joint_', 'actuator names are <joint_prefix><joint number>'),
+    ParameterSpec('frame', 'world',
+                  "'world': shape = the n link angles, velocity = CoM velocity in world axes "
+                  "(p = 2); 'body': shape = the n-1 joint angles, velocity = (forward, "
+                  'lateral, radius of gyration x yaw rate) in body axes (p = 3, SE(2) '
+                  'reduction)', choices=('world', 'body')),
 )
