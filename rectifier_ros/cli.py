@@ -125,6 +125,8 @@ def _add_plan(sub):
     p = sub.add_parser('plan', help='plan the optimal gait')
     _common(p)
     p.add_argument('--plot', metavar='DIR', help='write figures to DIR')
+    p.add_argument('--yaw-rate', type=float, help='average yaw rate (rad/s, counter-clockwise '
+                   '> 0): a turning gait of the body-frame link chain')
     p.set_defaults(run='gait.plan')
 
 
@@ -138,6 +140,8 @@ def _add_simulate(sub):
     p.add_argument('--method', default=None,
                    help="'rk4' or a solve_ivp method (RK45, LSODA, BDF); default: the model's")
     p.add_argument('--plot', metavar='DIR', help='write figures to DIR')
+    p.add_argument('--yaw-rate', type=float, help='average yaw rate (rad/s, counter-clockwise '
+                   '> 0): simulate a turning gait in the body frame')
     p.set_defaults(run='gait.simulate')
 
 

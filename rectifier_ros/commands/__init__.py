@@ -22,6 +22,7 @@ A subcommand is a function ``(args, scenario, output) -> exit status``:
 and the text otherwise; ``output.dumps(obj)`` renders JSON inline).
 
 * :mod:`.gait`: ``plan``, ``simulate``, ``figures``;
+* :mod:`.turning`: ``plan`` and ``simulate`` with ``--yaw-rate``;
 * :mod:`.analysis`: ``modes``, ``basic``;
 * :mod:`.batoid_report`: ``batoid-report`` (every analysis of section 4.2).
 """

@@ -50,7 +50,11 @@ def actuator_unit(scenario):
 
 
 def plan(args, scenario, output):
-    """Plan the optimal gait of a scenario."""
+    """Plan the optimal gait of a scenario (a turning gait with ``--yaw-rate``)."""
+    if getattr(args, 'yaw_rate', None) is not None:
+        from . import turning
+        return turning.plan(args, scenario, output,
+                            lambda p: gait_text(p, actuator_unit(scenario)))
     result = scenario.plan()
     payload = {'scenario': scenario.name, **result.summary()}
     metrics = scenario.gait_metrics(result.gait)
@@ -70,6 +74,10 @@ def plan(args, scenario, output):
 
 def simulate(args, scenario, output):
     """Plan, then simulate the gait on the bilinear or nonlinear dynamics."""
+    if getattr(args, 'yaw_rate', None) is not None:
+        from . import turning
+        return turning.simulate(args, scenario, output,
+                                lambda p: gait_text(p, actuator_unit(scenario)))
     from ..core import simulate as sim
     from ..core.plant import BilinearPlant
     result = scenario.plan()
