@@ -133,3 +133,20 @@ def test_straight_and_bow_optima_against_the_world_frame():
     assert abs(fr.heading_weights @ g.theta_hat) < 1e-9 * np.linalg.norm(g.theta_hat)
     phi = sw.bundle.extras['chain'].B.T @ g.theta_hat
     assert abs(steady_speed(sb.model, phi, g.omega) / g.speed - 1) < 1e-6
+
+
+def test_the_forms_differ_only_through_the_heading():
+    # The body model's forward forms are the world forms restricted to the joint directions
+    # T: a world gait with its heading part removed (theta_hat - e psi_hat = T phi_hat) has
+    # the same predicted speed in both, so the whole difference of the two predictions is
+    # the heading's cross terms (docs/steering.md gives their size for the leech).
+    sw = load_scenario('leech')
+    sb = load_scenario('leech', {'link_chain.frame': 'body'})
+    g = sw.plan().gait
+    fr = sb.bundle.extras['body_frame']
+    phi = sw.bundle.extras['chain'].B.T @ g.theta_hat
+    psi = fr.heading_weights @ g.theta_hat
+    assert np.allclose(g.theta_hat, fr.T @ phi + psi)
+    world_without_heading = steady_speed(sw.model, fr.T @ phi, g.omega)
+    assert abs(world_without_heading / steady_speed(sb.model, phi, g.omega) - 1) < 1e-10
+    assert abs(psi) > 1e-3 * np.linalg.norm(phi)        # the straight optimum does yaw

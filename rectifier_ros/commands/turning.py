@@ -23,7 +23,7 @@ from ..core.errors import RectifierValueError
 
 
 def turn_plan(scenario, yaw_rate):
-    """Plan the scenario's turning gait (:func:`~rectifier_ros.models.link_chain.turning.plan_turn`)."""
+    """Plan the turning gait of a link chain scenario (models.link_chain.turning.plan_turn)."""
     if scenario.family != 'link_chain':
         raise RectifierValueError(f'--yaw-rate needs a link_chain scenario; {scenario.name!r} '
                                   f'is {scenario.family!r}')
