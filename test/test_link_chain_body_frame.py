@@ -28,6 +28,13 @@ POSTURES = {'straight': np.zeros(7), 'bow': bow_posture(7),
             'random': np.random.default_rng(3).normal(size=7) * 0.3}
 
 
+@pytest.fixture(scope='module')
+def bow():
+    sw = load_scenario('leech_bow')
+    sb = load_scenario('leech_bow', {'link_chain.frame': 'body'})
+    return sw, sb, sw.plan().gait
+
+
 def _chain(n=7):
     return LinkChain.uniform(n, 0.0011, 0.1073, 0.8, 0.1)
 
@@ -109,7 +116,7 @@ def test_body_frame_structure(posture):
     assert np.allclose(yaw['G0'], chain.drag_blocks(eta)[0] @ e, rtol=1e-12, atol=0)
 
 
-def test_straight_and_bow_optima_against_the_world_frame():
+def test_straight_and_bow_optima_against_the_world_frame(bow):
     # Straight leech: both forms plan nearly the same gait (docs/steering.md gives the
     # figures); the heading oscillation of the world optimum is 1 % of its joint amplitude.
     out = {}
@@ -126,9 +133,7 @@ def test_straight_and_bow_optima_against_the_world_frame():
     # Bow: the world optimum has no heading oscillation (symmetric flapping), and the body
     # model predicts exactly its speed: the two bilinearizations differ only through the
     # heading's oscillation.
-    sw = load_scenario('leech_bow')
-    sb = load_scenario('leech_bow', {'link_chain.frame': 'body'})
-    g = sw.plan().gait
+    sw, sb, g = bow
     fr = sb.bundle.extras['body_frame']
     assert abs(fr.heading_weights @ g.theta_hat) < 1e-9 * np.linalg.norm(g.theta_hat)
     phi = sw.bundle.extras['chain'].B.T @ g.theta_hat
@@ -150,3 +155,18 @@ def test_the_forms_differ_only_through_the_heading():
     world_without_heading = steady_speed(sw.model, fr.T @ phi, g.omega)
     assert abs(world_without_heading / steady_speed(sb.model, phi, g.omega) - 1) < 1e-10
     assert abs(psi) > 1e-3 * np.linalg.norm(phi)        # the straight optimum does yaw
+
+
+def test_prescribed_joints_free_heading_matches_the_world_plant_when_symmetric(bow):
+    # Shape input: the world plant prescribes every link angle (heading included), the body
+    # plant only the joints and integrates the heading from the angular momentum.  For the
+    # symmetric bow flap (no heading oscillation, no mean yaw torque by mirror symmetry) the
+    # free heading stays put and the two nonlinear speeds agree to integration accuracy.
+    sw, sb, g = bow
+    phi = sw.bundle.extras['chain'].B.T @ g.theta_hat
+    gb = Gait(g.omega, g.u_hat, phi, sb.model.eta, sb.model.B, speed=g.speed)
+    rw = sim.simulate(sw.bundle.nonlinear, g, periods=2, mode='shape', samples_per_period=16)
+    rb = sim.simulate(sb.bundle.nonlinear, gb, periods=2, mode='shape', samples_per_period=16,
+                      dt=rw.dt)
+    assert np.max(np.abs(rb.w[:, 2])) < 1e-9
+    assert abs(rb.average_speed() / rw.average_speed() - 1) < 1e-6

@@ -25,10 +25,16 @@ Model family ``link_chain`` (see :mod:`rectifier_ros.models.registry`):
 * :mod:`.bilinear`: the bilinear rectifier (2.6) at any posture, the literal
   appendix formulas and the straight-posture shortcut;
 * :mod:`.posture`: nominal postures and stiffness from (2.5);
+* :mod:`.body_frame`: the chain reduced by SE(2) (heading, joint-angle shape,
+  body velocity) and its nonlinear plant; :mod:`.body_bilinear`: its bilinear
+  rectifier (2.6) with p = 3 at any posture (``frame: body``);
+* :mod:`.turning`: turning gaits (curved posture by a root find on the yaw rate);
 * :mod:`.params`: the parameter schema; :mod:`.build`: parameters -> bundle.
 """
 
 from .bilinear import appendix_matrices, bilinear_matrices, bilinearize, straight_matrices
+from .body_bilinear import body_bilinearize
+from .body_frame import BodyFrame, BodyFramePlant, world_path
 from .build import build, posture_from_parameters
 from .model import joint_matrices, LinkChain
 from .params import PARAMETERS
@@ -40,5 +46,6 @@ __all__ = [
     'PARAMETERS', 'build', 'LinkChain', 'LinkChainPlant', 'PostureCheck', 'POSTURE_RTOL',
     'appendix_matrices', 'actuated_columns', 'bilinear_matrices', 'bilinearize', 'bow_posture',
     'check_posture', 'joint_matrices', 'nominal_stiffness', 'straight_matrices',
-    'straight_posture', 'posture_from_parameters',
+    'straight_posture', 'posture_from_parameters', 'BodyFrame', 'BodyFramePlant',
+    'body_bilinearize', 'world_path',
 ]
