@@ -134,6 +134,8 @@ def _add_plan(sub):
     _common(p)
     p.add_argument('--plot', metavar='DIR', help='write figures to DIR')
     _add_refine(p)
+    p.add_argument('--yaw-rate', type=float, help='average yaw rate (rad/s, counter-clockwise '
+                   '> 0): a turning gait of the body-frame link chain')
     p.set_defaults(run='gait.plan')
 
 
@@ -148,6 +150,8 @@ def _add_simulate(sub):
                    help="'rk4' or a solve_ivp method (RK45, LSODA, BDF); default: the model's")
     p.add_argument('--plot', metavar='DIR', help='write figures to DIR')
     _add_refine(p)
+    p.add_argument('--yaw-rate', type=float, help='average yaw rate (rad/s, counter-clockwise '
+                   '> 0): simulate a turning gait in the body frame')
     p.set_defaults(run='gait.simulate')
 
 

@@ -23,6 +23,7 @@ and the text otherwise; ``output.dumps(obj)`` renders JSON inline).
 
 * :mod:`.gait`: ``plan``, ``simulate``, ``figures`` (a batoid scenario's
   figures: :mod:`.batoid_figures`);
+* :mod:`.turning`: ``plan`` and ``simulate`` with ``--yaw-rate``;
 * :mod:`.analysis`: ``modes``, ``basic``;
 * :mod:`.batoid_report`: ``batoid-report`` (every analysis of section 4.2).
 """

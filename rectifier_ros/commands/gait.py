@@ -51,6 +51,12 @@ def actuator_unit(scenario):
     return scenario.bundle.info.get('actuator_unit', 'rad')
 
 
+def _no_refined_turn(args):
+    if getattr(args, 'refine', 'none') != 'none':
+        raise RectifierValueError('--yaw-rate plans a bilinear turning gait; '
+                                  '--refine nonlinear refines straight gaits only')
+
+
 def planned(args, scenario):
     """Return ``scenario.plan()``, with an elapsed-time indicator on a terminal."""
     with busy(f'planning {scenario.name}', wanted(args.json)):
@@ -58,7 +64,12 @@ def planned(args, scenario):
 
 
 def plan(args, scenario, output):
-    """Plan the optimal gait of a scenario."""
+    """Plan the optimal gait of a scenario (a turning gait with ``--yaw-rate``)."""
+    if getattr(args, 'yaw_rate', None) is not None:
+        from . import turning
+        _no_refined_turn(args)
+        return turning.plan(args, scenario, output,
+                            lambda p: gait_text(p, actuator_unit(scenario)))
     result = planned(args, scenario)
     payload = {'scenario': scenario.name, **result.summary()}
     refined = refinement.from_args(args, scenario, result)
@@ -80,6 +91,11 @@ def plan(args, scenario, output):
 
 def simulate(args, scenario, output):
     """Plan, then simulate the gait on the bilinear or nonlinear dynamics."""
+    if getattr(args, 'yaw_rate', None) is not None:
+        from . import turning
+        _no_refined_turn(args)
+        return turning.simulate(args, scenario, output,
+                                lambda p: gait_text(p, actuator_unit(scenario)))
     from ..core import simulate as sim
     from ..core.plant import BilinearPlant
     result = planned(args, scenario)
