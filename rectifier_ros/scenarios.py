@@ -114,13 +114,31 @@ def flatten(tree, prefix=''):
     return out
 
 
+#: The C YAML loader when PyYAML was built with libyaml (about 10x faster), else the Python one.
+_LOADER = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
+#: Parsed params files by (path, modification time, size): a sweep loads one file per case.
+_PARSED = {}
+
+
 def read_parameters(path):
-    """Read the ros__parameters of a params file as flat dotted names."""
+    """
+    Read the ros__parameters of a params file as flat dotted names.
+
+    A file is parsed once per version (its path, modification time and size);
+    the caller gets its own copy of the result.
+    """
     try:
-        with open(path, encoding='utf-8') as fh:
-            doc = yaml.safe_load(fh)
+        stat = os.stat(path)
+        key = (os.path.realpath(path), stat.st_mtime_ns, stat.st_size)
+        if key not in _PARSED:
+            with open(path, encoding='utf-8') as fh:
+                _PARSED[key] = _flat_parameters(path, yaml.load(fh, Loader=_LOADER))
     except (OSError, yaml.YAMLError) as exc:
         raise InvalidArgumentError(f'cannot read scenario {path}: {exc}') from None
+    return {k: list(v) if isinstance(v, list) else v for k, v in _PARSED[key].items()}
+
+
+def _flat_parameters(path, doc):
     if not isinstance(doc, dict) or not doc:
         raise InvalidArgumentError(f'{path}: expected "<node>: ros__parameters: ..." mapping')
     params = {}
