@@ -29,9 +29,10 @@ import math
 import signal
 import time
 
-from faults_util import Loop, START_TIMEOUT
+from faults_util import Loop
 import numpy as np
 import pytest
+from rectifier_ros.testing.processes import START_TIMEOUT
 from std_srvs.srv import Trigger
 
 #: Longest odometry gap accepted (s, wall): the plant publishes at 100 Hz.

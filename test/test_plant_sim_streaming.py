@@ -29,7 +29,7 @@ import math
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
-from rectifier_ros.nodes.gait_planner import amplitude_measures
+from rectifier_ros.core.amplitude import gait_amplitudes
 from rectifier_ros.nodes.plant_sim import PlantSim
 from rectifier_ros.scenarios import available_scenarios, find_scenario, list_objectives
 from rectifier_ros.scenarios import load_scenario, read_parameters
@@ -129,7 +129,7 @@ def test_fresh_start_into_a_fast_leech_stream_stays_finite_and_tracks(ros_contex
     sc = load_scenario('leech')
     gait = planned(sc, 'power', speed)
     assert gait.omega == pytest.approx({-0.4: 53.49, -0.5: 66.63}[speed], rel=0.01)
-    assert amplitude_measures(gait)['actuator_max'] == pytest.approx(0.50, abs=0.01)
+    assert gait_amplitudes(gait)['actuator_max'] == pytest.approx(0.50, abs=0.01)
     node = shape_plant(ros_context, 'leech')
     try:
         names = list(node._cfg.names)
@@ -237,7 +237,7 @@ def test_every_accepted_link_chain_gait_streams_finite(ros_context, name):
                     refused += 1
                     if not stats['stream_refusal']:
                         problems.append((objective, speed, gait.omega, 'not refused'))
-                elif name == 'leech' and amplitude_measures(gait)['actuator_max'] <= 1.0:
+                elif name == 'leech' and gait_amplitudes(gait)['actuator_max'] <= 1.0:
                     err = float(np.abs(phi[-20:] - want[-20:]).max())
                     if err > 0.25 * amp:
                         problems.append((objective, speed, gait.omega, 'tracking', err))
