@@ -144,6 +144,17 @@ def leech_power():
 
 def run_oscillator(ctx, gaits, seconds_each, rate_hz=100.0):
     """Drive a CpgOscillator on /clock; return the windows with their arrival times (ns)."""
+    return run_script(ctx, [(('gait', gait), seconds_each) for gait in gaits], rate_hz)
+
+
+def run_script(ctx, steps, rate_hz=100.0):
+    """
+    Drive a CpgOscillator on /clock through ``steps``; return the windows and arrivals (ns).
+
+    Each step is ``(action, seconds)``: the action (``('gait', gait)``, ``('params',
+    {name: value})`` or ``('service', 'start' | 'stop')``) is made between two ticks, then
+    simulated time advances ``seconds`` on the 10 ms tick grid.
+    """
     import rclpy
     from rclpy.parameter import Parameter
     from rectifier_ros.nodes.cpg_oscillator import CpgOscillator
@@ -151,6 +162,7 @@ def run_oscillator(ctx, gaits, seconds_each, rate_hz=100.0):
     from rectifier_ros.nodes.ros_util import CLOCK_QOS, LATCHED_QOS
     from rosgraph_msgs.msg import Clock
     from rclpy.executors import SingleThreadedExecutor
+    from std_srvs.srv import Trigger
     from trajectory_msgs.msg import JointTrajectory
 
     executor = SingleThreadedExecutor(context=ctx)
@@ -175,14 +187,28 @@ def run_oscillator(ctx, gaits, seconds_each, rate_hz=100.0):
             assert time.monotonic() < deadline, 'timed out'
             executor.spin_once(timeout_sec=0.005)
 
+    def act(kind, value):
+        if kind == 'gait':
+            before = osc.counters['gaits_accepted']
+            gait_pub.publish(gait_to_trajectory(value, 64))
+            spin_until(lambda: osc.counters['gaits_accepted'] > before)
+        elif kind == 'params':
+            results = osc.set_parameters([Parameter(k, value=v) for k, v in value.items()])
+            assert all(r.successful for r in results), results
+        else:
+            client = aux.create_client(Trigger, f'cpg_oscillator/{value}')
+            assert client.wait_for_service(timeout_sec=5.0)
+            future = client.call_async(Trigger.Request())
+            spin_until(future.done)
+            assert future.result().success, future.result().message
+            aux.destroy_client(client)
+
     try:
         clock_pub.publish(Clock(clock=time_msg(now[0])))
         spin_until(lambda: osc.get_clock().now().nanoseconds >= now[0])
-        for gait in gaits:
-            before = osc.counters['gaits_accepted']
-            gait_pub.publish(gait_to_trajectory(gait, 64))
-            spin_until(lambda: osc.counters['gaits_accepted'] > before)
-            for _ in range(int(round(seconds_each * NS / TICK))):
+        for (kind, value), seconds in steps:
+            act(kind, value)
+            for _ in range(int(round(seconds * NS / TICK))):
                 now[0] += TICK
                 ticks = osc.counters['ticks']
                 clock_pub.publish(Clock(clock=time_msg(now[0])))
@@ -301,27 +327,112 @@ def test_windows_at_1khz_with_incommensurate_knots_join_within_the_hermite_error
     assert worst[0] > 0.01 * pos_tol
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'the oscillator applies a new gait to the CPG at once, while the controller follows the '
-    'window previewed under the old gait until the next window arrives (up to '
-    'window_duration / 2 later): the command steps at that switch (leech power -> shape '
-    'rate, transition_time 0.5 s: 0.62 rad, 12.9 rad/s)'))
-def test_a_gait_change_is_in_the_next_window_without_a_step(ros_context, leech_power):
-    # Every switch, also the first after a gait change, within the Hermite error plus a
-    # small allowance (1 mrad, 0.1 rad/s).
-    from rectifier_ros.scenarios import load_scenario
-    shape = load_scenario('leech').plan(objective='shape_rate').gait
-    windows = run_oscillator(ros_context, [leech_power, shape], 1.27)
-    amps = np.maximum(np.abs(leech_power.phi_hat), np.abs(shape.phi_hat))
-    pos_tol, vel_tol = hermite_bounds(amps, max(leech_power.omega, shape.omega), 0.01)
+def switch_steps(windows, latency):
+    """Largest (position, velocity) step at each switch to a window ``latency`` after arrival."""
     steps = []
     for (old, _), (new, arrival) in zip(windows, windows[1:]):
         a, b = Spline(old), Spline(new)
-        (pa, va), (pb, vb) = a(arrival / NS), b(arrival / NS)
+        t_switch = arrival / NS + latency
+        (pa, va), (pb, vb) = a(t_switch), b(t_switch)
         steps.append((np.abs(pa - pb).max(), np.abs(va - vb).max()))
-    steps = np.array(steps)
-    assert steps[:, 0].max() <= 2 * pos_tol + 1e-3 and steps[:, 1].max() <= 2 * vel_tol + 0.1, \
-        steps
+    return np.array(steps)
+
+
+@pytest.fixture(scope='module')
+def leech_shape():
+    from rectifier_ros.scenarios import load_scenario
+    result = load_scenario('leech').plan(objective='shape_rate')
+    assert result.status == 'ok'
+    return result.gait
+
+
+#: Each change made between two ticks after 1.27 s of the leech's power gait (settled:
+#: transition_time 0.5 s), with the largest frequency scale it reaches.
+CHANGES = {
+    'gait': (lambda shape: [(('gait', shape), 1.27)], 1.0),
+    'scale': (lambda shape: [(('params', {'amplitude_scale': 0.6, 'frequency_scale': 1.2}),
+                              1.27)], 1.2),
+    'stop': (lambda shape: [(('service', 'stop'), 1.27)], 1.0),
+    'start': (lambda shape: [(('service', 'stop'), 1.27), (('service', 'start'), 1.27)], 1.0),
+}
+
+
+@pytest.fixture(scope='module', params=sorted(CHANGES))
+def change_windows(request, leech_power, leech_shape):
+    import rclpy
+    script, freq_scale = CHANGES[request.param]
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx)
+    try:
+        windows = run_script(ctx, [(('gait', leech_power), 1.27)] + script(leech_shape))
+    finally:
+        rclpy.try_shutdown(context=ctx)
+    return request.param, windows, freq_scale
+
+
+@pytest.mark.parametrize('latency', [0.0, 0.005, 0.01])
+def test_a_change_is_in_the_next_window_without_a_step(change_windows, leech_power,
+                                                       leech_shape, latency):
+    # A gait, scale, stop or start change takes effect one tick after the next window's
+    # start (window_duration 1 s, 100 Hz): every switch, also the first after the change,
+    # taken up to one tick after the window's stamp, is within twice the Hermite error of
+    # the fastest, largest of the gaits involved (the steady-state bound).
+    kind, windows, freq_scale = change_windows
+    joints = list(leech_power.joint_names)
+    for msg, arrival in windows:
+        assert accept(msg, joints, arrival, True) == []
+    amps = np.maximum(np.abs(leech_power.phi_hat), np.abs(leech_shape.phi_hat))
+    omega = max(leech_power.omega, leech_shape.omega) * freq_scale
+    pos_tol, vel_tol = hermite_bounds(amps, omega, TICK / NS)
+    steps = switch_steps(windows, latency)
+    assert steps[:, 0].max() <= 2 * pos_tol + 1e-12, (kind, steps[:, 0].max(), pos_tol)
+    assert steps[:, 1].max() <= 2 * vel_tol + 1e-9, (kind, steps[:, 1].max(), vel_tol)
+
+
+def test_a_change_sends_a_window_at_the_next_tick_and_moves_the_motion(change_windows):
+    # The change is in a window sent at the first tick after it (not up to
+    # window_duration / 2 later), and the motion after it differs from the promised one.
+    kind, windows, _ = change_windows
+    stamps = np.array([stamp_ns(m.header.stamp) for m, _ in windows])
+    early = np.flatnonzero(np.diff(stamps) < WINDOW / 2 * NS)
+    n_changes = len(CHANGES[kind][0](None))
+    changed_at = [NS + round(1.27 * (k + 1) * NS) for k in range(n_changes)]
+    np.testing.assert_array_equal(stamps[early + 1], np.array(changed_at) + TICK)
+    for k in early:
+        old, new = Spline(windows[k][0]), Spline(windows[k + 1][0])
+        t_late = new.t0 + 0.4
+        assert np.abs(old(t_late)[0] - new(t_late)[0]).max() > 1e-3, kind
+
+
+def test_a_scheduled_change_is_previewed_as_it_is_played(leech_power, leech_shape):
+    # Without ROS: a gait queued for a later time is in the preview exactly as step() then
+    # plays it: the old motion before that time, the gait set at once at that time after it.
+    from rectifier_ros.core.cpg import CPG, GaitTarget
+    dt, delay = 0.01, 0.0375
+    cpgs = [CPG(17, transition_time=0.5) for _ in range(4)]
+    for cpg in cpgs:
+        cpg.set_gait(GaitTarget.from_gait(leech_power))
+        cpg.start()
+        cpg.step(1.0)
+    queued, played, at_once, unchanged = cpgs
+    for cpg in (queued, played):
+        cpg.set_gait(GaitTarget.from_gait(leech_shape), at=cpg.time + delay)
+    assert queued.pending_changes == (pytest.approx(1.0 + delay),)
+    offsets = np.arange(101) * dt
+    window = queued.preview(offsets)
+    assert queued.pending_changes and queued.time == 1.0  # the preview left no trace
+    got = [played.step(dt if k else 0.0) for k in range(101)]
+    assert not played.pending_changes
+    np.testing.assert_allclose([g.position for g in got], window.position, rtol=0, atol=1e-12)
+    np.testing.assert_allclose([g.velocity for g in got], window.velocity, rtol=0, atol=1e-10)
+    before = unchanged.preview(offsets[:4])
+    np.testing.assert_allclose(window.position[:4], before.position, rtol=0, atol=1e-12)
+    at_once.step(delay)
+    at_once.set_gait(GaitTarget.from_gait(leech_shape))
+    after = at_once.preview(offsets[4:] - delay)
+    np.testing.assert_allclose(window.position[4:], after.position, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(window.velocity[4:], after.velocity, rtol=0, atol=1e-10)
+    assert np.abs(window.position[-1] - unchanged.preview([1.0]).position[0]).max() > 1e-2
 
 
 # -- a window that ends at rest --------------------------------------------------------------

@@ -53,8 +53,16 @@ The output is
 and the effort :math:`u_i = u_{0,i} + \Re[U_i e^{j\theta}]`.  Joint limits
 scale the amplitude and a last-resort limiter enforces them sample by sample
 (:mod:`~rectifier_ros.core.cpg_limits`).
+
+A change (gait, scales, limits, start, stop) applies at once, or at a later
+time ``at`` of the CPG's clock: it then waits in a schedule, :meth:`CPG.step`
+and :meth:`CPG.advance` apply it when they pass ``at``, and
+:meth:`CPG.preview` plays it on a copy, so a preview is the output the CPG
+will have (the motion promised to a trajectory controller does not change
+after it is sent).
 """
 
+import copy
 import math
 
 import numpy as np
@@ -144,6 +152,7 @@ class CPG:
         self.time = 0.0
         self._limiter = SafetyLimiter(n)
         self._last = None
+        self._pending = []
 
     # -- configuration -------------------------------------------------------
     @property
@@ -187,7 +196,7 @@ class CPG:
         if k == 0.0:
             self.clear_feedback()
 
-    def set_limits(self, limits, margin=None):
+    def set_limits(self, limits, margin=None, at=None):
         """Set the joint limits (and optionally the margin); targets are rescaled."""
         if not isinstance(limits, JointLimits) or limits.n_joints != self.n_joints:
             raise InvalidArgumentError(f'limits must be JointLimits for {self.n_joints} joints')
@@ -195,7 +204,11 @@ class CPG:
             m = float(margin)
             if not 0.0 <= m <= 0.9:
                 raise InvalidArgumentError(f'limit_margin must be in [0, 0.9], got {margin!r}')
-            self._margin = m
+            margin = m
+        if self._defer(at, 'set_limits', limits, margin):
+            return
+        if margin is not None:
+            self._margin = margin
         self._limits = limits
         if getattr(self, '_target', None) is not None:
             self._update_targets()
@@ -205,15 +218,21 @@ class CPG:
         """Joint limits in force (:class:`JointLimits`)."""
         return self._limits
 
-    def set_scales(self, amplitude_scale=None, frequency_scale=None):
+    def set_scales(self, amplitude_scale=None, frequency_scale=None, at=None):
         """Scale the target amplitude and/or frequency (smooth transition)."""
         if amplitude_scale is not None:
-            a = float(amplitude_scale)
-            if not math.isfinite(a) or a < 0:
-                raise InvalidArgumentError(f'amplitude_scale must be >= 0, got {a}')
-            self._amp_scale = a
+            amplitude_scale = float(amplitude_scale)
+            if not math.isfinite(amplitude_scale) or amplitude_scale < 0:
+                raise InvalidArgumentError(
+                    f'amplitude_scale must be >= 0, got {amplitude_scale}')
         if frequency_scale is not None:
-            self._freq_scale = positive(frequency_scale, 'frequency_scale')
+            frequency_scale = positive(frequency_scale, 'frequency_scale')
+        if self._defer(at, 'set_scales', amplitude_scale, frequency_scale):
+            return
+        if amplitude_scale is not None:
+            self._amp_scale = amplitude_scale
+        if frequency_scale is not None:
+            self._freq_scale = frequency_scale
         if self._target is not None:
             self._update_targets()
 
@@ -233,7 +252,7 @@ class CPG:
         """Whether the CPG oscillates (or fades in) rather than rests."""
         return self._running
 
-    def set_gait(self, target, initial_position=None):
+    def set_gait(self, target, initial_position=None, at=None):
         """
         Converge to a new gait; the first one initializes the state at rest.
 
@@ -242,13 +261,16 @@ class CPG:
         every phase, amplitude and offset continuous and re-express the
         phase targets: the planned phases are rotated as a whole by the
         angle that best matches the current phases (amplitude weighted), so
-        only the phase *differences* of the new gait are imposed.
+        only the phase *differences* of the new gait are imposed.  With
+        ``at`` the gait is taken at that time (see :meth:`_defer`).
         """
         if not isinstance(target, GaitTarget):
             raise InvalidArgumentError('target must be a GaitTarget')
         if target.n_joints != self.n_joints:
             raise InvalidArgumentError(
                 f'gait has {target.n_joints} actuators; this CPG drives {self.n_joints}')
+        if self._defer(at, 'set_gait', target, initial_position):
+            return
         base = np.angle(target.phi_hat)
         if self._target is None:
             start = vector(initial_position, self.n_joints, 'initial_position',
@@ -275,20 +297,66 @@ class CPG:
         self._target = target
         self._update_targets()
 
-    def start(self):
+    def start(self, at=None):
         """Fade the gait in (from wherever the output is) within transition_time."""
         if self._target is None:
             raise InvalidArgumentError('cannot start: no gait has been set')
+        if self._defer(at, 'start'):
+            return
         if not self._running:
             self._running = True
             self._update_targets()
 
-    def stop(self):
+    def stop(self, at=None):
         """Fade the amplitude to zero and the offset to the nominal posture."""
+        if self._defer(at, 'stop'):
+            return
         if self._running:
             self._running = False
             if self._target is not None:
                 self._update_targets()
+
+    def _defer(self, at, method, *args):
+        """
+        Queue ``method(*args)`` for CPG time ``at``; False when it applies now.
+
+        A change applies now when ``at`` is None or not after :attr:`time`,
+        and before the first gait (nothing moves yet).  Queued changes apply
+        in time order, ties in the order they were made, when :meth:`step`
+        or :meth:`advance` reaches ``at``; :meth:`preview` includes them.
+        """
+        if at is None:
+            return False
+        at = float(at)
+        if not math.isfinite(at):
+            raise InvalidArgumentError(f'at must be a finite time, got {at}')
+        if at <= self.time or self._target is None:
+            return False
+        k = len(self._pending)
+        while k > 0 and self._pending[k - 1][0] > at:
+            k -= 1
+        self._pending.insert(k, (at, method, args))
+        return True
+
+    @property
+    def pending_changes(self):
+        """Times of the queued changes (s, CPG clock), in the order they apply."""
+        return tuple(at for at, _, _ in self._pending)
+
+    def _move(self, dt):
+        """Advance the state by ``dt`` >= 0 (no output, no limiter)."""
+        z, zd, _, theta = self._propagate(max(dt, 0.0))
+        self._z, self._zd = z, zd
+        self._theta = theta % TWO_PI
+        self.time += dt
+
+    def _apply_due(self, at):
+        """Move the state to ``at`` and apply every change queued for it."""
+        self._move(at - self.time)
+        self.time = at
+        while self._pending and self._pending[0][0] <= at:
+            _, method, args = self._pending.pop(0)
+            getattr(self, method)(*args)
 
     def _update_targets(self):
         tg = self._target
@@ -411,10 +479,13 @@ class CPG:
         dt = float(dt)
         if not math.isfinite(dt) or dt < 0:
             raise InvalidArgumentError(f'dt must be finite and >= 0, got {dt}')
-        z, zd, zdd, theta = self._propagate(dt)
+        end = self.time + dt
+        while self._pending and self._pending[0][0] <= end:
+            self._apply_due(self._pending[0][0])
+        z, zd, zdd, theta = self._propagate(max(end - self.time, 0.0))
         self._z, self._zd = z, zd
         self._theta = theta % TWO_PI
-        self.time += dt
+        self.time = end
         pos, vel, acc, eff = self._raw(z, zd, zdd, self._theta)
         p, v, a = self._limiter.step(self._limits, self._lam, pos, vel, acc, dt)
         self._last = CPGSample(self.time, p, v, a, eff)
@@ -427,8 +498,17 @@ class CPG:
                 np.diff(dts) < 0):
             raise InvalidArgumentError('times must be finite, >= 0 and non-decreasing')
         t0 = self.time
-        z, zd, zdd, theta = self._propagate(dts[:, None])
-        pos, vel, acc, eff = self._raw(z, zd, zdd, theta)
+        if self._pending and self._pending[0][0] <= t0 + dts[-1]:
+            if not commit:
+                return self._copy()._window(dts, commit=True)
+            pos, vel, acc, eff = self._scheduled_samples(dts)
+        else:
+            z, zd, zdd, theta = self._propagate(dts[:, None])
+            pos, vel, acc, eff = self._raw(z, zd, zdd, theta)
+            if commit:
+                self._z, self._zd = z[-1].copy(), zd[-1].copy()
+                self._theta = float(theta[-1, 0]) % TWO_PI
+                self.time += float(dts[-1])
         limiter = self._limiter if commit else self._limiter.copy()
         p, v, a = np.empty_like(pos), np.empty_like(vel), np.empty_like(acc)
         prev = 0.0
@@ -437,19 +517,50 @@ class CPG:
                                             dts[k] - prev)
             prev = dts[k]
         if commit:
-            self._z, self._zd = z[-1].copy(), zd[-1].copy()
-            self._theta = float(theta[-1, 0]) % TWO_PI
-            self.time += float(dts[-1])
             self._last = CPGSample(self.time, p[-1], v[-1], a[-1], eff[-1])
         return CPGSample(t0 + dts, p, v, a, eff)
+
+    def _scheduled_samples(self, dts):
+        """
+        Unlimited outputs at ``time + dts`` through the queued changes; commits the state.
+
+        A sample at or after a change's time is taken after it (position and
+        velocity are continuous there, the acceleration steps).
+        """
+        t0 = self.time
+        end = t0 + float(dts[-1])
+        parts, i = [], 0
+        while True:
+            due = self._pending[0][0] if self._pending else math.inf
+            j = int(np.searchsorted(dts, due - t0, side='left')) if due <= end else dts.size
+            if j > i:
+                rel = np.maximum(dts[i:j] - (self.time - t0), 0.0)
+                parts.append(self._raw(*self._propagate(rel[:, None])))
+                i = j
+            if due > end:
+                break
+            self._apply_due(due)
+        self._move(end - self.time)
+        self.time = end
+        return tuple(np.concatenate(field) for field in zip(*parts))
+
+    def _copy(self):
+        """Independent duplicate of the state, schedule and limiter (for previews)."""
+        out = copy.copy(self)
+        for name in ('_z', '_zd', '_zt', '_delta'):
+            setattr(out, name, getattr(self, name).copy())
+        out._pending = list(self._pending)
+        out._limiter = self._limiter.copy()
+        return out
 
     def preview(self, offsets):
         """
         Return the outputs at ``time + offsets`` without changing the state.
 
         ``offsets`` (k,) are non-decreasing, >= 0.  The limiter runs on a
-        copy, so consecutive windows agree where they overlap (no target
-        change in between): windows are phase-continuous.
+        copy and queued changes apply at their times, so consecutive windows
+        agree where they overlap unless a change made at once falls between
+        them: windows are phase-continuous.
         """
         return self._window(offsets, commit=False)
 

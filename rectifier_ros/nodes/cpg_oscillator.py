@@ -27,6 +27,12 @@ hold, any of
   ``window_duration`` seconds with positions and velocities, header.stamp =
   window start, sent every ``window_duration / 2``).
 
+While a published window still runs, a change of the motion (gait, scales,
+limits, start, stop, watchdog) waits for the next tick: there it is queued in
+the CPG for one tick later (:meth:`CPG.set_gait` ``at``) and a window is sent
+at once, which follows the promised motion up to that time and the transition
+after it.  Without ``joint_trajectory`` every change applies at once.
+
 Services ``~/start`` and ``~/stop`` (std_srvs/Trigger) fade in and out; the
 watchdog (no valid gait for ``gait_timeout`` s, or a node clock that stalls or
 is zero for ``clock_timeout`` s of wall time) fades to the nominal posture
@@ -108,6 +114,8 @@ class CpgOscillator(Node):
         self._last_gait_ns = None
         self._stall_anchor = None
         self._next_window_ns = None
+        self._window_end_ns = None
+        self._changes = []
         self._measured = None
         self._stats = TickStats()
         self._writers = {}
@@ -205,7 +213,7 @@ class CpgOscillator(Node):
             if 'feedback_gain' in changed:
                 self._configure_feedback()
             if self._cpg is not None:
-                self._configure_cpg(self._cpg)
+                self._configure_cpg(self._cpg, changed)
         except Exception as exc:  # noqa: B902 - never raise into the executor
             self.get_logger().error(f'applying parameters failed: {exc!r}')
 
@@ -214,7 +222,8 @@ class CpgOscillator(Node):
                                           self._p['velocity_limits'] or [],
                                           self._p['acceleration_limits'] or [])
 
-    def _configure_cpg(self, cpg):
+    def _configure_cpg(self, cpg, changed=None):
+        """Apply the parameters to ``cpg`` (all, or those in ``changed``)."""
         # Order matters: the feedback gain is checked against the transition rate.
         if self._p['feedback_gain'] <= cpg.rate:
             cpg.set_transition_time(self._p['transition_time'])
@@ -222,8 +231,45 @@ class CpgOscillator(Node):
         else:
             cpg.set_feedback_gain(self._p['feedback_gain'])
             cpg.set_transition_time(self._p['transition_time'])
-        cpg.set_limits(self._limits(cpg.n_joints), self._p['limit_margin'])
-        cpg.set_scales(self._p['amplitude_scale'], self._p['frequency_scale'])
+        limits = (self._limits(cpg.n_joints), self._p['limit_margin'])
+        scales = (self._p['amplitude_scale'], self._p['frequency_scale'])
+        if changed is None:  # a new CPG: nothing has been promised yet
+            cpg.set_limits(*limits)
+            cpg.set_scales(*scales)
+            return
+        if changed.keys() & {'position_limits', 'velocity_limits', 'acceleration_limits',
+                             'limit_margin'}:
+            self._change('set_limits', *limits)
+        if changed.keys() & {'amplitude_scale', 'frequency_scale'}:
+            self._change('set_scales', *scales)
+
+    def _change(self, method, *args):
+        """
+        Make a change of the motion (a CPG method): at once, or at the next tick.
+
+        While the last ``joint_trajectory`` window still runs the controller
+        follows it until the next window arrives, so the change waits for
+        the next tick (:meth:`_apply_changes`).
+        """
+        if (self._window_end_ns is not None and self._last_ns is not None
+                and self._window_end_ns > self._last_ns and 'joint_trajectory' in self._outs):
+            self._changes.append((method, args))
+        else:
+            getattr(self._cpg, method)(*args)
+
+    def _apply_changes(self):
+        """
+        Queue the waiting changes in the CPG one tick after now and send a window now.
+
+        The window starts now and follows the motion promised by the last
+        one until ``1 / rate_hz`` later, then the transition: the controller
+        switches to it without a step if it takes it within one tick.
+        """
+        at = self._cpg.time + 1.0 / self._p['rate_hz']
+        changes, self._changes = self._changes, []
+        for method, args in changes:
+            getattr(self._cpg, method)(*args, at=at)
+        self._next_window_ns = None
 
     # -- outputs -----------------------------------------------------------------
     def _configure_outputs(self, outputs):
@@ -237,6 +283,7 @@ class CpgOscillator(Node):
                 self._outs[key] = self.create_publisher(types[key], TOPICS[key], STREAM_QOS)
         self._outputs = outputs
         self._next_window_ns = None
+        self._window_end_ns = None
         self._make_writers()
 
     def _make_writers(self):
@@ -263,6 +310,7 @@ class CpgOscillator(Node):
             pubs['joint_trajectory'].publish(window_to_trajectory(
                 self._names, stamp_ns, offsets, win.position, win.velocity))
             self._next_window_ns = stamp_ns + int(duration * NS / 2)
+            self._window_end_ns = stamp_ns + int(round(offsets[-1] * NS))
             self._counters['windows'] += 1
 
     # -- gait ----------------------------------------------------------------------
@@ -328,7 +376,7 @@ class CpgOscillator(Node):
             self._has_effort = arrays.efforts is not None
             self._make_writers()
         else:
-            self._cpg.set_gait(target)
+            self._change('set_gait', target)
             if self._has_effort != (arrays.efforts is not None):
                 self._has_effort = arrays.efforts is not None
                 self._make_writers()
@@ -353,9 +401,9 @@ class CpgOscillator(Node):
         if self._cpg is None:
             return
         if self._user_running and not self._hold:
-            self._cpg.start()
+            self._change('start')
         else:
-            self._cpg.stop()
+            self._change('stop')
 
     @shutdown_safe
     def _on_start(self, request, response):
@@ -473,6 +521,8 @@ class CpgOscillator(Node):
         if self._measured is not None and (stamp_ns - self._measured[2]) * 1e-9 > FEEDBACK_STALE:
             self._cpg.clear_feedback()
         sample = self._cpg.step(dt)
+        if self._changes:
+            self._apply_changes()
         self._last_ns = stamp_ns
         self._counters['ticks'] += 1
         self._stats.tick(time.monotonic())
