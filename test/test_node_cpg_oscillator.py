@@ -646,6 +646,29 @@ def _mutated_gait(data):
     return msg
 
 
+def test_feedback_gain_and_transition_time_change_together_in_either_direction(ros_context):
+    # Each CPG setter checks the gain against the rate in force: a higher gain with a
+    # shorter transition, and a lower gain with a longer one, both reach the CPG.
+    from rclpy.serialization import serialize_message
+    from rectifier_ros.core.cpg_law import settling_rate
+    osc = CpgOscillator(context=ros_context, parameter_overrides=[P('transition_time', 2.0)])
+    try:
+        osc._on_gait(serialize_message(gait_to_trajectory(POWER, 32)))
+        cpg = osc.cpg
+        cpg.step(1.0)  # amplitudes faded in: the phase correction has weights
+        for T, gain in ((0.5, 10.0), (2.0, 1.0)):
+            result = osc.set_parameters_atomically([P('transition_time', T),
+                                                    P('feedback_gain', gain)])
+            assert result.successful
+            assert cpg.transition_time == T
+            assert cpg.rate == pytest.approx(settling_rate(T))
+            # the body leads by 0.3 rad: the correction is within the gain and not zero
+            fb = cpg.set_feedback(cpg.offsets + cpg.amplitudes * np.cos(cpg.phases + 0.3))
+            assert 0.0 < abs(fb) <= gain
+    finally:
+        osc.destroy_node()
+
+
 def test_fuzzed_gait_messages_are_accepted_or_counted_never_crash(ros_context):
     from hypothesis import given, HealthCheck, settings, strategies as st
     from rclpy.serialization import serialize_message

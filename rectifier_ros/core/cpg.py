@@ -340,7 +340,7 @@ class CPG:
 
     @property
     def pending_changes(self):
-        """Times of the queued changes (s, CPG clock), in the order they apply."""
+        """Time (s, CPG clock) of each queued change, in the order they apply."""
         return tuple(at for at, _, _ in self._pending)
 
     def _move(self, dt):

@@ -224,13 +224,14 @@ class CpgOscillator(Node):
 
     def _configure_cpg(self, cpg, changed=None):
         """Apply the parameters to ``cpg`` (all, or those in ``changed``)."""
-        # Order matters: the feedback gain is checked against the transition rate.
+        # Order matters: each call checks the feedback gain against the transition rate in
+        # force, so a gain within the present rate goes first, else the new (faster) rate.
         if self._p['feedback_gain'] <= cpg.rate:
-            cpg.set_transition_time(self._p['transition_time'])
             cpg.set_feedback_gain(self._p['feedback_gain'])
+            cpg.set_transition_time(self._p['transition_time'])
         else:
-            cpg.set_feedback_gain(self._p['feedback_gain'])
             cpg.set_transition_time(self._p['transition_time'])
+            cpg.set_feedback_gain(self._p['feedback_gain'])
         limits = (self._limits(cpg.n_joints), self._p['limit_margin'])
         scales = (self._p['amplitude_scale'], self._p['frequency_scale'])
         if changed is None:  # a new CPG: nothing has been promised yet
