@@ -28,8 +28,9 @@ and the last point held after the end.  A new message replaces the running one w
 arrives; the command then jumps by the difference of the two splines at that instant, which
 is what the continuity checks bound.
 
-The windows come from the real oscillator node on simulated time (ticks of 10 ms) driven
-by the leech's power gait from the solver, and, without ROS, from the CPG and
+The windows come from the real oscillator node on simulated time (ticks of 10 ms, and
+1 ms with points off the tick grid) driven by the leech's power gait from the solver, through
+a gait change, a scale change, a stop and a start, and, without ROS, from the CPG and
 ``window_to_trajectory`` at 1 kHz where the points' spacing and the windows' start times
 are not commensurate.
 """
@@ -147,13 +148,13 @@ def run_oscillator(ctx, gaits, seconds_each, rate_hz=100.0):
     return run_script(ctx, [(('gait', gait), seconds_each) for gait in gaits], rate_hz)
 
 
-def run_script(ctx, steps, rate_hz=100.0):
+def run_script(ctx, steps, rate_hz=100.0, window=WINDOW):
     """
     Drive a CpgOscillator on /clock through ``steps``; return the windows and arrivals (ns).
 
     Each step is ``(action, seconds)``: the action (``('gait', gait)``, ``('params',
     {name: value})`` or ``('service', 'start' | 'stop')``) is made between two ticks, then
-    simulated time advances ``seconds`` on the 10 ms tick grid.
+    simulated time advances ``seconds`` on the tick grid (1 / rate_hz).
     """
     import rclpy
     from rclpy.parameter import Parameter
@@ -176,10 +177,11 @@ def run_script(ctx, steps, rate_hz=100.0):
     executor.add_node(aux)
     osc = CpgOscillator(context=ctx, parameter_overrides=[
         Parameter('use_sim_time', value=True), Parameter('rate_hz', value=rate_hz),
-        Parameter('window_duration', value=WINDOW), Parameter('transition_time', value=0.5),
+        Parameter('window_duration', value=window), Parameter('transition_time', value=0.5),
         Parameter('output', value='joint_state,joint_trajectory'),
         Parameter('clock_timeout', value=60.0)])  # a slow machine must not trip the watchdog
     executor.add_node(osc)
+    tick = round(NS / rate_hz)
 
     def spin_until(pred, timeout=5.0):
         deadline = time.monotonic() + timeout
@@ -208,8 +210,8 @@ def run_script(ctx, steps, rate_hz=100.0):
         spin_until(lambda: osc.get_clock().now().nanoseconds >= now[0])
         for (kind, value), seconds in steps:
             act(kind, value)
-            for _ in range(int(round(seconds * NS / TICK))):
-                now[0] += TICK
+            for _ in range(int(round(seconds * NS / tick))):
+                now[0] += tick
                 ticks = osc.counters['ticks']
                 clock_pub.publish(Clock(clock=time_msg(now[0])))
                 spin_until(lambda: osc.counters['ticks'] > ticks)
@@ -402,6 +404,28 @@ def test_a_change_sends_a_window_at_the_next_tick_and_moves_the_motion(change_wi
         old, new = Spline(windows[k][0]), Spline(windows[k + 1][0])
         t_late = new.t0 + 0.4
         assert np.abs(old(t_late)[0] - new(t_late)[0]).max() > 1e-3, kind
+
+
+def test_a_gait_change_at_1khz_with_incommensurate_knots_has_no_step(ros_context,
+                                                                     leech_power,
+                                                                     leech_shape):
+    # Point spacing 1.8 ms on a 1 ms tick: the change waits one spacing (the window's first
+    # segment), so a switch up to that late lies where both windows interpolate the same
+    # motion on different knots: within twice the Hermite error at that spacing.
+    duration = 0.9013
+    windows = run_script(ros_context, [(('gait', leech_power), 0.6),
+                                       (('gait', leech_shape), 0.35)],
+                         rate_hz=1000.0, window=duration)
+    h = duration / 500
+    assert duration_s(windows[0][0].points[1].time_from_start) == pytest.approx(h, abs=1e-9)
+    stamps = np.array([stamp_ns(m.header.stamp) for m, _ in windows])
+    assert np.sum(np.diff(stamps) < duration / 2 * NS) == 1  # the window sent at the change
+    amps = np.maximum(np.abs(leech_power.phi_hat), np.abs(leech_shape.phi_hat))
+    pos_tol, vel_tol = hermite_bounds(amps, max(leech_power.omega, leech_shape.omega), h)
+    for latency in (0.0, 0.4 * h, 0.999 * h):
+        steps = switch_steps(windows, latency)
+        assert steps[:, 0].max() <= 2 * pos_tol + 1e-12, (latency, steps[:, 0].max(), pos_tol)
+        assert steps[:, 1].max() <= 2 * vel_tol + 1e-9, (latency, steps[:, 1].max(), vel_tol)
 
 
 def test_a_scheduled_change_is_previewed_as_it_is_played(leech_power, leech_shape):

@@ -29,9 +29,10 @@ hold, any of
 
 While a published window still runs, a change of the motion (gait, scales,
 limits, start, stop, watchdog) waits for the next tick: there it is queued in
-the CPG for one tick later (:meth:`CPG.set_gait` ``at``) and a window is sent
-at once, which follows the promised motion up to that time and the transition
-after it.  Without ``joint_trajectory`` every change applies at once.
+the CPG for the window's second point, one point spacing later (one tick, or
+``window_duration / 500`` when longer; :meth:`CPG.set_gait` ``at``), and a
+window is sent at once, which follows the promised motion up to that time and
+the transition after it.  Without ``joint_trajectory`` every change applies at once.
 
 Services ``~/start`` and ``~/stop`` (std_srvs/Trigger) fade in and out; the
 watchdog (no valid gait for ``gait_timeout`` s, or a node clock that stalls or
@@ -260,13 +261,15 @@ class CpgOscillator(Node):
 
     def _apply_changes(self):
         """
-        Queue the waiting changes in the CPG one tick after now and send a window now.
+        Queue the waiting changes in the CPG at the second point of a window sent now.
 
         The window starts now and follows the motion promised by the last
-        one until ``1 / rate_hz`` later, then the transition: the controller
-        switches to it without a step if it takes it within one tick.
+        one over its first segment (one point spacing: one tick, or
+        ``window_duration / 500`` when longer), then the transition: the
+        controller switches to it without a step if it takes it within
+        that time of its stamp.
         """
-        at = self._cpg.time + 1.0 / self._p['rate_hz']
+        at = self._cpg.time + self._window_spacing()
         changes, self._changes = self._changes, []
         for method, args in changes:
             getattr(self._cpg, method)(*args, at=at)
@@ -294,6 +297,10 @@ class CpgOscillator(Node):
         self._writers = {'joint_state': JointStateWriter(self._names, self._has_effort),
                          'float64_multi_array': MultiArrayWriter(self._names)}
 
+    def _window_spacing(self):
+        """Time (s) between the points of a window: one tick, or more for long windows."""
+        return max(1.0 / self._p['rate_hz'], self._p['window_duration'] / MAX_WINDOW_POINTS)
+
     def _publish(self, stamp_ns, sample):
         pubs = self._outs
         if 'joint_state' in pubs:
@@ -305,8 +312,8 @@ class CpgOscillator(Node):
         if 'joint_trajectory' in pubs and (self._next_window_ns is None
                                            or stamp_ns >= self._next_window_ns):
             duration = self._p['window_duration']
-            spacing = max(1.0 / self._p['rate_hz'], duration / MAX_WINDOW_POINTS)
-            offsets = np.arange(int(math.floor(duration / spacing + 1e-9)) + 1) * spacing
+            offsets = np.arange(int(math.floor(duration / self._window_spacing() + 1e-9))
+                                + 1) * self._window_spacing()
             win = self._cpg.preview(offsets)
             pubs['joint_trajectory'].publish(window_to_trajectory(
                 self._names, stamp_ns, offsets, win.position, win.velocity))
