@@ -101,6 +101,13 @@ class CPG:
         cpg.start()
         out = cpg.step(0.01)  # position, velocity, acceleration, effort
 
+    Every change (:meth:`set_gait`, :meth:`set_scales`, :meth:`set_limits`,
+    :meth:`start`, :meth:`stop`) is checked when it is made and applies at
+    once, or with ``at`` at that time of the CPG clock :attr:`time` (queued
+    until :meth:`step` or :meth:`advance` reaches it, included in
+    :meth:`preview`; a time not after :attr:`time`, or any change before the
+    first gait, applies at once).
+
     Parameters
     ----------
     n_joints : int
@@ -261,8 +268,7 @@ class CPG:
         every phase, amplitude and offset continuous and re-express the
         phase targets: the planned phases are rotated as a whole by the
         angle that best matches the current phases (amplitude weighted), so
-        only the phase *differences* of the new gait are imposed.  With
-        ``at`` the gait is taken at that time (see :meth:`_defer`).
+        only the phase *differences* of the new gait are imposed.
         """
         if not isinstance(target, GaitTarget):
             raise InvalidArgumentError('target must be a GaitTarget')
