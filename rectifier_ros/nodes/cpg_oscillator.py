@@ -117,6 +117,7 @@ class CpgOscillator(Node):
         self._next_window_ns = None
         self._window_end_ns = None
         self._changes = []
+        self._gait_omega = None
         self._measured = None
         self._stats = TickStats()
         self._writers = {}
@@ -198,8 +199,8 @@ class CpgOscillator(Node):
             raise InvalidArgumentError('joint_names is fixed at start-up (set it as a '
                                        'parameter override or in the params file)')
         self._check({k: candidate[k] for k in self._p})
-        if self._cpg is not None:
-            self._check_frequency(self._cpg.target.omega, candidate['frequency_scale'],
+        if self._cpg is not None:  # the last gait accepted (it may wait for the next tick)
+            self._check_frequency(self._gait_omega, candidate['frequency_scale'],
                                   candidate['rate_hz'])
 
     def _apply(self, params):
@@ -388,6 +389,7 @@ class CpgOscillator(Node):
             if self._has_effort != (arrays.efforts is not None):
                 self._has_effort = arrays.efforts is not None
                 self._make_writers()
+        self._gait_omega = fit.omega
         self._counters['gaits_accepted'] += 1
         self._last_gait_ns = self.get_clock().now().nanoseconds
         if self._hold.startswith('no valid gait'):
