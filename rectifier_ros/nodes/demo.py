@@ -19,13 +19,16 @@ The three nodes run on the scenario's parameter file (default: the 18-link
 leech): ``gait_planner`` plans the optimal gait and latches it on ``gait``;
 ``cpg_oscillator`` fades it in and streams ``joint_commands``; ``plant_sim``
 integrates the (nonlinear by default) dynamics behind its joint servo and
-publishes ``odom`` and ``/clock`` as fast as it can, every node running on
-that simulated time.  A monitor records the centre of mass; the average
-speed over whole periods after the fade-in is compared with the target and
-with the bilinear prediction.  Figures go to ``--out``.
+publishes ``odom`` and ``/clock`` as fast as it can in lockstep with the
+commands (core/lockstep.py), every node running on that simulated time.  A
+monitor records the centre of mass; the average speed over whole periods
+after the fade-in is compared with the target and with the bilinear
+prediction.  Figures go to ``--out``.
 
 By default the nodes share one process and one executor; ``--processes``
-starts them as separate processes (as ``ros2 run`` would) talking over DDS.
+starts them as separate processes (as ``ros2 run`` would) talking over DDS,
+on the same simulated time.  ``--wall-clock`` runs every node on the wall
+clock and the plant in real time instead, as on a robot.
 """
 
 import argparse
@@ -43,6 +46,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
@@ -52,6 +56,13 @@ from ..core.threads import limit_blas_threads
 from ..scenarios import find_scenario, load_scenario
 from ..testing import dds
 from ..testing.processes import ProcessGroup
+
+#: The monitor's stream subscriptions: reliable with a deep history, so that a monitor
+#: descheduled for a while (its Python executor behind the DDS threads that fill the
+#: history) loses nothing, and a gap in what it records is a gap of the stream.
+MONITOR_QOS = QoSProfile(depth=10000, history=HistoryPolicy.KEEP_LAST,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
 
 
 class Monitor(Node):
@@ -67,9 +78,14 @@ class Monitor(Node):
         self.odom_times = []
         self.gait_msgs = 0
         self.first_command = None
-        self.create_subscription(Odometry, 'odom', self._on_odom, STREAM_SUB_QOS)
-        self.create_subscription(JointState, 'joint_commands', self._on_command, STREAM_SUB_QOS)
+        #: The plant's last /diagnostics values (strings, as sent).
+        self.plant_status = {}
+        self.create_subscription(Odometry, 'odom', self._on_odom, MONITOR_QOS)
+        self.create_subscription(JointState, 'joint_commands', self._on_command, MONITOR_QOS)
         self.create_subscription(JointTrajectory, 'gait', self._on_gait, LATCHED_QOS)
+        from diagnostic_msgs.msg import DiagnosticArray
+        self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
+                                 STREAM_SUB_QOS)
         self.plan_client = self.create_client(Trigger, 'gait_planner/plan_gait')
 
     def _arrival(self):
@@ -89,6 +105,11 @@ class Monitor(Node):
 
     def _on_gait(self, msg):
         self.gait_msgs += 1
+
+    def _on_diagnostics(self, msg):
+        for status in msg.status:
+            if status.name.endswith('plant_sim'):
+                self.plant_status = {kv.key: kv.value for kv in status.values}
 
     @property
     def sim_time(self):
@@ -112,9 +133,11 @@ def stream_gaps(times, t_start, t_end, interval, slack=3.0):
 
     ``times`` are (stamp, arrival) pairs in arrival order.  Over the messages
     stamped in ``[t_start, t_end]``, a gap is a pause between two arrivals
-    longer than ``slack`` times the nominal ``interval``.  A stalled node
-    (oscillator or plant descheduled, or DDS delivery held up) shows as such a
-    gap whichever clock its stamps follow: a plant catching up publishes late.
+    longer than ``slack`` times the nominal ``interval``.  On the wall clock a
+    stalled node (oscillator or plant descheduled, or DDS delivery held up)
+    shows as such a gap whichever clock its stamps follow: a plant catching up
+    publishes late.  On simulated time pass (stamp, stamp) pairs: a gap is then
+    simulated time the plant stepped without a command (or did not publish).
     No message in the window is one gap over all of it.
     """
     arr = np.asarray(times, dtype=float).reshape(-1, 2)
@@ -161,21 +184,31 @@ def undisturbed_speed(samples, t_start, period, periods, gaps):
 
 def node_parameters(args, scenario_path):
     """Per-node overrides on top of the scenario file."""
-    # One executor interleaves the nodes, so the plant may own the clock and run as fast
-    # as it integrates (all nodes on its simulated time).  Separate processes are not in
-    # lockstep -- a plant racing ahead would outrun the commands -- so there every node
-    # runs on the wall clock and the plant in real time, as on a robot.
-    sim_time = not args.processes
+    # The plant owns the clock and runs as fast as it integrates in lockstep with the
+    # commands (it never steps past the newest command by more than one command interval),
+    # in one executor or across processes alike; --wall-clock: every node on the wall
+    # clock and the plant in real time, as on a robot.
+    sim_time = not args.wall_clock
     planner = {'use_sim_time': sim_time}
     oscillator = {'use_sim_time': sim_time, 'rate_hz': float(args.rate),
                   'transition_time': float(args.transition_time)}
     plant = {'scenario': str(scenario_path), 'dynamics': args.dynamics,
              'input_mode': 'shape', 'publish_clock': sim_time,
-             'real_time_factor': 0.0 if sim_time else 1.0,
+             'real_time_factor': 0.0 if sim_time else 1.0, 'lockstep': True,
              'publish_rate': float(args.rate)}
     if args.objective:
         planner['objective'] = args.objective
     return {'gait_planner': planner, 'cpg_oscillator': oscillator, 'plant_sim': plant}
+
+
+def _number(text):
+    """A diagnostics value as a number where it is one (None when absent)."""
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except (TypeError, ValueError):
+            pass
+    return text
 
 
 def _to_parameters(values):
@@ -262,12 +295,15 @@ def run(args):
         duration = t_end - monitor.samples[0][0]
         interval = 1.0 / args.rate
         streams = (('commands', monitor.command_times), ('odom', monitor.odom_times))
+        if not args.wall_clock:
+            # Simulated time: a gap is a pause of the stamps (the plant stepped on without
+            # commands); a descheduled process stops the clock instead of costing motion.
+            streams = tuple((name, [(s, s) for s, _ in times]) for name, times in streams)
         stalls = {name: stalled_time(times, settle, t_end, interval) for name, times in streams}
-        # Across processes a descheduled node stops the loop for a while; one executor
-        # on the plant's clock cannot stall (everything waits for everything).
-        gaps = (np.concatenate([stream_gaps(times, settle, t_end, interval)
-                                for _, times in streams]) if args.processes else ())
+        gaps = np.concatenate([stream_gaps(times, settle, t_end, interval)
+                               for _, times in streams])
         clean = undisturbed_speed(monitor.samples, settle, period, args.periods, gaps)
+        plant_status = dict(monitor.plant_status)
     except BaseException:
         if group is not None:
             print(f'rectifier_demo: node logs kept in {group.defaults["log_dir"]}',
@@ -299,15 +335,21 @@ def run(args):
         'dynamics': args.dynamics, 'periods_measured': args.periods,
         'simulated_time': duration, 'wall_time': wall, 'processes': bool(args.processes),
         # Time the command / odometry streams stood still in the measured window (gaps
-        # over three intervals, at the monitor), and the longest gap: on the wall clock a
-        # stalled process costs motion (the plant holds its shape until commands resume).
-        # The speed over the periods no stall disturbed is the loop's own.
+        # over three intervals: arrivals at the monitor on the wall clock, stamps on
+        # simulated time), and the longest gap: on the wall clock a stalled process costs
+        # motion (the plant holds its shape until commands resume).  The speed over the
+        # periods no stall disturbed is the loop's own.
         'stalled_time': max(v[0] for v in stalls.values()),
         'stream_gap_max': {k: v[1] for k, v in stalls.items()},
         'speed_undisturbed': clean[0], 'periods_undisturbed': clean[1],
         'periods_disturbed': clean[2],
         'window': [settle, t_end],
-        'clock': 'wall' if args.processes else 'simulated (plant /clock)',
+        'clock': 'wall' if args.wall_clock else 'simulated (plant /clock)',
+        # The plant's lockstep counters (its last /diagnostics): waits for a command, and
+        # waits that ran out (then the plant stepped on without commands).
+        'lockstep': {k: _number(plant_status.get(k)) for k in (
+            'lockstep_state', 'lockstep_waits', 'lockstep_timeouts', 'lockstep_wall_waited',
+            'lockstep_longest_wait', 'lockstep_interval')},
         'plan': summary, 'figures': [],
     }
     if args.out:
@@ -345,6 +387,8 @@ def build_parser():
                    help='oscillator fade-in time (s)')
     p.add_argument('--rate', type=float, default=200.0, help='command rate (Hz)')
     p.add_argument('--processes', action='store_true', help='one process per node')
+    p.add_argument('--wall-clock', action='store_true',
+                   help='every node on the wall clock, the plant in real time')
     p.add_argument('--timeout', type=float, default=120.0, help='wall-time limit (s)')
     p.add_argument('--out', default='out', help='figure directory ("" = none)')
     p.add_argument('--json', action='store_true', help='print one JSON object')

@@ -63,8 +63,9 @@ from std_srvs.srv import Trigger
 from .messages import time_msg
 from .ros_util import add_validator, CLOCK_QOS, declare, diagnostic_array, parameter_values
 from .ros_util import executor_from_argv, run_node, stamp, STREAM_QOS, STREAM_SUB_QOS
-from ..core.command_stream import CommandStream, Pacing
+from ..core.command_stream import CommandStream, MAX_STAMP_SKEW, Pacing
 from ..core.errors import InvalidArgumentError
+from ..core.lockstep import Lockstep
 from ..core.plant import BilinearPlant
 from ..core.reference import HeldReference
 from ..core.servo import JointServo, servo_gains
@@ -78,6 +79,9 @@ DROP_REASONS = ('no_names', 'wrong_joint_count', 'unknown_joint', 'duplicate_joi
                 'bad_length', 'missing_field', 'non_finite')
 #: Wall-time budget of one stepping tick (s): the executor stays responsive.
 TICK_BUDGET = 0.02
+#: Lockstep: while waiting for a command /clock is published again at this period (wall
+#: s), so that a lost clock message cannot hold the loop up until the wait bound.
+LOCKSTEP_REPEAT = 0.05
 #: The node's parameters (declared with descriptors by :func:`declare_specs`).
 PARAMETERS = (
     ParameterSpec('scenario', 'leech', 'scenario name (config/<name>.yaml), path of a scenario '
@@ -96,6 +100,13 @@ PARAMETERS = (
     ParameterSpec('publish_clock', False, 'publish /clock from the integrator time'),
     ParameterSpec('real_time_factor', 1.0, 'simulated seconds per wall second; 0 = as fast '
                   'as possible', min=0.0, max=1000.0),
+    ParameterSpec('lockstep', True, 'with publish_clock and real_time_factor 0: never step '
+                  'more than lockstep_lead command intervals past the newest command '
+                  '(core/lockstep.py)'),
+    ParameterSpec('lockstep_lead', 1.0, 'lockstep: how far (command intervals) the plant may '
+                  'run ahead of the newest command', min=1.0, max=100.0),
+    ParameterSpec('lockstep_timeout', 1.0, 'lockstep: longest wait for a command (wall s), '
+                  'then step on without commands until the next one', min=0.0, max=60.0),
     ParameterSpec('joint_names', [], "actuator names in model order; empty = the model's",
                   kind='string_array'),
     ParameterSpec('servo_bandwidth', 200.0, 'shape mode joint servo: closed-loop pole '
@@ -174,6 +185,8 @@ class PlantSim(Node):
         self._dropped = dict.fromkeys(DROP_REASONS, 0)
         self._fault = ''
         self._pacing = Pacing()
+        self._lock = Lockstep()
+        self._clock_repeated = 0.0
         self._commands = None
         self._commit(self._configure(parameter_values(self)))
         self._js_pub = self.create_publisher(JointState, 'joint_states', STREAM_QOS)
@@ -253,6 +266,10 @@ class PlantSim(Node):
             timeout=float(values['command_timeout']),
             publish_clock=bool(values['publish_clock']),
             rtf=float(values['real_time_factor']), names=names,
+            lockstep=(bool(values['lockstep']) and bool(values['publish_clock'])
+                      and float(values['real_time_factor']) == 0),
+            lockstep_lead=float(values['lockstep_lead']),
+            lockstep_timeout=float(values['lockstep_timeout']),
             index={nm: i for i, nm in enumerate(names)},
             feedforward=bool(values['servo_feedforward']),
             engage_time=float(values['engage_time']),
@@ -297,12 +314,21 @@ class PlantSim(Node):
         elif not cfg.publish_clock and self._clock_pub is not None:
             self.destroy_publisher(self._clock_pub)
             self._clock_pub = None
-        period = 1e-4 if cfg.rtf == 0 else min(max(
-            cfg.steps_per_publish * cfg.dt / cfg.rtf, 1e-3), 0.02)
+        interval = cfg.steps_per_publish * cfg.dt
+        if cfg.lockstep:
+            # Lockstep steps in the command callbacks; the timer checks the wait bound and
+            # steps while no stream is in force, one publish interval per publish interval
+            # of wall time (a busy timer would starve the EventsExecutor's other events).
+            period = min(max(interval, 1e-3), 0.02)
+        else:
+            period = 1e-4 if cfg.rtf == 0 else min(max(interval / cfg.rtf, 1e-3), 0.02)
         if self._timer is None or abs(self._timer.timer_period_ns - period * 1e9) > 1:
             if self._timer is not None:
                 self.destroy_timer(self._timer)
             self._timer = self.create_timer(period, self._on_tick, clock=self._wall)
+        self._lock.configure(cfg.lockstep_lead, cfg.lockstep_timeout, cfg.dt, cfg.timeout)
+        if not cfg.lockstep or old is None or old.plant is not cfg.plant:
+            self._lock.clear()
         self._anchor()
 
     def _stream_settings(self, cfg):
@@ -336,7 +362,10 @@ class PlantSim(Node):
     def _on_command(self, msg):
         try:
             self._counts['received'] += 1
+            accepted = self._counts['accepted']
             self._accept_command(msg)
+            if self._cfg.lockstep and self._counts['accepted'] > accepted:
+                self._lockstep_command(msg.header.stamp)
         except Exception as exc:  # noqa: B902 - never let a callback raise
             self._fault = f'command callback: {exc!r}'
             self.get_logger().error(self._fault, throttle_duration_sec=1.0)
@@ -437,11 +466,44 @@ class PlantSim(Node):
             k = cfg.steps_per_publish - stepper.steps % cfg.steps_per_publish
             if stepper.t + (k - 1e-6) * cfg.dt > target:
                 break
+            if cfg.lockstep and not self._lockstep_allows():
+                break
             self._advance(k)
             self._publish()
+            # As fast as possible: one publish interval per tick (in lockstep per command or
+            # timer tick), so that a controller in the same executor sees every clock value.
             if cfg.rtf == 0 or time.perf_counter() - start > TICK_BUDGET:
                 break
         self._compute += time.perf_counter() - start
+
+    # -- lockstep (publish_clock, real_time_factor 0) ---------------------------------------
+    def _lockstep_command(self, stamp_msg):
+        """Take a command's stamp into the lockstep; step at once if the plant waited for it."""
+        stamp_ns = stamp_msg.sec * 1_000_000_000 + stamp_msg.nanosec
+        t_c = stamp_ns * 1e-9
+        # On the plant's clock: a clock value it published (however late the command comes
+        # in, e.g. when the plant ran free), not zero, not from another clock or before a reset.
+        if stamp_ns <= 0 or t_c > self._stepper.t + MAX_STAMP_SKEW:
+            return
+        self._lock.command(t_c)
+        if self._lock.waiting:
+            self._on_tick()
+
+    def _lockstep_allows(self):
+        """Return whether the lockstep lets the plant step its next publish interval."""
+        lock, wall = self._lock, time.perf_counter()
+        timeouts = lock.timeouts
+        allowed = lock.allows(self._stepper.t, wall, self._commands.active)
+        if lock.timeouts > timeouts:
+            self.get_logger().warning(
+                f'lockstep: no command for {lock.timeout} s of wall time at t = '
+                f'{self._stepper.t:.3f} s; stepping on without commands until the next one')
+        elif not allowed and wall - max(lock.waiting_since, self._clock_repeated) > \
+                LOCKSTEP_REPEAT:
+            self._clock_repeated = wall
+            if self._clock_pub is not None:
+                self._clock_pub.publish(ClockMsg(clock=self._stamp()))
+        return allowed
 
     def _keep_pace(self, wall):
         """
@@ -527,6 +589,7 @@ class PlantSim(Node):
         try:
             self._stepper.reset()
             self._clear_commands()
+            self._lock.clear()
             self._anchor()
             self._window = (time.perf_counter(), 0.0, self._compute)
             self._fault = ''
@@ -556,7 +619,9 @@ class PlantSim(Node):
             'time_lost_to_overruns': self._pacing.time_lost,
             'command_active': self._commands.active,
             'fault': self._fault,
+            'lockstep': cfg.lockstep
         }
+        out.update(self._lock.statistics())
         self._counts['overruns'] = self._pacing.overruns
         out.update({f'commands_{k}': v for k, v in self._counts.items()})
         out.update({f'dropped_{k}': v for k, v in self._dropped.items()})
@@ -570,6 +635,10 @@ class PlantSim(Node):
                 level, message = DiagnosticStatus.ERROR, self._fault
             elif sum(self._dropped.values()):
                 level, message = DiagnosticStatus.WARN, 'malformed commands dropped'
+            elif self._lock.released:
+                level, message = DiagnosticStatus.WARN, (
+                    f'lockstep released: no command for {self._lock.timeout} s of wall time; '
+                    'stepping without commands until the next one')
             else:
                 level, message = DiagnosticStatus.OK, 'running'
             self._diag_pub.publish(diagnostic_array(self, 'plant_sim', level, message, stats,
