@@ -23,6 +23,7 @@ import sys
 import numpy as np
 import pytest
 from rectifier_ros.testing import dds
+from rectifier_ros.testing.load import Load
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -37,48 +38,58 @@ def run_demo(*args, timeout=240):
     return json.loads(proc.stdout)
 
 
+PERIODS = 12
+
+
+@pytest.fixture(scope='module')
+def one_executor(tmp_path_factory):
+    """The demo's bilinear closed loop in one executor (figures written)."""
+    out_dir = tmp_path_factory.mktemp('demo_one_executor')
+    return run_demo('--dynamics', 'bilinear', '--periods', str(PERIODS), '--out', str(out_dir))
+
+
 @pytest.mark.parametrize('processes', [False, True])
-def test_bilinear_closed_loop_reaches_planned_speed(processes, tmp_path):
+def test_bilinear_closed_loop_reaches_planned_speed(processes, one_executor):
     """
-    Separate processes (as ros2 run starts them) or one executor: within 5 %.
+    One executor, or three processes (as ros2 run starts them) under a CPU hog: within 5 %.
 
     5 % covers the averaging error of (3.3)-(4.10) (the offline bilinear
     simulation is 0.9 % fast) plus the servo's tracking and command latency.
-    The heading is unactuated and unstable at this speed (+11.7 1/s): on the
-    simulated clock the run is repeatable and the lateral speed is bounded by
-    15 % of the target; across processes it depends on timing jitter, so only
-    the speed along the track is asserted there.
-
-    Across processes on the wall clock a descheduled node stops the loop: the
-    plant holds its shape and re-engages, which costs about twice the stall in
-    travel (bench/RESULTS.md), and on a loaded machine that can take several
-    per cent off a whole window.  That is the machine, not the loop: there the
-    5 % bound applies to the whole periods no stream gap disturbed (at least 8
-    of 12), and the whole window's speed is reported.
+    Both run on the plant's simulated clock in lockstep with the commands
+    (core/lockstep.py), so every period of the window is undisturbed by
+    construction: no stamp gap in the command or odometry stream, no wait for
+    a command that ran out of its wall-time bound.  The three processes then
+    move as the one executor does, to 1 % (the README's multi-process
+    simulated-time recipe), with a busy loop on one of the two cores
+    meanwhile.  The heading is unactuated and unstable at this speed
+    (+11.7 1/s); on the simulated clock the lateral speed is repeatable and
+    bounded by 15 % of the target.
     """
-    periods = 12 if processes else 8
-    args = ['--dynamics', 'bilinear', '--periods', str(periods), '--out', str(tmp_path)]
     if processes:
-        args.append('--processes')
-    out = run_demo(*args)
+        with Load(cpu_core=0) as load:
+            out = run_demo('--dynamics', 'bilinear', '--periods', str(PERIODS), '--out', '',
+                           '--processes')
+            assert load.alive, 'the CPU hog ended before the run'
+    else:
+        out = one_executor
     assert out['processes'] is processes
     assert out['scenario'] == 'leech' and out['objective'] == 'power'
     assert out['frequency'] == pytest.approx(22.0, abs=0.05)
-    assert out['window'][1] - out['window'][0] == pytest.approx(periods * out['period'])
-    report = {k: out[k] for k in ('speed_achieved', 'speed_undisturbed', 'speed_target',
-                                  'lateral_speed_achieved', 'periods_disturbed',
-                                  'stalled_time', 'stream_gap_max')}
+    assert out['window'][1] - out['window'][0] == pytest.approx(PERIODS * out['period'])
+    report = {k: out[k] for k in ('speed_achieved', 'speed_target', 'lateral_speed_achieved',
+                                  'periods_disturbed', 'stalled_time', 'stream_gap_max',
+                                  'lockstep', 'wall_time')}
+    assert out['clock'].startswith('simulated')
+    assert out['periods_undisturbed'] == PERIODS and not out['periods_disturbed'], report
+    assert out['stalled_time'] == 0.0, report
+    assert out['lockstep']['lockstep_timeouts'] == 0, report
+    assert out['lockstep']['lockstep_waits'] > 0, report
+    assert out['speed_achieved'] == pytest.approx(out['speed_target'], rel=0.05), report
+    assert abs(out['lateral_speed_achieved']) < 0.15 * abs(out['speed_target']), report
     if processes:
-        assert out['periods_undisturbed'] >= 8, report
-        assert out['speed_undisturbed'] == pytest.approx(out['speed_target'], rel=0.05), report
-    else:
-        assert out['periods_undisturbed'] == periods and not out['periods_disturbed'], report
-        assert out['speed_achieved'] == pytest.approx(out['speed_target'], rel=0.05), report
-    if not processes:
-        # On the simulated clock the run is repeatable; across processes the unstable
-        # heading turns by an amount that depends on timing jitter, so only the speed
-        # along the track is asserted there.
-        assert abs(out['lateral_speed_achieved']) < 0.15 * abs(out['speed_target']), out
+        assert out['speed_achieved'] == pytest.approx(one_executor['speed_achieved'],
+                                                      rel=0.01), report
+    print('closed loop figures', json.dumps(report))
     for path in out['figures']:
         assert Path(path).is_file() and Path(path).stat().st_size > 10_000
 

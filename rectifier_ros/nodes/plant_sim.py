@@ -478,7 +478,7 @@ class PlantSim(Node):
 
     # -- lockstep (publish_clock, real_time_factor 0) ---------------------------------------
     def _lockstep_command(self, stamp_msg):
-        """Take a command's stamp into the lockstep; step at once if the plant waited for it."""
+        """Take a command's stamp into the lockstep and step at once what it allows."""
         stamp_ns = stamp_msg.sec * 1_000_000_000 + stamp_msg.nanosec
         t_c = stamp_ns * 1e-9
         # On the plant's clock: a clock value it published (however late the command comes
@@ -486,7 +486,7 @@ class PlantSim(Node):
         if stamp_ns <= 0 or t_c > self._stepper.t + MAX_STAMP_SKEW:
             return
         self._lock.command(t_c)
-        if self._lock.waiting:
+        if self._lock.limit is not None:
             self._on_tick()
 
     def _lockstep_allows(self):
