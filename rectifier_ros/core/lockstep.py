@@ -72,6 +72,7 @@ class Lockstep:
     """
 
     def __init__(self, lead=1.0, timeout=1.0, dt=1e-3, max_interval=0.5):
+        """Configure the rule (see the class docstring); no stream yet."""
         self.configure(lead, timeout, dt, max_interval)
         self.waits = 0
         self.timeouts = 0
@@ -93,12 +94,12 @@ class Lockstep:
 
     @property
     def interval(self):
-        """The command interval (s), or None while unknown."""
+        """Return the command interval in seconds, or None while it is unknown."""
         return min(self._spacings) if self._spacings else None
 
     @property
     def limit(self):
-        """Integrator time the plant may not start a publish interval at (None: free)."""
+        """Return the time the plant may not start a publish interval at (None: free)."""
         if self.newest is None or not self._spacings or self.released:
             return None
         return self.newest + self.lead * self.interval
@@ -156,7 +157,7 @@ class Lockstep:
 
     @property
     def state(self):
-        """``'free'`` (no stream), ``'released'`` (a wait ran out), ``'waiting'``, ``'lockstep'``."""
+        """Return the state: free (no stream), released (a wait ran out), waiting, lockstep."""
         if self.released:
             return 'released'
         if self.limit is None:

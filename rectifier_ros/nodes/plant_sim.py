@@ -79,6 +79,9 @@ DROP_REASONS = ('no_names', 'wrong_joint_count', 'unknown_joint', 'duplicate_joi
                 'bad_length', 'missing_field', 'non_finite')
 #: Wall-time budget of one stepping tick (s): the executor stays responsive.
 TICK_BUDGET = 0.02
+#: Lockstep: the stepping timer's period (wall s); without a stream in force the plant
+#: steps one publish interval per tick.
+LOCKSTEP_FREE_PERIOD = 1e-3
 #: Lockstep: while waiting for a command /clock is published again at this period (wall
 #: s), so that a lost clock message cannot hold the loop up until the wait bound.
 LOCKSTEP_REPEAT = 0.05
@@ -317,9 +320,9 @@ class PlantSim(Node):
         interval = cfg.steps_per_publish * cfg.dt
         if cfg.lockstep:
             # Lockstep steps in the command callbacks; the timer checks the wait bound and
-            # steps while no stream is in force, one publish interval per publish interval
-            # of wall time (a busy timer would starve the EventsExecutor's other events).
-            period = min(max(interval, 1e-3), 0.02)
+            # steps while no stream is in force, one publish interval per tick: a timer
+            # always due (1e-4 s) starved the EventsExecutor's subscriptions and timers.
+            period = LOCKSTEP_FREE_PERIOD
         else:
             period = 1e-4 if cfg.rtf == 0 else min(max(interval / cfg.rtf, 1e-3), 0.02)
         if self._timer is None or abs(self._timer.timer_period_ns - period * 1e9) > 1:
