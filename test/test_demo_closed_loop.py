@@ -43,7 +43,7 @@ PERIODS = 12
 
 @pytest.fixture(scope='module')
 def one_executor(tmp_path_factory):
-    """The demo's bilinear closed loop in one executor (figures written)."""
+    """Run the demo's bilinear closed loop in one executor (figures written)."""
     out_dir = tmp_path_factory.mktemp('demo_one_executor')
     return run_demo('--dynamics', 'bilinear', '--periods', str(PERIODS), '--out', str(out_dir))
 

@@ -176,7 +176,7 @@ def _command(node, t):
 
 @pytest.fixture
 def wall(monkeypatch):
-    """A fake perf_counter for plant_sim (the lockstep's wall clock)."""
+    """Replace plant_sim's perf_counter by a fake (the lockstep's wall clock)."""
     now = itertools.count()
     clock = {'t': 0.0}
     monkeypatch.setattr(plant_sim.time, 'perf_counter', lambda: clock['t'] + 1e-9 * next(now))

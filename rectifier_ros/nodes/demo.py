@@ -202,7 +202,7 @@ def node_parameters(args, scenario_path):
 
 
 def _number(text):
-    """A diagnostics value as a number where it is one (None when absent)."""
+    """Return a diagnostics value as a number where it is one (None when absent)."""
     for kind in (int, float):
         try:
             return kind(text)
