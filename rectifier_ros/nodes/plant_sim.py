@@ -44,6 +44,11 @@ Input modes:
 
 A command stream that stops is held for ``command_timeout`` (integrator
 time), then the input is zeroed (torque) or the shape held (shape).
+
+With ``publish_clock`` and ``real_time_factor`` 0 the plant steps in lockstep
+with the commands (``lockstep``, :mod:`rectifier_ros.core.lockstep`): never
+more than ``lockstep_lead`` command intervals past the newest command's stamp,
+waiting at most ``lockstep_timeout`` s of wall time for one.
 """
 
 import json
@@ -622,7 +627,7 @@ class PlantSim(Node):
             'time_lost_to_overruns': self._pacing.time_lost,
             'command_active': self._commands.active,
             'fault': self._fault,
-            'lockstep': cfg.lockstep
+            'lockstep': cfg.lockstep,
         }
         out.update(self._lock.statistics())
         self._counts['overruns'] = self._pacing.overruns
