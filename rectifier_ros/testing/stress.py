@@ -19,7 +19,8 @@ Each run is ``scripts/test`` on :data:`MULTI_PROCESS_TESTS` (extra arguments go 
 while a busy loop holds one core and a disk / pip-like worker writes, fsyncs, compresses and
 unpacks files (:class:`rectifier_ros.testing.load.Load`).  Every load child stops by itself
 after the bound of all runs, and when this process dies; a run is bounded by ``--run-timeout``.
-Prints one line per run and ``stress: K of N runs passed``; exit status 0 only if all passed.
+Prints one line per run (the output of a failed run is kept, its path printed) and
+``stress: K of N runs passed``; exit status 0 only if all passed.
 """
 
 import argparse
@@ -27,6 +28,7 @@ from pathlib import Path
 import re
 import subprocess
 import sys
+import tempfile
 import time
 
 from .load import Load
@@ -37,16 +39,18 @@ MULTI_PROCESS_TESTS = ('test/test_faults.py', 'test/test_demo_closed_loop.py',
                        'test/test_node_gait_planner_process.py', 'test/test_load_params.py')
 
 
-def run_once(pytest_args, timeout):
-    """Run the tests once; return (passed, seconds, failed test ids, summary line)."""
+def run_once(pytest_args, timeout, log):
+    """Run the tests once (output to ``log``); return (passed, s, failed ids, summary)."""
     start = time.monotonic()
     try:
         proc = subprocess.run([str(ROOT / 'scripts' / 'test'), *MULTI_PROCESS_TESTS, '-q',
                                '-p', 'no:cacheprovider', *pytest_args], cwd=ROOT,
                               capture_output=True, text=True, timeout=timeout)
-    except subprocess.TimeoutExpired:
+    except subprocess.TimeoutExpired as exc:
+        log.write_text(f'{exc.stdout or ""}{exc.stderr or ""}')
         return False, time.monotonic() - start, ['(run timed out)'], f'over {timeout:g} s'
     text = proc.stdout + proc.stderr
+    log.write_text(text)
     failed = re.findall(r'^(?:FAILED|ERROR) (\S+)', text, flags=re.M)
     summary = [line for line in text.splitlines() if re.search(r'\d+ (passed|failed)', line)]
     return proc.returncode == 0, time.monotonic() - start, failed, (summary or [''])[-1]
@@ -64,16 +68,23 @@ def main(argv=None):
     if args.runs < 1:
         p.error('runs must be positive')
     passed = 0
+    logs = Path(tempfile.mkdtemp(prefix='rectifier_stress_'))
     bound = args.runs * args.run_timeout + 60.0
     with Load(cpu_core=None if args.no_cpu else args.core, disk=not args.no_disk,
               seconds=bound) as load:
         for i in range(1, args.runs + 1):
-            ok, seconds, failed, summary = run_once(pytest_args, args.run_timeout)
+            log = logs / f'run{i}.log'
+            ok, seconds, failed, summary = run_once(pytest_args, args.run_timeout, log)
             passed += ok
+            if ok:
+                log.unlink()
             print(f'stress: run {i}/{args.runs} {"passed" if ok else "FAILED"} in '
                   f'{seconds:.0f} s ({summary.strip()}){" " + ", ".join(failed) if failed else ""}'
+                  f'{"" if ok else f" (output: {log})"}'
                   f'{"" if load.alive else " [load ended early]"}', flush=True)
     print(f'stress: {passed} of {args.runs} runs passed', flush=True)
+    if passed == args.runs:
+        logs.rmdir()
     return 0 if passed == args.runs else 1
 
 
