@@ -71,7 +71,7 @@ class Lockstep:
 
     """
 
-    def __init__(self, lead=1.0, timeout=1.0, dt=1e-3, max_interval=0.5):
+    def __init__(self, lead=1.0, timeout=5.0, dt=1e-3, max_interval=0.5):
         """Configure the rule (see the class docstring); no stream yet."""
         self.configure(lead, timeout, dt, max_interval)
         self.waits = 0

@@ -192,6 +192,11 @@ def node_parameters(args, scenario_path):
     planner = {'use_sim_time': sim_time}
     oscillator = {'use_sim_time': sim_time, 'rate_hz': float(args.rate),
                   'transition_time': float(args.transition_time)}
+    if sim_time:
+        # A process that pauses stops the lockstep clock; the oscillator's watchdog on a
+        # stalled clock (wall time) waits as long as the plant waits for a command, longer
+        # than the pauses of a loaded machine (up to ~1 s, docs/reliability.md).
+        oscillator['clock_timeout'] = 5.0
     plant = {'scenario': str(scenario_path), 'dynamics': args.dynamics,
              'input_mode': 'shape', 'publish_clock': sim_time,
              'real_time_factor': 0.0 if sim_time else 1.0, 'lockstep': True,

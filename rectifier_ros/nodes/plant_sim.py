@@ -113,7 +113,7 @@ PARAMETERS = (
                   '(core/lockstep.py)'),
     ParameterSpec('lockstep_lead', 1.0, 'lockstep: how far (command intervals) the plant may '
                   'run ahead of the newest command', min=1.0, max=100.0),
-    ParameterSpec('lockstep_timeout', 1.0, 'lockstep: longest wait for a command (wall s), '
+    ParameterSpec('lockstep_timeout', 5.0, 'lockstep: longest wait for a command (wall s), '
                   'then step on without commands until the next one', min=0.0, max=60.0),
     ParameterSpec('joint_names', [], "actuator names in model order; empty = the model's",
                   kind='string_array'),
