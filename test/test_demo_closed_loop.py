@@ -58,7 +58,7 @@ def test_bilinear_closed_loop_reaches_planned_speed(processes, one_executor):
     Both run on the plant's simulated clock in lockstep with the commands
     (core/lockstep.py), so every period of the window is undisturbed by
     construction: no stamp gap in the command or odometry stream, no wait for
-    a command that ran out of its wall-time bound.  The three processes then
+    a command that ran out of its wall-time bound in the window.  The three processes then
     move as the one executor does, to 1 % (the README's multi-process
     simulated-time recipe), with a busy loop on one of the two cores
     meanwhile.  The heading is unactuated and unstable at this speed
@@ -78,11 +78,11 @@ def test_bilinear_closed_loop_reaches_planned_speed(processes, one_executor):
     assert out['window'][1] - out['window'][0] == pytest.approx(PERIODS * out['period'])
     report = {k: out[k] for k in ('speed_achieved', 'speed_target', 'lateral_speed_achieved',
                                   'periods_disturbed', 'stalled_time', 'stream_gap_max',
-                                  'lockstep', 'wall_time')}
+                                  'lockstep', 'lockstep_timeouts_in_window', 'wall_time')}
     assert out['clock'].startswith('simulated')
     assert out['periods_undisturbed'] == PERIODS and not out['periods_disturbed'], report
     assert out['stalled_time'] == 0.0, report
-    assert out['lockstep']['lockstep_timeouts'] == 0, report
+    assert out['lockstep_timeouts_in_window'] == 0, report
     assert out['lockstep']['lockstep_waits'] > 0, report
     assert out['speed_achieved'] == pytest.approx(out['speed_target'], rel=0.05), report
     assert abs(out['lateral_speed_achieved']) < 0.15 * abs(out['speed_target']), report

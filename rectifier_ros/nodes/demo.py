@@ -78,8 +78,9 @@ class Monitor(Node):
         self.odom_times = []
         self.gait_msgs = 0
         self.first_command = None
-        #: The plant's last /diagnostics values (strings, as sent).
+        #: The plant's last /diagnostics values (strings, as sent) and how many came in.
         self.plant_status = {}
+        self.plant_statuses = 0
         self.create_subscription(Odometry, 'odom', self._on_odom, MONITOR_QOS)
         self.create_subscription(JointState, 'joint_commands', self._on_command, MONITOR_QOS)
         self.create_subscription(JointTrajectory, 'gait', self._on_gait, LATCHED_QOS)
@@ -110,6 +111,7 @@ class Monitor(Node):
         for status in msg.status:
             if status.name.endswith('plant_sim'):
                 self.plant_status = {kv.key: kv.value for kv in status.values}
+                self.plant_statuses += 1
 
     @property
     def sim_time(self):
@@ -288,13 +290,20 @@ def run(args):
         settle = (monitor.first_command + args.transition_time + 0.5
                   + args.transient_periods * period)
         t_end = settle + args.periods * period
+        at_start = None
         while monitor.sim_time < t_end + 0.05:
+            if at_start is None and monitor.sim_time >= settle:
+                at_start = dict(monitor.plant_status)
             if time.monotonic() > deadline:
                 raise RuntimeError(f'the closed loop reached only t = {monitor.sim_time:.2f} s '
                                    f'of {t_end:.2f} s simulated in {args.timeout:g} s')
             if group is not None and any(not p.alive for p in group.procs):
                 errs = [p.stderr()[-2000:] for p in group.procs if not p.alive]
                 raise RuntimeError('a node process exited early:\n' + '\n'.join(errs))
+            executor.spin_once(timeout_sec=0.05)
+        # The plant's counters as of after the window: its next /diagnostics (1 Hz).
+        seen, wait_until = monitor.plant_statuses, time.monotonic() + 3.0
+        while monitor.plant_statuses == seen and time.monotonic() < wait_until:
             executor.spin_once(timeout_sec=0.05)
         vx, vy = average_speed(monitor.samples, settle, t_end)
         duration = t_end - monitor.samples[0][0]
@@ -309,6 +318,7 @@ def run(args):
                                for _, times in streams])
         clean = undisturbed_speed(monitor.samples, settle, period, args.periods, gaps)
         plant_status = dict(monitor.plant_status)
+        before = _number((at_start or {}).get('lockstep_timeouts'))
     except BaseException:
         if group is not None:
             print(f'rectifier_demo: node logs kept in {group.defaults["log_dir"]}',
@@ -355,6 +365,9 @@ def run(args):
         'lockstep': {k: _number(plant_status.get(k)) for k in (
             'lockstep_state', 'lockstep_waits', 'lockstep_timeouts', 'lockstep_wall_waited',
             'lockstep_longest_wait', 'lockstep_interval')},
+        # Waits that ran out from the window's start (its first /diagnostics after it) on.
+        'lockstep_timeouts_in_window': (None if before is None or not plant_status else
+                                        _number(plant_status['lockstep_timeouts']) - before),
         'plan': summary, 'figures': [],
     }
     if args.out:
