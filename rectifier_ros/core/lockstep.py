@@ -78,6 +78,8 @@ class Lockstep:
         self.timeouts = 0
         self.wall_waited = 0.0
         self.longest_wait = 0.0
+        #: The interval in force when the last wait ran out (s).
+        self.last_interval = 0.0
         self.clear()
 
     def configure(self, lead, timeout, dt, max_interval):
@@ -138,6 +140,7 @@ class Lockstep:
         if wall - self.waiting_since <= self.timeout:
             return False
         self.timeouts += 1
+        self.last_interval = self.interval
         self._end_wait(wall)
         self._spacings = []
         self.released = True

@@ -505,7 +505,8 @@ class PlantSim(Node):
         if lock.timeouts > timeouts:
             self.get_logger().warning(
                 f'lockstep: no command for {lock.timeout} s of wall time at t = '
-                f'{self._stepper.t:.3f} s; stepping on without commands until the next one')
+                f'{self._stepper.t:.6f} s (newest command {lock.newest:.6f} s, interval '
+                f'{lock.last_interval:.6f} s); stepping on without commands until the next one')
         elif not allowed and wall - max(lock.waiting_since, self._clock_repeated) > \
                 LOCKSTEP_REPEAT:
             self._clock_repeated = wall
