@@ -44,6 +44,11 @@ Input modes:
 
 A command stream that stops is held for ``command_timeout`` (integrator
 time), then the input is zeroed (torque) or the shape held (shape).
+
+With ``publish_clock`` and ``real_time_factor`` 0 the plant steps in lockstep
+with the commands (``lockstep``, :mod:`rectifier_ros.core.lockstep`): never
+more than ``lockstep_lead`` command intervals past the newest command's stamp,
+waiting at most ``lockstep_timeout`` s of wall time for one.
 """
 
 import json
@@ -66,8 +71,9 @@ from .model_params import MODEL, resolve, SPEED
 from .ros_util import add_validator, CLOCK_QOS, declare, declare_spec, diagnostic_array
 from .ros_util import executor_from_argv, parameter_values, run_node, stamp, STREAM_QOS
 from .ros_util import STREAM_SUB_QOS
-from ..core.command_stream import CommandStream, Pacing
+from ..core.command_stream import CommandStream, MAX_STAMP_SKEW, Pacing
 from ..core.errors import InvalidArgumentError
+from ..core.lockstep import Lockstep
 from ..core.plant import BilinearPlant
 from ..core.reference import HeldReference
 from ..core.servo import JointServo, servo_gains
@@ -83,6 +89,12 @@ DROP_REASONS = ('no_names', 'wrong_joint_count', 'unknown_joint', 'duplicate_joi
                 'bad_length', 'missing_field', 'non_finite')
 #: Wall-time budget of one stepping tick (s): the executor stays responsive.
 TICK_BUDGET = 0.02
+#: Lockstep: the stepping timer's period (wall s); without a stream in force the plant
+#: steps one publish interval per tick.
+LOCKSTEP_FREE_PERIOD = 1e-3
+#: Lockstep: while waiting for a command /clock is published again at this period (wall
+#: s), so that a lost clock message cannot hold the loop up until the wait bound.
+LOCKSTEP_REPEAT = 0.05
 #: The node's parameters (declared with descriptors by :func:`declare_specs`).
 PARAMETERS = (
     ParameterSpec('scenario', 'leech', 'scenario name (config/<name>.yaml), path of a scenario '
@@ -102,6 +114,13 @@ PARAMETERS = (
     ParameterSpec('publish_clock', False, 'publish /clock from the integrator time'),
     ParameterSpec('real_time_factor', 1.0, 'simulated seconds per wall second; 0 = as fast '
                   'as possible', min=0.0, max=1000.0),
+    ParameterSpec('lockstep', True, 'with publish_clock and real_time_factor 0: never step '
+                  'more than lockstep_lead command intervals past the newest command '
+                  '(core/lockstep.py)'),
+    ParameterSpec('lockstep_lead', 1.0, 'lockstep: how far (command intervals) the plant may '
+                  'run ahead of the newest command', min=1.0, max=100.0),
+    ParameterSpec('lockstep_timeout', 5.0, 'lockstep: longest wait for a command (wall s), '
+                  'then step on without commands until the next one', min=0.0, max=60.0),
     ParameterSpec('joint_names', [], "actuator names in model order; empty = the model's",
                   kind='string_array'),
     ParameterSpec('servo_bandwidth', 200.0, 'shape mode joint servo: closed-loop pole '
@@ -168,6 +187,8 @@ class PlantSim(Node):
         self._dropped = dict.fromkeys(DROP_REASONS, 0)
         self._fault = ''
         self._pacing = Pacing()
+        self._lock = Lockstep()
+        self._clock_repeated = 0.0
         self._commands = None
         self._driver = None
         self._recovered = 0       # recoveries reported on /diagnostics so far
@@ -267,6 +288,10 @@ class PlantSim(Node):
             timeout=float(values['command_timeout']),
             publish_clock=bool(values['publish_clock']),
             rtf=float(values['real_time_factor']), names=names,
+            lockstep=(bool(values['lockstep']) and bool(values['publish_clock'])
+                      and float(values['real_time_factor']) == 0),
+            lockstep_lead=float(values['lockstep_lead']),
+            lockstep_timeout=float(values['lockstep_timeout']),
             index={nm: i for i, nm in enumerate(names)},
             feedforward=bool(values['servo_feedforward']),
             engage_time=float(values['engage_time']),
@@ -316,12 +341,21 @@ class PlantSim(Node):
         elif not cfg.publish_clock and self._clock_pub is not None:
             self.destroy_publisher(self._clock_pub)
             self._clock_pub = None
-        period = 1e-4 if cfg.rtf == 0 else min(max(
-            cfg.steps_per_publish * cfg.dt / cfg.rtf, 1e-3), 0.02)
+        interval = cfg.steps_per_publish * cfg.dt
+        if cfg.lockstep:
+            # Lockstep steps in the command callbacks; the timer checks the wait bound and
+            # steps while no stream is in force, one publish interval per tick: a timer
+            # always due (1e-4 s) starved the EventsExecutor's subscriptions and timers.
+            period = LOCKSTEP_FREE_PERIOD
+        else:
+            period = 1e-4 if cfg.rtf == 0 else min(max(interval / cfg.rtf, 1e-3), 0.02)
         if self._timer is None or abs(self._timer.timer_period_ns - period * 1e9) > 1:
             if self._timer is not None:
                 self.destroy_timer(self._timer)
             self._timer = self.create_timer(period, self._on_tick, clock=self._wall)
+        self._lock.configure(cfg.lockstep_lead, cfg.lockstep_timeout, cfg.dt, cfg.timeout)
+        if not cfg.lockstep or old is None or old.plant is not cfg.plant:
+            self._lock.clear()
         self._anchor()
 
     def _stream_settings(self, cfg):
@@ -357,7 +391,10 @@ class PlantSim(Node):
     def _on_command(self, msg):
         try:
             self._counts['received'] += 1
+            accepted = self._counts['accepted']
             self._accept_command(msg)
+            if self._cfg.lockstep and self._counts['accepted'] > accepted:
+                self._lockstep_command(msg.header.stamp)
         except Exception as exc:  # noqa: B902 - never let a callback raise
             self._fault = f'command callback: {exc!r}'
             self.get_logger().error(self._fault, throttle_duration_sec=1.0)
@@ -450,11 +487,45 @@ class PlantSim(Node):
             k = cfg.steps_per_publish - stepper.steps % cfg.steps_per_publish
             if stepper.t + (k - 1e-6) * cfg.dt > target:
                 break
+            if cfg.lockstep and not self._lockstep_allows():
+                break
             self._advance(k)
             self._publish()
+            # As fast as possible: one publish interval per tick (in lockstep per command or
+            # timer tick), so that a controller in the same executor sees every clock value.
             if cfg.rtf == 0 or time.perf_counter() - start > TICK_BUDGET:
                 break
         self._compute += time.perf_counter() - start
+
+    # -- lockstep (publish_clock, real_time_factor 0) ---------------------------------------
+    def _lockstep_command(self, stamp_msg):
+        """Take a command's stamp into the lockstep and step at once what it allows."""
+        stamp_ns = stamp_msg.sec * 1_000_000_000 + stamp_msg.nanosec
+        t_c = stamp_ns * 1e-9
+        # On the plant's clock: a clock value it published (however late the command comes
+        # in, e.g. when the plant ran free), not zero, not from another clock or before a reset.
+        if stamp_ns <= 0 or t_c > self._stepper.t + MAX_STAMP_SKEW:
+            return
+        self._lock.command(t_c)
+        if self._lock.limit is not None:
+            self._on_tick()
+
+    def _lockstep_allows(self):
+        """Return whether the lockstep lets the plant step its next publish interval."""
+        lock, wall = self._lock, time.perf_counter()
+        timeouts = lock.timeouts
+        allowed = lock.allows(self._stepper.t, wall, self._commands.active)
+        if lock.timeouts > timeouts:
+            self.get_logger().warning(
+                f'lockstep: no command for {lock.timeout} s of wall time at t = '
+                f'{self._stepper.t:.6f} s (newest command {lock.newest:.6f} s, interval '
+                f'{lock.last_interval:.6f} s); stepping on without commands until the next one')
+        elif not allowed and wall - max(lock.waiting_since, self._clock_repeated) > \
+                LOCKSTEP_REPEAT:
+            self._clock_repeated = wall
+            if self._clock_pub is not None:
+                self._clock_pub.publish(ClockMsg(clock=self._stamp()))
+        return allowed
 
     def _keep_pace(self, wall):
         """
@@ -524,6 +595,7 @@ class PlantSim(Node):
     def _on_reset(self, request, response):
         try:
             self._driver.reset()
+            self._lock.clear()
             self._anchor()
             self._window = (time.perf_counter(), 0.0, self._compute)
             self._fault = ''
@@ -562,7 +634,9 @@ class PlantSim(Node):
             'step_retries': self._driver.retries,
             'last_recovery': self._driver.last_recovery,
             'fault': self._fault,
+            'lockstep': cfg.lockstep,
         }
+        out.update(self._lock.statistics())
         self._counts['overruns'] = self._pacing.overruns
         self._counts['refused'] = self._commands.refused
         out.update({f'commands_{k}': v for k, v in self._counts.items()})
@@ -586,6 +660,10 @@ class PlantSim(Node):
                 message = f'joint_commands of another model dropped ({self._last_drop})'
             elif sum(self._dropped.values()):
                 level, message = DiagnosticStatus.WARN, 'malformed commands dropped'
+            elif self._lock.released:
+                level, message = DiagnosticStatus.WARN, (
+                    f'lockstep released: no command for {self._lock.timeout} s of wall time; '
+                    'stepping without commands until the next one')
             else:
                 level, message = DiagnosticStatus.OK, 'running'
             self._diag_pub.publish(diagnostic_array(self, 'plant_sim', level, message, stats,
