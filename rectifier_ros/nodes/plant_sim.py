@@ -68,7 +68,8 @@ from std_srvs.srv import Trigger
 from .messages import time_msg
 from .model_params import build_bundle, bundle_key, declare_default, declare_model_parameters
 from .model_params import MODEL, resolve, SPEED
-from .ros_util import add_validator, CLOCK_QOS, declare, declare_spec, diagnostic_array
+from .plant_params import DYNAMICS, INPUT_MODES, NODE_PARAMETERS
+from .ros_util import add_validator, CLOCK_QOS, declare_spec, diagnostic_array
 from .ros_util import executor_from_argv, parameter_values, run_node, stamp, STREAM_QOS
 from .ros_util import STREAM_SUB_QOS
 from ..core.command_stream import CommandStream, MAX_STAMP_SKEW, Pacing
@@ -80,10 +81,7 @@ from ..core.servo import JointServo, servo_gains
 from ..core.stability import rk4_step_limit
 from ..core.stepper import PlantStepper, SimulationDivergedError
 from ..core.streamed_plant import StreamedPlant
-from ..models.registry import ParameterSpec
 
-DYNAMICS = ('bilinear', 'nonlinear')
-INPUT_MODES = ('torque', 'shape')
 #: Reasons a command is dropped (counters on /diagnostics).
 DROP_REASONS = ('no_names', 'wrong_joint_count', 'unknown_joint', 'duplicate_joint',
                 'bad_length', 'missing_field', 'non_finite')
@@ -95,59 +93,6 @@ LOCKSTEP_FREE_PERIOD = 1e-3
 #: Lockstep: while waiting for a command /clock is published again at this period (wall
 #: s), so that a lost clock message cannot hold the loop up until the wait bound.
 LOCKSTEP_REPEAT = 0.05
-#: The node's parameters (declared with descriptors by :func:`declare_specs`).
-PARAMETERS = (
-    ParameterSpec('scenario', 'leech', 'scenario name (config/<name>.yaml), path of a scenario '
-                  'YAML, or a model family name (its defaults): the defaults of model and '
-                  '<model>.* (explicit values win, as in gait_planner); read-only'),
-    ParameterSpec('dynamics', 'bilinear', 'bilinear (2.6) or nonlinear (2.3) plant',
-                  choices=DYNAMICS),
-    ParameterSpec('input_mode', 'torque', 'torque: effort is the input u; shape: '
-                  'position/velocity is the commanded actuator displacement phi',
-                  choices=INPUT_MODES),
-    ParameterSpec('step_size', 0.001, 'fixed RK4 step (s); must not exceed the stability '
-                  'limit of the plant nor the publish interval', min=1e-6, max=0.1),
-    ParameterSpec('publish_rate', 100.0, 'rate of joint_states / odom / clock in simulated '
-                  'time (Hz); rounded to a whole number of steps', min=0.1, max=10000.0),
-    ParameterSpec('command_timeout', 0.5, 'hold the last command this long after the stream '
-                  'stops (s, integrator time), then zero input / hold shape', min=0.0),
-    ParameterSpec('publish_clock', False, 'publish /clock from the integrator time'),
-    ParameterSpec('real_time_factor', 1.0, 'simulated seconds per wall second; 0 = as fast '
-                  'as possible', min=0.0, max=1000.0),
-    ParameterSpec('lockstep', True, 'with publish_clock and real_time_factor 0: never step '
-                  'more than lockstep_lead command intervals past the newest command '
-                  '(core/lockstep.py)'),
-    ParameterSpec('lockstep_lead', 1.0, 'lockstep: how far (command intervals) the plant may '
-                  'run ahead of the newest command', min=1.0, max=100.0),
-    ParameterSpec('lockstep_timeout', 5.0, 'lockstep: longest wait for a command (wall s), '
-                  'then step on without commands until the next one', min=0.0, max=60.0),
-    ParameterSpec('joint_names', [], "actuator names in model order; empty = the model's",
-                  kind='string_array'),
-    ParameterSpec('servo_bandwidth', 200.0, 'shape mode joint servo: closed-loop pole '
-                  '(rad/s); command streams faster than half of it are refused',
-                  min=1e-3, max=1e6),
-    ParameterSpec('servo_damping', 1.0, 'shape mode joint servo: damping ratio',
-                  min=0.0, max=100.0),
-    ParameterSpec('servo_feedforward', True, 'shape mode joint servo: add the command effort '
-                  'as feedforward'),
-    ParameterSpec('engage_time', 0.5, 'shape mode: blend from the current shape into a '
-                  'command stream that starts (after start-up, ~/reset or a timeout) over '
-                  'this time (s)', min=0.0, max=60.0),
-    ParameterSpec('odom_frame', 'odom', 'Odometry header.frame_id'),
-    ParameterSpec('base_frame', 'base_link', 'Odometry child_frame_id'),
-)
-
-
-def declare_specs(node, specs):
-    """Declare every :class:`ParameterSpec` of ``specs`` on ``node`` (ros_util.declare)."""
-    for spec in specs:
-        rng = None
-        if spec.min is not None or spec.max is not None:
-            rng = (-math.inf if spec.min is None else spec.min,
-                   math.inf if spec.max is None else spec.max)
-        kind = spec.type_name
-        declare(node, spec.name, spec.default, spec.description, rng, choices=spec.choices,
-                array_type=kind if kind.endswith('_array') else None)
 
 
 class _Config:
@@ -172,8 +117,9 @@ class PlantSim(Node):
         self._loader = bundle_loader
         self._bundles = {}
         self._last_drop = ''
-        declare_specs(self, PARAMETERS[1:])
-        self._family = self._declare_model(PARAMETERS[0])
+        for spec in NODE_PARAMETERS[1:]:
+            declare_spec(self, spec)
+        self._family = self._declare_model(NODE_PARAMETERS[0])
         self._cfg = None
         self._pending = None
         self._stepper = None
