@@ -494,3 +494,21 @@ def test_a_rest_point_makes_the_default_controller_accept_without_changing_the_m
     # the switch between consecutive windows is where it was: before the tails
     for old, new in zip(windows, windows[1:]):
         assert Spline(new).t0 < Spline(old).t[-2]
+
+
+def test_the_oscillator_appends_the_stop_when_asked_and_the_default_controller_accepts(
+        ros_context, leech_power):
+    from rectifier_ros.nodes.window_stop import append_stop
+    joints = list(leech_power.joint_names)
+    decel = 200.0
+    windows = run_script(ros_context, [(('params', {'window_stop_deceleration': decel}), 0.0),
+                                       (('gait', leech_power), 2.0)])
+    assert len(windows) >= 3
+    for msg, arrival in windows:
+        assert accept(msg, joints, arrival) == []  # the default settings
+        np.testing.assert_allclose(msg.points[-1].velocities, 0.0, atol=0)
+        moving = type(msg)(joint_names=msg.joint_names, header=msg.header,
+                           points=msg.points[:-1])
+        assert accept(moving, joints, arrival) == ['non-zero velocity at the last point']
+        again = append_stop(moving, decel)
+        np.testing.assert_array_equal(again.points[-1].positions, msg.points[-1].positions)

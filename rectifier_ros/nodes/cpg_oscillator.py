@@ -72,6 +72,7 @@ from .oscillator_params import (DECLARE_OPTIONS, NODE_PARAMETERS, OPTIONAL_MODEL
 from .ros_util import (add_validator, declare_spec, diagnostic_array, executor_from_argv,
                        LATCHED_QOS, run_node, shutdown_safe, STREAM_QOS, STREAM_SUB_QOS,
                        TickStats)
+from .window_stop import append_stop
 from ..core.cpg import CPG
 from ..core.cpg_law import settling_rate
 from ..core.cpg_limits import JointLimits
@@ -316,8 +317,11 @@ class CpgOscillator(Node):
             offsets = np.arange(int(math.floor(duration / self._window_spacing() + 1e-9))
                                 + 1) * self._window_spacing()
             win = self._cpg.preview(offsets)
-            pubs['joint_trajectory'].publish(window_to_trajectory(
-                self._names, stamp_ns, offsets, win.position, win.velocity))
+            msg = window_to_trajectory(self._names, stamp_ns, offsets, win.position,
+                                       win.velocity)
+            if self._p['window_stop_deceleration'] > 0:
+                append_stop(msg, self._p['window_stop_deceleration'])
+            pubs['joint_trajectory'].publish(msg)
             self._next_window_ns = stamp_ns + int(duration * NS / 2)
             self._window_end_ns = stamp_ns + int(round(offsets[-1] * NS))
             self._counters['windows'] += 1

@@ -42,6 +42,11 @@ NODE_PARAMETERS = (
                   'string, a comma separated string or a string array'),
     ParameterSpec('window_duration', 1.0, 'Length (s) of each joint_trajectory window',
                   min=0.01, max=10.0),
+    ParameterSpec('window_stop_deceleration', 0.0, 'joint_trajectory: 0 = each window ends '
+                  'at the running velocity (the controller needs '
+                  'allow_nonzero_velocity_at_trajectory_end); > 0 = a stop at this '
+                  'deceleration (per s^2) is appended after each window, which the '
+                  "controller's default settings accept", min=0.0, max=1e6),
     ParameterSpec('feedback_gain', 0.0, 'Phase entrainment gain (rad/s) from joint_states; '
                   '0 = off; at most the transition rate of transition_time', min=0.0, max=100.0),
     ParameterSpec('gait_timeout', 0.0, 'Fade to the nominal posture when no valid gait has '
