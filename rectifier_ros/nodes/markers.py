@@ -25,6 +25,13 @@ show); ids are fixed per namespace so that each publication replaces the previou
 * :func:`wing_markers`: a wing grid as POINTS, or as a TRIANGLE_LIST given the triangles;
 * :func:`envelope_markers`: the body at a few phases of a gait, one LINE_STRIP each;
 * :class:`PathTrail`: a nav_msgs/Path of the latest ``max_length`` poses.
+
+For a stream at tens of Hz the message objects cost more than the plant they show
+(``bench/bench_markers.py``), so the streams publish serialized bytes written in place
+(:mod:`~rectifier_ros.nodes.cdr_template`): :class:`MarkerStream` (a MarkerArray of fixed
+layout) and :class:`PathStream` (a ring of poses).  :class:`PlantDisplay` is what
+``plant_sim`` publishes from its state: ``body_markers``, ``path`` (centre of mass) and
+``head_path`` at rates in simulated time.
 """
 
 from collections import deque
@@ -33,9 +40,11 @@ import math
 from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import Path
 import numpy as np
+from rclpy.serialization import deserialize_message, serialize_message
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
+from .cdr_template import CdrTemplate, sentinel_seconds, sentinels_f64
 from .messages import time_msg
 
 BODY_COLOR = (0.95, 0.55, 0.1, 1.0)
@@ -211,3 +220,150 @@ class PathTrail:
             msg.header.stamp = self._poses[-1].header.stamp
         msg.poses = list(self._poses)
         return msg
+
+
+def _split_ns(stamp_ns):
+    sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
+    return sec, nsec
+
+
+class MarkerStream:
+    """
+    A MarkerArray of fixed layout as publishable bytes: points, positions, stamps rewritten.
+
+    ``msg`` is the template (its strings, types, scales, colours and point counts stay);
+    :meth:`write` takes all markers' points in marker order ((k_total, 3)), each marker's
+    ``pose.position`` ((markers, 3)) and the stamp of every header.
+    """
+
+    def __init__(self, msg):
+        msg = deserialize_message(serialize_message(msg), MarkerArray)   # no shared fields
+        counts = [len(m.points) for m in msg.markers]
+        total, count = sum(counts), len(msg.markers)
+        values = sentinels_f64(3 * (total + count))
+        secs, nsecs = sentinel_seconds(count)
+        k = 0
+        for j, m in enumerate(msg.markers):
+            for p in m.points:
+                p.x, p.y, p.z = (float(v) for v in values[3 * k:3 * k + 3])
+                k += 1
+            pos = m.pose.position
+            pos.x, pos.y, pos.z = (float(v) for v in values[3 * (total + j):3 * (total + j) + 3])
+            m.header.stamp.sec, m.header.stamp.nanosec = int(secs[j]), int(nsecs[j])
+        self.counts = counts
+        self._cdr = CdrTemplate(msg)
+        self._points = self._cdr.locate_f64(values[:3 * total]).reshape(total, 3)
+        self._positions = self._cdr.locate_f64(values[3 * total:]).reshape(count, 3)
+        self._sec = self._cdr.locate_u32(secs)
+        self._nsec = self._cdr.locate_u32(nsecs)
+
+    def write(self, points, positions, stamp_ns):
+        """Write ``points`` (k_total, 3), ``positions`` (markers, 3), the stamp; return bytes."""
+        cdr = self._cdr
+        cdr.f64[self._points] = points
+        cdr.f64[self._positions] = positions
+        cdr.u32[self._sec], cdr.u32[self._nsec] = _split_ns(stamp_ns)
+        return cdr.payload()
+
+    def message(self):
+        """Return the current bytes as a MarkerArray (for tests and logs)."""
+        return deserialize_message(self._cdr.payload(), MarkerArray)
+
+
+class PathStream:
+    """
+    A nav_msgs/Path of the latest ``max_length`` poses (oldest first) as publishable bytes.
+
+    The poses live in a ring of serialized PoseStamped (the layout of a sequence element
+    after the first, whose doubles are 8-byte aligned); :meth:`payload` writes the oldest
+    into the first element of the CDR bytes of a full path, copies the rest as one or two
+    blocks, and returns the first ``len(self)`` poses (the path is stamped with its newest
+    pose, zero when empty).  Positions are planar (z = 0), orientations a yaw about z.
+    """
+
+    FIELDS = (('sec', '<u4'), ('nsec', '<u4'), ('x', '<f8'), ('y', '<f8'), ('qz', '<f8'),
+              ('qw', '<f8'))
+
+    def __init__(self, max_length, frame_id='odom'):
+        size = int(max_length)
+        if size < 1:
+            raise ValueError(f'max_length must be >= 1, got {max_length}')
+        self.max_length, self.frame_id = size, frame_id
+        full = size + 2                      # spare elements give the sequence stride
+        msg = Path()
+        msg.header.frame_id = frame_id
+        values = sentinels_f64(4 * full).reshape(4, full)
+        secs, nsecs = sentinel_seconds(full + 1)
+        for k in range(full):
+            pose = PoseStamped()
+            pose.header.frame_id = frame_id
+            pose.header.stamp.sec, pose.header.stamp.nanosec = int(secs[k]), int(nsecs[k])
+            p, q = pose.pose.position, pose.pose.orientation
+            p.x, p.y, q.z, q.w = (float(v) for v in values[:, k])
+            msg.poses.append(pose)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = int(secs[full]), int(nsecs[full])
+        cdr = CdrTemplate(msg)
+        sec, nsec = cdr.locate_u32(secs), cdr.locate_u32(nsecs)
+        fx, fy, fqz, fqw = (cdr.locate_f64(v) for v in values)
+        byte = {'sec': 4 * sec[:full], 'nsec': 4 * nsec[:full], 'x': 4 + 8 * fx,
+                'y': 4 + 8 * fy, 'qz': 4 + 8 * fqz, 'qw': 4 + 8 * fqw}
+        starts = 4 * sec[:full]              # each element begins with its stamp
+        self._count_at = int(sec[0]) - 1     # the sequence length precedes pose 0
+        if cdr.u32[self._count_at] != full:
+            raise ValueError('unexpected CDR layout of nav_msgs/Path')
+        self._stride = stride = int(starts[2] - starts[1])
+        self._start = int(starts[0]), int(starts[1])
+        self._buffer, self._u32 = cdr.buffer, cdr.u32
+        self._head = 4 * int(sec[full]), 4 * int(nsec[full])
+        self._ring = bytearray(bytes(cdr.buffer[starts[1]:starts[2]]) * size)
+        self._views, self._first = {}, {}
+        for name, dtype in self.FIELDS:
+            self._views[name] = np.ndarray((size,), dtype=dtype, buffer=self._ring,
+                                           offset=int(byte[name][1] - starts[1]),
+                                           strides=(stride,))
+            self._first[name] = np.ndarray((1,), dtype=dtype, buffer=cdr.buffer,
+                                           offset=int(byte[name][0]))
+        self._next = self._count = 0
+
+    def __len__(self):
+        return self._count
+
+    def clear(self):
+        """Forget every pose."""
+        self._next = self._count = 0
+
+    def append(self, stamp_ns, x, y, yaw=0.0):
+        """Add the pose at ``stamp_ns``: position (x, y), heading ``yaw`` (rad)."""
+        k, v = self._next, self._views
+        v['sec'][k], v['nsec'][k] = _split_ns(stamp_ns)
+        v['x'][k], v['y'][k] = x, y
+        v['qz'][k], v['qw'][k] = math.sin(0.5 * yaw), math.cos(0.5 * yaw)
+        self._next = (k + 1) % self.max_length
+        self._count = min(self._count + 1, self.max_length)
+
+    def payload(self):
+        """Return the serialized Path of the poses held, oldest first."""
+        n, size, stride, buf = self._count, self.max_length, self._stride, self._buffer
+        self._u32[self._count_at] = n
+        head_sec, head_nsec = self._head
+        if n == 0:
+            buf[head_sec:head_sec + 4] = buf[head_nsec:head_nsec + 4] = bytes(4)
+            return bytes(buf[:self._start[0]])
+        oldest, newest = (self._next - n) % size, (self._next - 1) % size
+        for name, first in self._first.items():
+            first[0] = self._views[name][oldest]
+        ring, at = self._ring, self._start[1]
+        lo = (oldest + 1) % size
+        rest = n - 1
+        part = min(rest, size - lo)
+        buf[at:at + part * stride] = ring[lo * stride:(lo + part) * stride]
+        at += part * stride
+        if rest > part:
+            buf[at:at + (rest - part) * stride] = ring[:(rest - part) * stride]
+        buf[head_sec:head_sec + 4] = ring[newest * stride:newest * stride + 4]
+        buf[head_nsec:head_nsec + 4] = ring[newest * stride + 4:newest * stride + 8]
+        return bytes(buf[:self._start[1] + rest * stride])
+
+    def message(self):
+        """Return :meth:`payload` as a nav_msgs/Path (for tests and logs)."""
+        return deserialize_message(self.payload(), Path)

@@ -21,6 +21,9 @@ scenario's plant with the fixed-step RK4 :class:`PlantStepper`, publishes
 applied input) and ``odom`` (nav_msgs/Odometry, centre of mass) at
 ``publish_rate`` (in simulated time), optionally ``/clock`` from the
 integrator, ``/diagnostics`` at 1 Hz, and serves ``~/reset`` (std_srvs/Trigger).
+For display (:mod:`~rectifier_ros.nodes.plant_display`) it publishes
+``body_markers`` (MarkerArray) and ``path`` / ``head_path`` (nav_msgs/Path) at
+``marker_rate`` / ``path_rate`` in simulated time, stamped like ``joint_states``.
 
 Input modes:
 
@@ -63,6 +66,7 @@ from std_srvs.srv import Trigger
 from .messages import time_msg
 from .model_params import build_bundle, bundle_key, declare_default, declare_model_parameters
 from .model_params import MODEL, resolve, SPEED
+from .plant_display import display_values, PARAMETERS as DISPLAY_PARAMETERS, PlantDisplay
 from .ros_util import add_validator, CLOCK_QOS, declare, declare_spec, diagnostic_array
 from .ros_util import executor_from_argv, parameter_values, run_node, stamp, STREAM_QOS
 from .ros_util import STREAM_SUB_QOS
@@ -151,6 +155,8 @@ class PlantSim(Node):
         self._bundles = {}
         self._last_drop = ''
         declare_specs(self, PARAMETERS[1:])
+        declare_specs(self, DISPLAY_PARAMETERS)
+        self._display = PlantDisplay(self)
         self._family = self._declare_model(PARAMETERS[0])
         self._cfg = None
         self._pending = None
@@ -266,7 +272,7 @@ class PlantSim(Node):
             feedforward=bool(values['servo_feedforward']),
             engage_time=float(values['engage_time']),
             odom_frame=str(values['odom_frame']), base_frame=str(values['base_frame']),
-            step_limit=limit,
+            step_limit=limit, display=display_values(values),
             b_inv_t=np.linalg.inv(plant.B.T) if exact else None)
 
     def _validate(self, candidate, changed):
@@ -313,6 +319,8 @@ class PlantSim(Node):
                 self.destroy_timer(self._timer)
             self._timer = self.create_timer(period, self._on_tick, clock=self._wall)
         self._anchor()
+        self._display.configure(cfg.bundle, cfg.plant, cfg.display,
+                                (cfg.odom_frame, cfg.base_frame))
 
     def _stream_settings(self, cfg):
         """Return the CommandStream settings of ``cfg``."""
@@ -505,6 +513,7 @@ class PlantSim(Node):
         js.effort = [] if cfg.exact else stepper.u.tolist()
         self._js_pub.publish(js)
         self._odom_pub.publish(self._odometry(now, theta, theta_dot))
+        self._display.update(stepper.t, theta, stepper.w, now)
 
     def _odometry(self, now, theta, theta_dot):
         cfg, stepper, plant = self._cfg, self._stepper, self._cfg.plant

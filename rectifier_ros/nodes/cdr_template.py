@@ -1,0 +1,87 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A serialized message whose numeric fields are rewritten in place (a publisher's bytes).
+
+``rclpy`` converts a message to its C form field by field on every publish; for a message
+of fixed layout (same strings, same sequence lengths) only the numbers change, so they can
+be written straight into the CDR bytes that ``serialize_message`` produced once, and the
+bytes published (``Publisher.publish`` accepts ``bytes``).  The fields are found by value:
+the template is built with distinct sentinel values (:func:`sentinels_f64`,
+:func:`sentinel_seconds`) and :meth:`CdrTemplate.locate_f64` / :meth:`locate_u32` return
+their indices in the float64 / uint32 views of the buffer.  CDR aligns an 8-byte field to
+8 bytes from the start of the payload, which follows the 4-byte encapsulation header; a
+4-byte field to 4 bytes.
+"""
+
+import numpy as np
+from rclpy.serialization import serialize_message
+
+#: CDR encapsulation header length (bytes before the payload).
+HEADER = 4
+
+
+def sentinels_f64(count, start=0):
+    """Return ``count`` distinct float64 sentinels (values no message field takes)."""
+    return -7.654321e12 - 1.25 * np.arange(start, start + count)
+
+
+def sentinel_seconds(count, start=0):
+    """Return ``count`` distinct (sec, nanosec) sentinels of a builtin_interfaces/Time."""
+    k = np.arange(start, start + count)
+    return 1_987_000_000 + 3 * k, 987_600_000 + 7 * k
+
+
+class CdrTemplate:
+    """
+    The CDR bytes of ``msg`` with float64 and uint32 views (``f64``, ``u32``, ``i32``).
+
+    ``f64[i]`` is the double at byte ``HEADER + 8 i``; ``u32[i]`` / ``i32[i]`` the 4-byte
+    word at byte ``4 i``.
+    """
+
+    def __init__(self, msg):
+        self.buffer = bytearray(serialize_message(msg))
+        size = len(self.buffer)
+        self.f64 = np.frombuffer(self.buffer, dtype='<f8', offset=HEADER,
+                                 count=(size - HEADER) // 8)
+        self.u32 = np.frombuffer(self.buffer, dtype='<u4', count=size // 4)
+        self.i32 = np.frombuffer(self.buffer, dtype='<i4', count=size // 4)
+
+    @staticmethod
+    def _locate(view, values, what):
+        values = np.asarray(values).reshape(-1)
+        order = np.argsort(view, kind='stable')
+        found = np.searchsorted(view[order], values)
+        found = np.minimum(found, len(view) - 1)
+        idx = order[found]
+        hits = view[idx] == values
+        nxt = np.minimum(found + 1, len(view) - 1)
+        unique = (found + 1 >= len(view)) | (view[order[nxt]] != values)
+        if not (np.all(hits) and np.all(unique)):
+            raise ValueError(f'{what}: a sentinel is missing or not unique in the template')
+        return idx
+
+    def locate_f64(self, values):
+        """Return the ``f64`` indices of the doubles ``values`` (each present once)."""
+        return self._locate(self.f64, np.asarray(values, dtype='<f8'), 'float64')
+
+    def locate_u32(self, values):
+        """Return the ``u32`` indices of the 4-byte words ``values`` (each present once)."""
+        return self._locate(self.u32, np.asarray(values, dtype='<u4'), 'uint32')
+
+    def payload(self, end=None):
+        """Return the bytes to publish: the buffer, or its first ``end`` bytes."""
+        return bytes(self.buffer) if end is None else bytes(self.buffer[:end])

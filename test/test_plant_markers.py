@@ -1,0 +1,170 @@
+# Copyright 2026 The rectifier_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+plant_sim's body_markers / path / head_path and gait_planner's gait_markers, in-process.
+
+Each published body is compared with the forward kinematics of the state published at the
+same stamp: joint_states carries phi = B^T theta, which for the leech (B the joint
+differences) fixes theta up to its mean; odom carries the centre of mass w.  The strip's
+segments must have the link lengths 2 l_i, their directions must give back phi, and the
+mass-weighted mean of the link centres must be w (definition (2.3)); tolerances are
+round-off of ~20 additions of numbers of order 1 (1e-9 m, 1e-9 rad).
+"""
+
+import numpy as np
+import pytest
+
+pytest.importorskip('visualization_msgs')
+
+from nav_msgs.msg import Odometry, Path  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rectifier_ros.nodes.plant_sim import PlantSim  # noqa: E402
+from rectifier_ros.scenarios import load_scenario  # noqa: E402
+from rectifier_ros.testing.harness import NodeHarness  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
+
+NS = 1_000_000_000
+
+
+def stamp_ns(msg):
+    return msg.header.stamp.sec * NS + msg.header.stamp.nanosec
+
+
+@pytest.fixture(scope='module')
+def leech_bundle():
+    return load_scenario('leech').bundle
+
+
+@pytest.fixture(scope='module')
+def leech_gait():
+    return load_scenario('leech').plan(frequency=22.0).gait.scaled(amplitude_scale=0.25)
+
+
+@pytest.fixture
+def plant(ros_context, leech_bundle):
+    made = []
+
+    def make(gait, **params):
+        params.setdefault('real_time_factor', 0.0)
+        params.setdefault('publish_clock', True)
+        node = PlantSim(bundle_loader=lambda name: leech_bundle, context=ros_context,
+                        parameter_overrides=[Parameter('scenario', value='leech')]
+                        + [Parameter(k, value=v) for k, v in params.items()])
+        h = NodeHarness(ros_context, [node], probe_namespace='/')
+        h.markers = h.subscribe('body_markers', MarkerArray, 1000)
+        h.paths = h.subscribe('path', Path, 1000)
+        h.heads = h.subscribe('head_path', Path, 1000)
+        h.states = h.subscribe('joint_states', JointState, 1000)
+        h.odoms = h.subscribe('odom', Odometry, 1000)
+        h.commands = h.probe.create_publisher(JointState, 'joint_commands', 10)
+        h.gait = gait
+        made.append(h)
+        return h
+    yield make
+    for h in made:
+        h.close()
+
+
+def drive(h, until):
+    """Answer each state with the planned gait's torques (a quarter of them) at its time."""
+    names = list(h.node._cfg.names)
+
+    def answer(msg):
+        cmd = JointState(name=names)
+        cmd.header.stamp = msg.header.stamp
+        cmd.effort = np.asarray(h.gait.sample(stamp_ns(msg) / NS)['u']).reshape(-1).tolist()
+        h.commands.publish(cmd)
+    h.probe.create_subscription(JointState, 'joint_states', answer, 100)
+    assert h.spin_until(lambda: h.odoms and stamp_ns(h.odoms[-1]) >= until * NS, 60.0)
+
+
+def check_body(chain, B, strip, state, odom, frame_offset=(0.0, 0.0)):
+    pts = np.array([[p.x, p.y, p.z] for p in strip.points])
+    assert np.all(pts[:, 2] == 0.0)
+    xy = pts[:, :2] + np.asarray(frame_offset)
+    seg = np.diff(xy, axis=0)
+    np.testing.assert_allclose(np.linalg.norm(seg, axis=1), 2 * chain.half_lengths,
+                               rtol=1e-9)
+    angles = np.arctan2(seg[:, 1], seg[:, 0])
+    phi = np.angle(np.exp(1j * (B.T @ angles)))
+    np.testing.assert_allclose(np.angle(np.exp(1j * (phi - np.asarray(state.position)))),
+                               0.0, atol=1e-9)
+    centres = 0.5 * (xy[:-1] + xy[1:])
+    com = [odom.pose.pose.position.x, odom.pose.pose.position.y]
+    np.testing.assert_allclose(chain.masses @ centres / chain.masses.sum(), com, atol=1e-9)
+    return xy
+
+
+def test_body_markers_are_the_forward_kinematics_of_the_published_state(
+        plant, leech_bundle, leech_gait):
+    h = plant(leech_gait, marker_rate=25.0, path_rate=0.0)
+    drive(h, until=0.6)
+    chain, B = leech_bundle.extras['chain'], h.node._cfg.plant.B
+    states = {stamp_ns(m): m for m in h.states}
+    odoms = {stamp_ns(m): m for m in h.odoms}
+    assert h.markers and not h.paths and not h.heads      # path_rate 0: no path at all
+    stamps = [stamp_ns(m.markers[0]) for m in h.markers]
+    # 25 Hz of simulated time on a 100 Hz state stream: every fourth state.
+    assert np.all(np.diff(stamps) == NS // 25)
+    moved = 0.0
+    for msg in h.markers:
+        strip, head = msg.markers
+        assert (strip.type, head.type) == (Marker.LINE_STRIP, Marker.SPHERE)
+        t = stamp_ns(strip)
+        assert stamp_ns(head) == t and strip.header.frame_id == 'odom'
+        xy = check_body(chain, B, strip, states[t], odoms[t])
+        assert [head.pose.position.x, head.pose.position.y] == list(xy[0])
+        moved = max(moved, np.ptp(np.diff(xy, axis=0)[:, 1]))
+    assert moved > 1e-3                                   # the body did bend
+
+
+def test_base_link_markers_put_the_centre_of_mass_at_the_origin(plant, leech_bundle, leech_gait):
+    h = plant(leech_gait, marker_rate=50.0, path_rate=0.0, marker_frame='base_link')
+    drive(h, until=0.3)
+    chain, B = leech_bundle.extras['chain'], h.node._cfg.plant.B
+    states = {stamp_ns(m): m for m in h.states}
+    odoms = {stamp_ns(m): m for m in h.odoms}
+    for msg in h.markers:
+        strip = msg.markers[0]
+        assert strip.header.frame_id == 'base_link'
+        odom = odoms[stamp_ns(strip)]
+        check_body(chain, B, strip, states[stamp_ns(strip)], odom,
+                   (odom.pose.pose.position.x, odom.pose.pose.position.y))
+
+
+def test_paths_grow_to_their_bound_with_the_state_stamps(plant, leech_bundle, leech_gait):
+    h = plant(leech_gait, marker_rate=0.0, path_rate=20.0, path_length=7)
+    drive(h, until=0.8)
+    assert not h.markers                                  # marker_rate 0: none
+    odoms = {stamp_ns(m): m for m in h.odoms}
+    chain = leech_bundle.extras['chain']
+    assert len(h.paths) == len(h.heads) >= 15
+    for k, (path, head) in enumerate(zip(h.paths, h.heads)):
+        assert len(path.poses) == len(head.poses) == min(k + 1, 7)
+        stamps = [stamp_ns(p) for p in path.poses]
+        assert stamps == [stamp_ns(p) for p in head.poses]
+        assert stamp_ns(path) == stamps[-1] and np.all(np.diff(stamps) == NS // 20)
+        assert path.header.frame_id == 'odom' and path.poses[0].header.frame_id == 'odom'
+        for pose, hp in zip(path.poses, head.poses):
+            odom = odoms[stamp_ns(pose)]
+            com = np.array([odom.pose.pose.position.x, odom.pose.pose.position.y])
+            assert [pose.pose.position.x, pose.pose.position.y] == list(com)
+            # the head lies on the body, at most its length from the centre of mass
+            hxy = np.array([hp.pose.position.x, hp.pose.position.y])
+            assert 0.0 < np.linalg.norm(hxy - com) <= chain.length
+    prev = [stamp_ns(p) for p in h.paths[-2].poses]
+    last = [stamp_ns(p) for p in h.paths[-1].poses]
+    assert last[:-1] == prev[1:]                          # the oldest dropped first
