@@ -195,3 +195,46 @@ def test_wing_markers_of_a_batoid_shape_follow_the_gait():
     assert m.type == Marker.TRIANGLE_LIST and len(m.points) == 3 * len(tri)
     np.testing.assert_array_equal(marker_xyz(m), left[tri.reshape(-1)])
     assert m.header.frame_id == 'base_link'
+
+
+def roundtrip(msg, msg_type):
+    """The message as a subscriber receives it (colours are float32 on the wire)."""
+    from rclpy.serialization import deserialize_message, serialize_message
+    return deserialize_message(serialize_message(msg), msg_type)
+
+
+def test_marker_stream_bytes_are_the_message_of_its_points(leech):
+    from visualization_msgs.msg import MarkerArray
+    plant, _ = leech
+    rng = np.random.default_rng(6)
+    first = plant.link_positions(plant.eta, (0.0, 0.0))
+    stream = markers.MarkerStream(markers.body_markers(first, 0, frame_id='odom'))
+    for k in range(3):
+        points = plant.link_positions(rng.normal(0.0, 0.5, plant.n), rng.normal(0.0, 0.1, 2))
+        xyz = np.column_stack((points, np.zeros(len(points))))
+        positions = np.zeros((2, 3))
+        positions[1] = xyz[0]
+        stream.write(xyz, positions, (k + 3) * NS + 11)
+        want = markers.body_markers(points, (k + 3) * NS + 11, frame_id='odom')
+        for m, g in zip(want.markers, stream.message().markers):
+            m.scale = g.scale                                # widths of the first body
+        assert stream.message() == roundtrip(want, MarkerArray)
+
+
+@pytest.mark.parametrize('frame', ['odom', 'w', 'map_odom', 'a_longer_frame'])
+@pytest.mark.parametrize('size', [1, 2, 7])
+def test_path_stream_bytes_are_the_path_trail(frame, size):
+    # Frame names of every length mod 8 move the first pose's doubles between the two
+    # alignments CDR allows; the stream must give PathTrail's message in every case.
+    stream, trail = markers.PathStream(size, frame), markers.PathTrail(size, frame)
+    assert stream.message() == trail.message()
+    for k in range(3 * size + 2):
+        args = (NS * k + 17 * k, 0.01 * k, -0.03 * k, 0.2 * k - 1.0)
+        stream.append(*args)
+        trail.append(*args)
+        assert len(stream) == len(trail)
+        assert stream.message() == trail.message()
+    stream.clear()
+    assert stream.message() == markers.PathTrail(size, frame).message()
+    with pytest.raises(ValueError):
+        markers.PathStream(0)

@@ -39,6 +39,8 @@ changed in one ``set_parameters_atomically`` call.
 
 Interfaces (relative names): service ``~/plan_gait`` (std_srvs/Trigger, JSON
 message), topic ``gait`` (JointTrajectory, reliable + transient local, depth 1),
+``gait_markers`` (MarkerArray, same QoS: a link chain's body at a few phases of the gait,
+``base_link``, published with each gait),
 subscription ``cmd_vel`` (geometry_msgs/Twist), ``/diagnostics``.
 
 ``cmd_vel``: ``linear.x`` is the target average speed in the scenario's own
@@ -80,11 +82,13 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
+from visualization_msgs.msg import MarkerArray
 
 from .messages import below_speed_floor, check_names, cmd_vel_speed, gait_to_trajectory
 from .messages import MAX_JOINTS, MAX_POINTS
 from .model_params import build_bundle, bundle_key, declare_default, declare_model_parameters
 from .model_params import freeze, resolve
+from .markers import envelope_markers
 from .plan_answer import answer_text
 from .ros_util import add_validator, diagnostic_array, LATCHED_QOS, parameter_values
 from .ros_util import run_node, STREAM_SUB_QOS
@@ -93,6 +97,7 @@ from ..core.errors import InvalidArgumentError, RectifierValueError
 from ..core.plan_worker import PlanCancelled, PlanOutcome, SolverThread
 from ..core.threads import limit_blas_threads
 from ..core.validation import check_frequency_range
+from ..models.body_points import gait_shapes
 from ..models.registry import ParameterSpec
 from ..scenarios import check_planning, PLANNING_PARAMETERS, Scenario
 
@@ -132,6 +137,8 @@ REPLAN_NAMES = frozenset(s.name for s in PLANNING_PARAMETERS) | {
 STATUSES = ('ok', 'invalid', 'infeasible', 'unbounded', 'boundary', 'amplitude', 'failed',
             'error')
 DIAGNOSTICS_PERIOD = 1.0
+#: Phases of one period shown on ``gait_markers`` (the body envelope of a gait).
+ENVELOPE_PHASES = 4
 BUNDLE_CACHE = 4
 
 
@@ -176,6 +183,7 @@ class GaitPlanner(Node):
             self.destroy_node()
             raise
         self._gait_pub = self.create_publisher(JointTrajectory, 'gait', LATCHED_QOS)
+        self._envelope_pub = self.create_publisher(MarkerArray, 'gait_markers', LATCHED_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_service(Trigger, '~/plan_gait', self._on_plan_gait)
         self._cmd_vel_sub = None
@@ -404,8 +412,10 @@ class GaitPlanner(Node):
         if refusal:
             return self._failure('amplitude', refusal, trigger, summary)
         # Published before the reply: an 'ok' answer means it is latched.
-        self._gait_pub.publish(gait_to_trajectory(
-            gait, values['samples_per_cycle'], stamp=self.get_clock().now().to_msg()))
+        now = self.get_clock().now()
+        self._gait_pub.publish(gait_to_trajectory(gait, values['samples_per_cycle'],
+                                                  stamp=now.to_msg()))
+        self._publish_envelope(config.scenario, gait, now.nanoseconds)
         self._gait = gait
         summary.update(status='ok', trigger=trigger, published=True, latched_gait=True,
                        samples_per_cycle=values['samples_per_cycle'])
@@ -413,6 +423,14 @@ class GaitPlanner(Node):
                 f'{gait.speed:.6g} m/s, cost {gait.cost:.6g}, solve {result.solve_time:.3g} s')
         self._after_callback(lambda: info(text))
         return PlanOutcome(True, 'ok', summary)
+
+    def _publish_envelope(self, scenario, gait, stamp_ns):
+        """Latch the body at ENVELOPE_PHASES phases on ``gait_markers`` (link chains only)."""
+        chain = scenario.bundle.extras.get('chain')
+        if chain is None:
+            return
+        shapes = gait_shapes(chain, gait, count=ENVELOPE_PHASES)
+        self._envelope_pub.publish(envelope_markers(shapes, stamp_ns, frame_id='base_link'))
 
     def _run_solver(self, scenario):
         """

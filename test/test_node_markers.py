@@ -23,12 +23,15 @@ mass-weighted mean of the link centres must be w (definition (2.3)); tolerances 
 round-off of ~20 additions of numbers of order 1 (1e-9 m, 1e-9 rad).
 """
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 pytest.importorskip('visualization_msgs')
 
-from nav_msgs.msg import Odometry, Path  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
+from nav_msgs.msg import Path as PathMsg  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rectifier_ros.nodes.plant_sim import PlantSim  # noqa: E402
 from rectifier_ros.scenarios import load_scenario  # noqa: E402
@@ -65,8 +68,8 @@ def plant(ros_context, leech_bundle):
                         + [Parameter(k, value=v) for k, v in params.items()])
         h = NodeHarness(ros_context, [node], probe_namespace='/')
         h.markers = h.subscribe('body_markers', MarkerArray, 1000)
-        h.paths = h.subscribe('path', Path, 1000)
-        h.heads = h.subscribe('head_path', Path, 1000)
+        h.paths = h.subscribe('path', PathMsg, 1000)
+        h.heads = h.subscribe('head_path', PathMsg, 1000)
         h.states = h.subscribe('joint_states', JointState, 1000)
         h.odoms = h.subscribe('odom', Odometry, 1000)
         h.commands = h.probe.create_publisher(JointState, 'joint_commands', 10)
@@ -168,3 +171,30 @@ def test_paths_grow_to_their_bound_with_the_state_stamps(plant, leech_bundle, le
     prev = [stamp_ns(p) for p in h.paths[-2].poses]
     last = [stamp_ns(p) for p in h.paths[-1].poses]
     assert last[:-1] == prev[1:]                          # the oldest dropped first
+
+
+def test_gait_markers_latch_the_body_envelope_of_each_gait(planner):
+    from rectifier_ros.models.body_points import gait_shapes
+    from rectifier_ros.nodes.gait_planner import ENVELOPE_PHASES
+    config = Path(__file__).resolve().parent.parent / 'config'
+    h = planner(params_file=config / 'leech.yaml', cli=['-p', 'plan_on_start:=false'])
+    gaits = h.subscribe()
+    ok, _ = h.call_plan()
+    assert ok and h.spin_until(lambda: gaits, 10.0)
+    envelopes = h.subscribe('/gait_markers', MarkerArray)    # after the publication: latched
+    assert h.spin_until(lambda: envelopes, 10.0)
+    msg = envelopes[-1]
+    chain = h.node._config.scenario.bundle.extras['chain']
+    shapes = gait_shapes(chain, h.node.gait, count=ENVELOPE_PHASES)
+    assert [m.id for m in msg.markers] == list(range(ENVELOPE_PHASES))
+    for m, shape in zip(msg.markers, shapes):
+        assert m.type == Marker.LINE_STRIP and m.header.frame_id == 'base_link'
+        assert stamp_ns(m) == stamp_ns(gaits[-1])
+        np.testing.assert_array_equal([[p.x, p.y] for p in m.points], shape)
+    # a family without body points (the SMR) publishes no envelope
+    smr = planner(params_file=config / 'smr.yaml', cli=['-p', 'plan_on_start:=false'],
+                  namespace='/smr')
+    none = smr.subscribe('/smr/gait_markers', MarkerArray)
+    assert smr.call_plan()[0]
+    smr.spin_for(0.5)
+    assert none == []
