@@ -238,3 +238,16 @@ def test_path_stream_bytes_are_the_path_trail(frame, size):
     assert stream.message() == markers.PathTrail(size, frame).message()
     with pytest.raises(ValueError):
         markers.PathStream(0)
+
+
+def test_chain_points_are_link_positions_call_after_call(leech):
+    from rectifier_ros.models.body_points import ChainPoints
+    plant, _ = leech
+    points = ChainPoints(plant.chain)
+    rng = np.random.default_rng(8)
+    for _ in range(4):      # the array is reused: no call may depend on the one before
+        theta, w = rng.normal(0.0, 1.0, plant.n), rng.normal(0.0, 2.0, 2)
+        got = points(theta, w)
+        # sums of ~20 terms of order |w| + length: round-off ~1e-15 m
+        np.testing.assert_allclose(got[:, :2], plant.link_positions(theta, w), atol=1e-13)
+        assert np.all(got[:, 2] == 0.0)

@@ -19,7 +19,8 @@ Points of a body for display (no ROS): a link chain along a gait, a batoid's win
 * :func:`wing_points`: the joints of both wings of a batoid (body frame, x across, y
   along the body) with their heights z for a shape theta of the bilinear model, the body
   joints r_{i,0} of each row at z = 0 appended;
-* :func:`wing_triangles`: a triangulation of a wing's points in the xy plane.
+* :func:`wing_triangles`: a triangulation of a wing's points in the xy plane;
+* :class:`ChainPoints`: a link chain's joint and end points into one array, for a stream.
 """
 
 import numpy as np
@@ -65,3 +66,31 @@ def wing_triangles(points):
     """Return triangles (m, 3) of a Delaunay triangulation of ``points``' x, y."""
     from scipy.spatial import Delaunay
     return Delaunay(np.asarray(points, dtype=float)[:, :2]).simplices.astype(int)
+
+
+class ChainPoints:
+    """
+    Joint and end points of a link chain written into one (n + 1, 3) array (z = 0).
+
+    The same points as ``LinkChain.link_positions`` by the recursion of the chain, in
+    complex form: from the head p_0 = 0, p_{i+1} = p_i + 2 l_i exp(j theta_i); then all
+    are shifted so that the mass-weighted mean of the link centres (p_i + p_{i+1}) / 2 is
+    the centre of mass w (its definition in (2.3)).  ``points`` is overwritten by each call.
+    """
+
+    def __init__(self, chain):
+        self._two_l = 2.0 * np.asarray(chain.half_lengths, dtype=float)
+        weights = np.asarray(chain.masses, dtype=float) / float(np.sum(chain.masses))
+        self._centre_weights = 0.5 * (np.append(weights, 0.0) + np.append(0.0, weights))
+        self._z = np.zeros(len(self._two_l) + 1, dtype=complex)
+        self.points = np.zeros((len(self._two_l) + 1, 3))
+
+    def __call__(self, theta, w):
+        """Return ``points`` for link angles ``theta`` (n) and centre of mass ``w`` (2)."""
+        z = self._z
+        z[0] = 0.0
+        np.cumsum(self._two_l * np.exp(1j * np.asarray(theta, dtype=float)), out=z[1:])
+        z += complex(w[0], w[1]) - self._centre_weights @ z
+        pts = self.points
+        pts[:, 0], pts[:, 1] = z.real, z.imag
+        return pts

@@ -84,4 +84,4 @@ class CdrTemplate:
 
     def payload(self, end=None):
         """Return the bytes to publish: the buffer, or its first ``end`` bytes."""
-        return bytes(self.buffer) if end is None else bytes(self.buffer[:end])
+        return bytes(self.buffer) if end is None else bytes(memoryview(self.buffer)[:end])

@@ -323,6 +323,8 @@ class PathStream:
                                            strides=(stride,))
             self._first[name] = np.ndarray((1,), dtype=dtype, buffer=cdr.buffer,
                                            offset=int(byte[name][0]))
+        self._uniform = starts[1] - starts[0] == stride and all(
+            byte[name][0] - starts[0] == byte[name][1] - starts[1] for name in byte)
         self._next = self._count = 0
 
     def __len__(self):
@@ -341,6 +343,16 @@ class PathStream:
         self._next = (k + 1) % self.max_length
         self._count = min(self._count + 1, self.max_length)
 
+    def _copy_rows(self, at, first, count):
+        """Copy ``count`` ring rows from row ``first`` on (wrapping) to byte ``at``."""
+        buf, ring, stride, size = self._buffer, memoryview(self._ring), self._stride, \
+            self.max_length
+        part = min(count, size - first)
+        buf[at:at + part * stride] = ring[first * stride:(first + part) * stride]
+        if count > part:
+            at += part * stride
+            buf[at:at + (count - part) * stride] = ring[:(count - part) * stride]
+
     def payload(self):
         """Return the serialized Path of the poses held, oldest first."""
         n, size, stride, buf = self._count, self.max_length, self._stride, self._buffer
@@ -348,21 +360,17 @@ class PathStream:
         head_sec, head_nsec = self._head
         if n == 0:
             buf[head_sec:head_sec + 4] = buf[head_nsec:head_nsec + 4] = bytes(4)
-            return bytes(buf[:self._start[0]])
+            return bytes(memoryview(buf)[:self._start[0]])
         oldest, newest = (self._next - n) % size, (self._next - 1) % size
-        for name, first in self._first.items():
-            first[0] = self._views[name][oldest]
-        ring, at = self._ring, self._start[1]
-        lo = (oldest + 1) % size
-        rest = n - 1
-        part = min(rest, size - lo)
-        buf[at:at + part * stride] = ring[lo * stride:(lo + part) * stride]
-        at += part * stride
-        if rest > part:
-            buf[at:at + (rest - part) * stride] = ring[:(rest - part) * stride]
-        buf[head_sec:head_sec + 4] = ring[newest * stride:newest * stride + 4]
-        buf[head_nsec:head_nsec + 4] = ring[newest * stride + 4:newest * stride + 8]
-        return bytes(buf[:self._start[1] + rest * stride])
+        if self._uniform:                    # pose 0 laid out as the others: all rows
+            self._copy_rows(self._start[0], oldest, n)
+        else:
+            for name, first in self._first.items():
+                first[0] = self._views[name][oldest]
+            self._copy_rows(self._start[1], (oldest + 1) % size, n - 1)
+        row = memoryview(self._ring)[newest * stride:newest * stride + 8]
+        buf[head_sec:head_sec + 4], buf[head_nsec:head_nsec + 4] = row[:4], row[4:]
+        return bytes(memoryview(buf)[:self._start[1] + (n - 1) * stride])
 
     def message(self):
         """Return :meth:`payload` as a nav_msgs/Path (for tests and logs)."""

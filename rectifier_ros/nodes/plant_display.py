@@ -35,6 +35,7 @@ from visualization_msgs.msg import MarkerArray
 from .markers import body_markers, MarkerStream, PathStream, to_frame, wing_markers
 from .ros_util import STREAM_QOS
 from ..core.errors import InvalidArgumentError
+from ..models.body_points import ChainPoints
 from ..models.registry import ParameterSpec
 
 FRAMES = ('odom', 'base_link')
@@ -128,6 +129,7 @@ class PlantDisplay:
             return
         self._key = key
         self._heading = getattr(plant, 'heading', None)
+        self._chain_points = ChainPoints(self._shape) if self._kind == 'chain' else None
         self._markers = None
         if self._kind is not None and values['marker_rate'] > 0:
             self._publisher(MarkerArray, 'body_markers')
@@ -157,26 +159,33 @@ class PlantDisplay:
     def _yaw(self, theta):
         return 0.0 if not callable(self._heading) else float(self._heading(theta))
 
-    def body_points(self, theta, w):
-        """Return (points (k, 3), positions (markers, 3)) of the body in the marker frame."""
-        plant = self._plant
+    def _centre(self, theta, w):
+        """The centre of mass (3,), as odom reports it: w + com_offset(theta), z padded."""
+        pos = np.asarray(w, dtype=float) + self._plant.com_offset(theta)
         com = np.zeros(3)
-        pos = np.asarray(w, dtype=float) + plant.com_offset(theta)
         com[:min(3, len(pos))] = pos[:3]
+        return com
+
+    def body_points(self, theta, com, chain=None):
+        """
+        Return (points (k, 3), positions (markers, 3)) of the body in the marker frame.
+
+        ``com`` is the centre of mass (3,); ``chain`` a link chain's world points at
+        theta and com (computed when None).
+        """
+        positions = np.zeros((2, 3))
         if self._kind == 'chain':
-            pts = self._shape.link_positions(theta, com[:2])
+            pts = self._chain_points(theta, com) if chain is None else chain
             if self._frame != self._odom:
-                pts = to_frame(pts, com[:2], self._yaw(theta))
-            out = np.zeros((len(pts), 3))
-            out[:, :2] = pts
-            positions = np.zeros((2, 3))
-            positions[1] = out[0]
-            return out, positions
+                pts = pts.copy()
+                pts[:, :2] = to_frame(pts[:, :2], com[:2], self._yaw(theta))
+            positions[1] = pts[0]
+            return pts, positions
         from ..models.body_points import wing_points
         pts = np.vstack(wing_points(self._shape, np.asarray(theta) - self._plant.eta))
         if self._frame == self._odom:
             pts = pts + com
-        return pts, np.zeros((2, 3))
+        return pts, positions
 
     def update(self, t, theta, w, stamp):
         """After a state publication: publish what is due at integrator time ``t``."""
@@ -184,27 +193,25 @@ class PlantDisplay:
         if t < self._t:
             self.clear()                          # a reset: the paths restart
         self._t = t
-        if self._markers is not None and self._marker_rate.due(t):
-            points, positions = self.body_points(theta, w)
+        body = self._markers is not None and self._marker_rate.due(t)
+        path = self._paths is not None and self._path_rate.due(t)
+        if not (body or path):
+            return
+        com = self._centre(theta, w)
+        chain = None if self._chain_points is None else self._chain_points(theta, com)
+        if body:
+            points, positions = self.body_points(theta, com, chain)
             self._pubs['body_markers'].publish(self._markers.write(points, positions,
                                                                    stamp_ns))
-        if self._paths is not None and self._path_rate.due(t):
-            plant = self._plant
-            pos = np.asarray(w, dtype=float) + plant.com_offset(theta)
-            yaw = self._yaw(theta)
+        if path:
             com_path = self._paths[0]
-            com_path.append(stamp_ns, float(pos[0]), float(pos[1]) if len(pos) > 1 else 0.0,
-                            yaw)
+            com_path.append(stamp_ns, com[0], com[1], self._yaw(theta))
             self._pubs['path'].publish(com_path.payload())
             if len(self._paths) > 1:
-                self._append_head(stamp_ns, theta, pos)
+                # the head: the free end of link 1, heading away from the body
+                head = chain[0]
+                self._paths[1].append(stamp_ns, head[0], head[1], float(theta[0]) + math.pi)
                 self._pubs['head_path'].publish(self._paths[1].payload())
-
-    def _append_head(self, stamp_ns, theta, pos):
-        """The head: the free end of link 1, heading away from the body (theta_1 + pi)."""
-        pts = self._shape.link_positions(theta, pos[:2])
-        self._paths[1].append(stamp_ns, float(pts[0, 0]), float(pts[0, 1]),
-                              float(theta[0]) + math.pi)
 
     def clear(self):
         """Forget the paths (after a reset of the state)."""
