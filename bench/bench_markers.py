@@ -47,7 +47,7 @@ import rclpy  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rectifier_ros.core.stepper import PlantStepper  # noqa: E402
 from rectifier_ros.models.body_points import ChainPoints  # noqa: E402
-from rectifier_ros.nodes.markers import BodyMarkerWriter, body_markers  # noqa: E402
+from rectifier_ros.nodes.markers import body_markers, BodyMarkerWriter  # noqa: E402
 from rectifier_ros.nodes.markers import MarkerStream, PathStream, PathTrail  # noqa: E402
 from rectifier_ros.nodes.plant_sim import PlantSim  # noqa: E402
 from rectifier_ros.scenarios import load_scenario  # noqa: E402

@@ -198,7 +198,7 @@ def test_wing_markers_of_a_batoid_shape_follow_the_gait():
 
 
 def roundtrip(msg, msg_type):
-    """The message as a subscriber receives it (colours are float32 on the wire)."""
+    """Return the message as a subscriber receives it (colours are float32 on the wire)."""
     from rclpy.serialization import deserialize_message, serialize_message
     return deserialize_message(serialize_message(msg), msg_type)
 
@@ -251,3 +251,19 @@ def test_chain_points_are_link_positions_call_after_call(leech):
         # sums of ~20 terms of order |w| + length: round-off ~1e-15 m
         np.testing.assert_allclose(got[:, :2], plant.link_positions(theta, w), atol=1e-13)
         assert np.all(got[:, 2] == 0.0)
+
+
+def test_templates_built_one_after_another_find_their_fields():
+    # The serializer leaves padding bytes as it found them: a template built after others
+    # may carry their sentinels there.  Sentinels are never drawn twice, so each template
+    # still finds exactly its own fields.
+    trail = markers.PathTrail(100)
+    for k in range(100):
+        trail.append(k * NS, 0.1 * k, 0.0, 0.0)
+    want = trail.message()
+    for _ in range(20):
+        stream = markers.PathStream(100)
+        for k in range(100):
+            stream.append(k * NS, 0.1 * k, 0.0, 0.0)
+        assert stream.message() == want
+        markers.MarkerStream(markers.body_markers(np.random.default_rng(1).random((19, 2)), 0))

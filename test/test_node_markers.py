@@ -25,13 +25,13 @@ round-off of ~20 additions of numbers of order 1 (1e-9 m, 1e-9 rad).
 
 from pathlib import Path
 
+from nav_msgs.msg import Odometry
+from nav_msgs.msg import Path as PathMsg
 import numpy as np
 import pytest
 
 pytest.importorskip('visualization_msgs')
 
-from nav_msgs.msg import Odometry  # noqa: E402
-from nav_msgs.msg import Path as PathMsg  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rectifier_ros.nodes.plant_sim import PlantSim  # noqa: E402
 from rectifier_ros.scenarios import load_scenario  # noqa: E402
@@ -198,3 +198,24 @@ def test_gait_markers_latch_the_body_envelope_of_each_gait(planner):
     assert smr.call_plan()[0]
     smr.spin_for(0.5)
     assert none == []
+
+
+def test_the_rviz_configuration_shows_the_published_topics():
+    import yaml
+    root = Path(__file__).resolve().parent.parent
+    config = yaml.safe_load((root / 'rviz' / 'rectifier.rviz').read_text())
+
+    def topics(node):
+        if isinstance(node, dict):
+            if isinstance(node.get('Topic'), dict):
+                yield node['Class'], node['Topic']['Value']
+            for value in node.values():
+                yield from topics(value)
+        elif isinstance(node, list):
+            for value in node:
+                yield from topics(value)
+    shown = set(topics(config))
+    assert {('rviz_default_plugins/MarkerArray', 'body_markers'),
+            ('rviz_default_plugins/MarkerArray', 'gait_markers'),
+            ('rviz_default_plugins/Path', 'path'),
+            ('rviz_default_plugins/Path', 'head_path')} <= shown

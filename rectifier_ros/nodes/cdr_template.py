@@ -21,26 +21,60 @@ be written straight into the CDR bytes that ``serialize_message`` produced once,
 bytes published (``Publisher.publish`` accepts ``bytes``).  The fields are found by value:
 the template is built with distinct sentinel values (:func:`sentinels_f64`,
 :func:`sentinel_seconds`) and :meth:`CdrTemplate.locate_f64` / :meth:`locate_u32` return
-their indices in the float64 / uint32 views of the buffer.  CDR aligns an 8-byte field to
-8 bytes from the start of the payload, which follows the 4-byte encapsulation header; a
-4-byte field to 4 bytes.
+their indices in the float64 / uint32 views of the buffer.  The serializer leaves padding
+bytes as it found them, so they may hold earlier messages' numbers; every sentinel is
+therefore drawn once per process (a counter), and a value found twice is refused.  CDR
+aligns an 8-byte field to 8 bytes from the start of the payload, which follows the 4-byte
+encapsulation header; a 4-byte field to 4 bytes.
 """
+
+import itertools
 
 import numpy as np
 from rclpy.serialization import serialize_message
 
 #: CDR encapsulation header length (bytes before the payload).
 HEADER = 4
+_DRAWN = itertools.count()
 
 
-def sentinels_f64(count, start=0):
-    """Return ``count`` distinct float64 sentinels (values no message field takes)."""
-    return -7.654321e12 - 1.25 * np.arange(start, start + count)
+#: Sentinel numbers wrap after this many (the seconds stay below 2**31).
+_PERIOD = 50_000_000
+#: Templates built before a sentinel collision is given up (see :func:`build`).
+ATTEMPTS = 3
 
 
-def sentinel_seconds(count, start=0):
-    """Return ``count`` distinct (sec, nanosec) sentinels of a builtin_interfaces/Time."""
-    k = np.arange(start, start + count)
+def _draw(count):
+    start = next(_DRAWN)
+    for _ in range(count - 1):
+        next(_DRAWN)
+    return np.arange(start, start + count) % _PERIOD
+
+
+def build(make):
+    """
+    Return ``make()``, drawing fresh sentinels up to ATTEMPTS times.
+
+    A sentinel's 4-byte word may equal a word of another field (a double's half) by
+    chance; the template then refuses it (ValueError) and is built again.
+    """
+    for attempt in range(ATTEMPTS):
+        try:
+            return make()
+        except ValueError:
+            if attempt == ATTEMPTS - 1:
+                raise
+    return None
+
+
+def sentinels_f64(count):
+    """Return ``count`` float64 sentinels, none returned before in this process."""
+    return -7.654321e12 - 1.25 * _draw(count)
+
+
+def sentinel_seconds(count):
+    """Return ``count`` (sec, nanosec) sentinels of a Time, none returned before."""
+    k = _draw(count)
     return 1_987_000_000 + 3 * k, 987_600_000 + 7 * k
 
 

@@ -84,11 +84,11 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
+from .markers import envelope_markers
 from .messages import below_speed_floor, check_names, cmd_vel_speed, gait_to_trajectory
 from .messages import MAX_JOINTS, MAX_POINTS
 from .model_params import build_bundle, bundle_key, declare_default, declare_model_parameters
 from .model_params import freeze, resolve
-from .markers import envelope_markers
 from .plan_answer import answer_text
 from .ros_util import add_validator, diagnostic_array, LATCHED_QOS, parameter_values
 from .ros_util import run_node, STREAM_SUB_QOS

@@ -44,7 +44,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from .cdr_template import CdrTemplate, sentinel_seconds, sentinels_f64
+from .cdr_template import build, CdrTemplate, sentinel_seconds, sentinels_f64
 from .messages import time_msg
 
 BODY_COLOR = (0.95, 0.55, 0.1, 1.0)
@@ -237,7 +237,10 @@ class MarkerStream:
     """
 
     def __init__(self, msg):
-        msg = deserialize_message(serialize_message(msg), MarkerArray)   # no shared fields
+        data = serialize_message(msg)
+        build(lambda: self._build(deserialize_message(data, MarkerArray)))   # no shared fields
+
+    def _build(self, msg):
         counts = [len(m.points) for m in msg.markers]
         total, count = sum(counts), len(msg.markers)
         values = sentinels_f64(3 * (total + count))
@@ -289,6 +292,10 @@ class PathStream:
         if size < 1:
             raise ValueError(f'max_length must be >= 1, got {max_length}')
         self.max_length, self.frame_id = size, frame_id
+        build(self._build)
+
+    def _build(self):
+        size, frame_id = self.max_length, self.frame_id
         full = size + 2                      # spare elements give the sequence stride
         msg = Path()
         msg.header.frame_id = frame_id

@@ -160,7 +160,7 @@ class PlantDisplay:
         return 0.0 if not callable(self._heading) else float(self._heading(theta))
 
     def _centre(self, theta, w):
-        """The centre of mass (3,), as odom reports it: w + com_offset(theta), z padded."""
+        """Return the centre of mass (3,) as odom reports it: w + com_offset(theta)."""
         pos = np.asarray(w, dtype=float) + self._plant.com_offset(theta)
         com = np.zeros(3)
         com[:min(3, len(pos))] = pos[:3]
