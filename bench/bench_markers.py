@@ -24,8 +24,9 @@ through a real publisher, in two forms in the same run: ``objects`` (message obj
 A ``fraction`` is message time / plant time for the same simulated second.  ``node``: the
 plant_sim node in process at real_time_factor 0 for ``NODE_SECONDS`` simulated seconds:
 its CPU time (thread time: the executor, the plant and every publication) per simulated
-second with the display off and with body markers, path and head_path all at 30 Hz (100
-poses), in ``PAIRS`` alternating pairs; ``cost`` = the median of on / off - 1, and the
+second with the display off, with body markers, path and head_path all at 30 Hz (100
+poses), and with the defaults (markers 30 Hz, paths 5 Hz), in ``PAIRS`` alternating
+triples; ``cost`` = the median of on / off - 1, and the
 CPU time inside ``PlantDisplay.update`` (all it does) per simulated second, over the
 node's CPU time without display and over the plant's second above.
 
@@ -167,15 +168,19 @@ def main():
         node.destroy_node()
         off = {'marker_rate': 0.0, 'path_rate': 0.0}
         on = {'marker_rate': 30.0, 'path_rate': 30.0, 'path_length': 100}
-        pairs = [(node_cpu(context, off)[0], node_cpu(context, on)) for _ in range(PAIRS)]
-        display = statistics.median(on[1] for _, on in pairs)
-        out['node'] = {'cpu_s_per_sim_s_off': [a for a, _ in pairs],
-                       'cpu_s_per_sim_s_on': [b[0] for _, b in pairs],
-                       'display_cpu_s_per_sim_s': [b[1] for _, b in pairs],
-                       'cost': statistics.median(b[0] / a - 1.0 for a, b in pairs),
-                       'display_over_node_off': display / statistics.median(
-                           a for a, _ in pairs),
-                       'display_over_plant_second': display / p}
+        defaults = {'marker_rate': 30.0, 'path_rate': 5.0, 'path_length': 100}
+        runs = [(node_cpu(context, off)[0], node_cpu(context, on), node_cpu(context, defaults))
+                for _ in range(PAIRS)]
+        base = statistics.median(a for a, _, _ in runs)
+        out['node'] = {'cpu_s_per_sim_s_off': [a for a, _, _ in runs]}
+        for label, k in (('all_30hz', 1), ('defaults', 2)):
+            display = statistics.median(r[k][1] for r in runs)
+            out['node'][label] = {
+                'cpu_s_per_sim_s': [r[k][0] for r in runs],
+                'display_cpu_s_per_sim_s': [r[k][1] for r in runs],
+                'cost': statistics.median(r[k][0] / r[0] - 1.0 for r in runs),
+                'display_over_node_off': display / base,
+                'display_over_plant_second': display / p}
     finally:
         rclpy.shutdown(context=context)
     print(json.dumps(out, indent=1))

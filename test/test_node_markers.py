@@ -219,3 +219,34 @@ def test_the_rviz_configuration_shows_the_published_topics():
             ('rviz_default_plugins/MarkerArray', 'gait_markers'),
             ('rviz_default_plugins/Path', 'path'),
             ('rviz_default_plugins/Path', 'head_path')} <= shown
+
+
+def test_batoid_wings_are_the_grids_of_the_bilinear_shape(ros_context):
+    # The batoid has no nonlinear plant: its bilinear state theta gives the joint heights
+    # (body_points.wing_points); in odom the grid sits at the odometry position.
+    import rclpy
+    from rectifier_ros.core.plant import BilinearPlant
+    from rectifier_ros.models.body_points import wing_points
+    from rectifier_ros.nodes.plant_display import PlantDisplay
+    scenario = load_scenario('wing_high_aspect')
+    bundle, plant = scenario.bundle, BilinearPlant(scenario.bundle.bilinear)
+    theta = scenario.plan(objective='curvature_rate').gait.sample(0.01)['theta']
+    w = np.array([0.01, 0.2, -0.03])
+    node = rclpy.create_node('display_probe', context=ros_context)
+    try:
+        for frame, offset in (('odom', w), ('base_link', np.zeros(3))):
+            display = PlantDisplay(node)
+            display.configure(bundle, plant, {'marker_rate': 30.0, 'marker_frame': frame,
+                                              'path_rate': 5.0, 'path_length': 10},
+                              ('odom', 'base_link'))
+            points, positions = display.body_points(theta, display._centre(theta, w))
+            display._markers.write(points, positions, 3 * NS)
+            msg = display._markers.message()
+            assert [(m.ns, m.id, m.type) for m in msg.markers] == [
+                ('wing', 0, Marker.POINTS), ('wing', 1, Marker.POINTS)]
+            for m, want in zip(msg.markers, wing_points(bundle, theta)):
+                assert m.header.frame_id == frame and stamp_ns(m) == 3 * NS
+                np.testing.assert_array_equal([[p.x, p.y, p.z] for p in m.points],
+                                              want + offset)
+    finally:
+        node.destroy_node()

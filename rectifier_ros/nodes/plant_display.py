@@ -30,6 +30,7 @@ import math
 
 from nav_msgs.msg import Path
 import numpy as np
+from rclpy.event_handler import PublisherEventCallbacks
 from visualization_msgs.msg import MarkerArray
 
 from .markers import body_markers, MarkerStream, PathStream, to_frame, wing_markers
@@ -111,8 +112,16 @@ class PlantDisplay:
         self._t = -math.inf
 
     def _publisher(self, msg_type, topic):
+        """
+        Create the publisher of ``topic`` once, without QoS event handlers.
+
+        rclpy's default handlers (incompatible QoS / type warnings) are waitables that the
+        executor adds to every wait; a display topic does without them.
+        """
         if topic not in self._pubs:
-            self._pubs[topic] = self._node.create_publisher(msg_type, topic, STREAM_QOS)
+            self._pubs[topic] = self._node.create_publisher(
+                msg_type, topic, STREAM_QOS,
+                event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
         return self._pubs[topic]
 
     def configure(self, bundle, plant, values, frames):
