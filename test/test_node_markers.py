@@ -250,3 +250,15 @@ def test_batoid_wings_are_the_grids_of_the_bilinear_shape(ros_context):
                                               want + offset)
     finally:
         node.destroy_node()
+
+
+def test_display_parameters_change_at_run_time(plant, leech_gait):
+    h = plant(leech_gait, marker_rate=0.0, path_rate=0.0, path_length=3)
+    drive(h, until=0.2)
+    assert not h.markers and not h.paths
+    result = h.node.set_parameters([Parameter('marker_frame', value='map')])[0]
+    assert not result.successful and 'marker_frame must be one of' in result.reason
+    assert h.set_params({'marker_rate': 20.0, 'path_rate': 10.0}).successful
+    assert h.spin_until(lambda: len(h.paths) >= 5 and len(h.markers) >= 5, 30.0)
+    assert [len(p.poses) for p in h.paths[:5]] == [1, 2, 3, 3, 3]
+    assert h.markers[-1].markers[0].header.frame_id == 'odom'

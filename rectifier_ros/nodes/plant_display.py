@@ -131,7 +131,7 @@ class PlantDisplay:
         self._odom, base = frames
         self._frame = self._odom if values['marker_frame'] == 'odom' else base
         key = (id(bundle), id(plant), int(values['path_length']), frames,
-               values['marker_frame'])
+               values['marker_frame'], values['marker_rate'] > 0, values['path_rate'] > 0)
         self._marker_rate = _Rate(float(values['marker_rate']))
         self._path_rate = _Rate(float(values['path_rate']))
         if key == self._key:
