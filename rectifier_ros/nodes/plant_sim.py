@@ -21,6 +21,9 @@ scenario's plant with the fixed-step RK4 :class:`PlantStepper`, publishes
 applied input) and ``odom`` (nav_msgs/Odometry, centre of mass) at
 ``publish_rate`` (in simulated time), optionally ``/clock`` from the
 integrator, ``/diagnostics`` at 1 Hz, and serves ``~/reset`` (std_srvs/Trigger).
+For display (:mod:`~rectifier_ros.nodes.plant_display`) it publishes
+``body_markers`` (MarkerArray) and ``path`` / ``head_path`` (nav_msgs/Path) at
+``marker_rate`` / ``path_rate`` in simulated time, stamped like ``joint_states``.
 
 Input modes:
 
@@ -68,6 +71,7 @@ from std_srvs.srv import Trigger
 from .messages import time_msg
 from .model_params import build_bundle, bundle_key, declare_default, declare_model_parameters
 from .model_params import MODEL, resolve, SPEED
+from .plant_display import display_values, PARAMETERS as DISPLAY_PARAMETERS, PlantDisplay
 from .plant_params import DYNAMICS, INPUT_MODES, NODE_PARAMETERS
 from .ros_util import add_validator, CLOCK_QOS, declare_spec, diagnostic_array
 from .ros_util import executor_from_argv, parameter_values, run_node, stamp, STREAM_QOS
@@ -119,6 +123,9 @@ class PlantSim(Node):
         self._last_drop = ''
         for spec in NODE_PARAMETERS[1:]:
             declare_spec(self, spec)
+        for spec in DISPLAY_PARAMETERS:
+            declare_spec(self, spec)
+        self._display = PlantDisplay(self)
         self._family = self._declare_model(NODE_PARAMETERS[0])
         self._cfg = None
         self._pending = None
@@ -242,7 +249,7 @@ class PlantSim(Node):
             feedforward=bool(values['servo_feedforward']),
             engage_time=float(values['engage_time']),
             odom_frame=str(values['odom_frame']), base_frame=str(values['base_frame']),
-            step_limit=limit,
+            step_limit=limit, display=display_values(values),
             max_frequency=0.5 * float(values['servo_bandwidth']) if servo else math.inf,
             b_inv_t=np.linalg.inv(plant.B.T) if exact else None)
 
@@ -303,6 +310,8 @@ class PlantSim(Node):
         if not cfg.lockstep or old is None or old.plant is not cfg.plant:
             self._lock.clear()
         self._anchor()
+        self._display.configure(cfg.bundle, cfg.plant, cfg.display,
+                                (cfg.odom_frame, cfg.base_frame))
 
     def _stream_settings(self, cfg):
         """Return the CommandStream settings of ``cfg``."""
@@ -519,6 +528,7 @@ class PlantSim(Node):
         js.effort = [] if cfg.exact else stepper.u.tolist()
         self._js_pub.publish(js)
         self._odom_pub.publish(self._odometry(now, theta, theta_dot))
+        self._display.update(stepper.t, theta, stepper.w, now)
 
     def _odometry(self, now, theta, theta_dot):
         cfg = self._cfg
