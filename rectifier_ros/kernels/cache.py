@@ -82,17 +82,22 @@ def _owner_problem(st):
     return None
 
 
-def untrusted_directory(path):
-    """Return why ``path`` is not a private directory for kernels, or None when it is."""
+def _lstat_problem(path, is_kind, kind):
+    """Return why ``path`` (not followed if a link) is not a ``kind`` only we can write."""
     try:
         st = os.lstat(path)
     except OSError as exc:
         return f'cannot stat it ({exc.strerror})'
     if stat.S_ISLNK(st.st_mode):
         return 'it is a symbolic link'
-    if not stat.S_ISDIR(st.st_mode):
-        return 'it is not a directory'
-    problem = _owner_problem(st)
+    if not is_kind(st.st_mode):
+        return f'it is not a {kind}'
+    return _owner_problem(st)
+
+
+def untrusted_directory(path):
+    """Return why ``path`` is not a private directory for kernels, or None when it is."""
+    problem = _lstat_problem(path, stat.S_ISDIR, 'directory')
     if problem:
         return problem
     parent = os.path.dirname(os.path.abspath(path))
@@ -111,15 +116,7 @@ def untrusted_directory(path):
 
 def untrusted_file(path):
     """Return why the library ``path`` must not be loaded, or None when it may be."""
-    try:
-        st = os.lstat(path)
-    except OSError as exc:
-        return f'cannot stat it ({exc.strerror})'
-    if stat.S_ISLNK(st.st_mode):
-        return 'it is a symbolic link'
-    if not stat.S_ISREG(st.st_mode):
-        return 'it is not a regular file'
-    return _owner_problem(st)
+    return _lstat_problem(path, stat.S_ISREG, 'regular file')
 
 
 def _private_dir():
