@@ -51,6 +51,7 @@ import numpy as np
 import psutil
 from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.parameter import Parameter, parameter_value_to_python
+from rclpy.qos import qos_profile_parameters
 from rectifier_ros.testing.processes import START_TIMEOUT
 
 RATE = float(os.environ.get('RECTIFIER_LOAD_RATE', '100'))
@@ -95,7 +96,11 @@ def test_hundred_parameter_updates_per_second_while_streaming(loop):
     loop.start('gait_planner', nice=PLANNER_NICE)
     loop.wait(lambda: m.gaits and len(m.commands), START_TIMEOUT, 'the gait and commands')
     loop.settle(TRANSITION + 1.0)
-    clients = {name: m.node.create_client(SetParameters, f'{name}/set_parameters')
+    # The parameter services' own depth (rclpy's parameter clients use it too): with the
+    # services' default depth of 10 the client's reader drops answers that arrive in a burst
+    # faster than the monitor thread takes them, and those calls never complete.
+    clients = {name: m.node.create_client(SetParameters, f'{name}/set_parameters',
+                                          qos_profile=qos_profile_parameters)
                for name in ('cpg_oscillator', 'gait_planner')}
     loop.wait(lambda: all(c.service_is_ready() for c in clients.values()), START_TIMEOUT,
               'the parameter services')
