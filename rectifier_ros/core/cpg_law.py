@@ -40,20 +40,10 @@ import math
 import numpy as np
 
 from .errors import InvalidArgumentError
+from .validation import positive_finite as positive
 
 #: Relative settling tolerance reached at ``transition_time`` (from rest).
 SETTLE_TOLERANCE = 1e-3
-
-
-def positive(value, name):
-    """Return ``value`` as a positive finite float, or raise InvalidArgumentError naming it."""
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise InvalidArgumentError(f'{name} must be a real number, got {value!r}') from None
-    if not math.isfinite(x) or x <= 0:
-        raise InvalidArgumentError(f'{name} must be positive and finite, got {x}')
-    return x
 
 
 def settling_rate(transition_time, tolerance=SETTLE_TOLERANCE):

@@ -35,6 +35,7 @@ import numpy as np
 
 from .errors import InvalidArgumentError
 from .plant import as_f64
+from .validation import positive_finite
 
 MODES = ('torque', 'shape')
 
@@ -67,13 +68,7 @@ def _check_vector(value, name, size):
 
 
 def _check_step(dt, name='dt'):
-    try:
-        h = float(dt)
-    except (TypeError, ValueError):
-        raise InvalidArgumentError(f'`{name}` must be a real number, got {dt!r}') from None
-    if not math.isfinite(h) or h <= 0:
-        raise InvalidArgumentError(f'`{name}` must be positive and finite, got {h}')
-    return h
+    return positive_finite(dt, f'`{name}`')
 
 
 def _check_mode(mode):

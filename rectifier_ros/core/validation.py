@@ -122,12 +122,17 @@ def check_frequency_range(frequency_range):
     return lo, hi
 
 
+def positive_finite(value, name):
+    """Return ``value`` as a positive finite float, or raise InvalidArgumentError naming it."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise InvalidArgumentError(f'{name} must be a real number, got {value!r}') from None
+    if not np.isfinite(x) or x <= 0:
+        raise InvalidArgumentError(f'{name} must be positive and finite, got {x}')
+    return x
+
+
 def check_frequency(omega):
     """Return a single positive, finite frequency in rad/s."""
-    try:
-        w = float(omega)
-    except (TypeError, ValueError):
-        raise InvalidArgumentError(f'frequency must be a real number, got {omega!r}') from None
-    if not np.isfinite(w) or w <= 0:
-        raise InvalidArgumentError(f'frequency must be positive and finite, got {w}')
-    return w
+    return positive_finite(omega, 'frequency')
