@@ -182,7 +182,8 @@ def test_plant_killed_oscillator_unaffected_restart_resumes_from_reset(loop):
     speed = 0.157                                   # |speed| of config/leech.yaml (m/s)
     # Far enough that a restart from reset is told apart from a continuation even when
     # discovery hides the new plant's first seconds of odometry (up to a few seconds).
-    loop.wait(lambda: m.odom and m.odom[-1][2] < -0.8, 40.0, 'the leech swimming 80 cm')
+    # odom x is base_link's forward direction at the start (REP 103): head first is +x.
+    loop.wait(lambda: m.odom and m.odom[-1][2] > 0.8, 40.0, 'the leech swimming 80 cm')
     x_before = m.odom[-1][2]
     t_kill = loop.kill('plant_sim')
     loop.settle(1.5)
@@ -219,7 +220,7 @@ def test_plant_killed_oscillator_unaffected_restart_resumes_from_reset(loop):
         amp = float(np.abs(power.phi_hat).max())
         reach = 1e-2 + 3.0 * (t_int / 0.5) ** 2 * 1.2 * amp
         assert np.abs(state[2]).max() < reach, (state[2], t_int, reach)
-    loop.wait(lambda: m.odom[-1][2] < first[2] - 0.05, 30.0, 'the new plant swimming 5 cm')
+    loop.wait(lambda: m.odom[-1][2] > first[2] + 0.05, 30.0, 'the new plant swimming 5 cm')
     whole = check_stream(m.commands.between(t_kill - 0.5, time.monotonic()), [power],
                          'plant killed and restarted')
     for name in ('gait_planner', 'cpg_oscillator', 'plant_sim'):

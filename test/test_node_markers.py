@@ -223,31 +223,40 @@ def test_the_rviz_configuration_shows_the_published_topics():
 
 def test_batoid_wings_are_the_grids_of_the_bilinear_shape(ros_context):
     # The batoid has no nonlinear plant: its bilinear state theta gives the joint heights
-    # (body_points.wing_points); in odom the grid sits at the odometry position.
+    # (body_points.wing_points, body axes x right, y forward, z up); base_link is the body
+    # with x forward, y left, so a body point (x, y, z) is (y, -x, z) in base_link, and in
+    # odom the grid sits at the odometry position.
     import rclpy
     from rectifier_ros.core.plant import BilinearPlant
     from rectifier_ros.models.body_points import wing_points
+    from rectifier_ros.models.odometry import BaseLinkOdometry
     from rectifier_ros.nodes.plant_display import PlantDisplay
     scenario = load_scenario('wing_high_aspect')
     bundle, plant = scenario.bundle, BilinearPlant(scenario.bundle.bilinear)
     theta = scenario.plan(objective='curvature_rate').gait.sample(0.01)['theta']
-    w = np.array([0.01, 0.2, -0.03])
+    w = np.array([0.01, 0.2, -0.03])[:plant.p]
+    odometry = BaseLinkOdometry(bundle, plant)
+    state = odometry.update(0.0, theta, np.zeros_like(theta), w, np.zeros(plant.p))
+    body_w = dict(zip(bundle.info['axes'], w))
+    np.testing.assert_array_equal(state.position, [body_w.get('y', 0.0), -body_w.get('x', 0.0),
+                                                   body_w.get('z', 0.0)])
     node = rclpy.create_node('display_probe', context=ros_context)
     try:
-        for frame, offset in (('odom', w), ('base_link', np.zeros(3))):
+        for frame, offset in (('odom', state.position), ('base_link', np.zeros(3))):
             display = PlantDisplay(node)
             display.configure(bundle, plant, {'marker_rate': 30.0, 'marker_frame': frame,
                                               'path_rate': 5.0, 'path_length': 10},
-                              ('odom', 'base_link'))
-            points, positions = display.body_points(theta, display._centre(theta, w))
+                              ('odom', 'base_link'), odometry)
+            points, positions = display.body_points(theta, w, state)
             display._markers.write(points, positions, 3 * NS)
             msg = display._markers.message()
             assert [(m.ns, m.id, m.type) for m in msg.markers] == [
                 ('wing', 0, Marker.POINTS), ('wing', 1, Marker.POINTS)]
             for m, want in zip(msg.markers, wing_points(bundle, theta)):
                 assert m.header.frame_id == frame and stamp_ns(m) == 3 * NS
+                base = np.column_stack((want[:, 1], -want[:, 0], want[:, 2]))
                 np.testing.assert_array_equal([[p.x, p.y, p.z] for p in m.points],
-                                              want + offset)
+                                              base + offset)
     finally:
         node.destroy_node()
 

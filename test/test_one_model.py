@@ -28,6 +28,7 @@ import numpy as np
 import pytest
 from rclpy.parameter import Parameter
 from rectifier_ros.core import simulate
+from rectifier_ros.models.base_link import base_link_axes
 from rectifier_ros.nodes.cpg_oscillator import CpgOscillator
 from rectifier_ros.nodes.gait_planner import GaitPlanner
 from rectifier_ros.nodes.messages import gait_to_trajectory
@@ -114,15 +115,17 @@ def test_the_36_link_closed_loop_swims_with_35_joints(ros_context, leech36):
         # engage, 0.5 s, are over), against the same gait imposed on the nonlinear plant
         # offline: measured -0.1205 against -0.1202 m/s at 200 Hz (the command stream's
         # reconstruction costs 0.2 %), so 2 % is a margin, not a fit.  The head-first
-        # direction (negative x) is the leech's.
+        # direction (negative x) is the leech's; odom is REP 103 (base_link x from tail to
+        # head at the start), turned back into the model's axes by models/base_link.py.
         period = planner.gait.period
         ts = np.array([t(m) for m in odom])
         xs = np.array([m.pose.pose.position.x for m in odom])
         ys = np.array([m.pose.pose.position.y for m in odom])
         t0 = 2.5
         t1 = t0 + period * int((ts[-1] - t0) / period)
-        speed = (np.interp(t1, ts, xs) - np.interp(t0, ts, xs)) / (t1 - t0)
-        lateral = (np.interp(t1, ts, ys) - np.interp(t0, ts, ys)) / (t1 - t0)
+        forward = (np.interp(t1, ts, xs) - np.interp(t0, ts, xs)) / (t1 - t0)
+        left = (np.interp(t1, ts, ys) - np.interp(t0, ts, ys)) / (t1 - t0)
+        speed, lateral, _ = base_link_axes(plant._cfg.bundle).model_from_twist(forward, left)
         reference = nonlinear_shape_speed(leech36)
         assert reference < -0.1
         assert speed == pytest.approx(reference, rel=0.02), (speed, reference)

@@ -95,12 +95,13 @@ def test_three_processes_on_a_36_link_params_file_swim_with_35_joints(leech36, t
         t1 = ts[-1]
         t0 = t1 - WINDOW
         speed = (np.interp(t1, ts, xs) - np.interp(t0, ts, xs)) / WINDOW
-        # In one process this gait swims at -0.1205 m/s (test_one_model.py); across processes
-        # a descheduled node stalls the stream now and then (the plant holds its shape), so
-        # the bound asks for half of that: the body swims, head first.  A plant on another
-        # model than the commands does not move at all.
+        # In one process this gait swims at 0.1205 m/s along odom +x (test_one_model.py: the
+        # model's -0.1205, head first; odom x is base_link's forward axis at the start);
+        # across processes a descheduled node stalls the stream now and then (the plant
+        # holds its shape), so the bound asks for half of that: the body swims, head first.
+        # A plant on another model than the commands does not move at all.
         print(f'36-link processes: speed {speed:.4f} m/s over {WINDOW} s')
-        assert speed < -0.06, speed
+        assert speed > 0.06, speed
         plant = [s for d in diags for s in d.status
                  if s.hardware_id == f'{ns}/plant_sim']
         assert plant, 'no plant diagnostics'

@@ -21,9 +21,14 @@ time, the body as a MarkerArray (:class:`~rectifier_ros.nodes.markers.MarkerStre
 the latest poses of the centre of mass and of the head as nav_msgs/Path
 (:class:`~rectifier_ros.nodes.markers.PathStream`), all as serialized bytes.  The body is
 what the model offers: a link chain's joint and end points (``LinkChain.link_positions``
-of theta and the centre of mass; for the bilinear plant of a link chain theta is the
-same link angles), or a batoid's two wing grids (``body_points.wing_points`` of the
-bilinear shape, body frame) as POINTS; other models show their path only.
+of its absolute link angles and the centre of mass), or a batoid's two wing grids
+(``body_points.wing_points`` of the bilinear shape) as POINTS; other models show their
+path only.  Everything is drawn in the frames odom and TF use: the pose of base_link
+(:class:`~rectifier_ros.models.odometry.BaseLinkState`, the one odom carries) places
+the body, so the chain is drawn in odom with its link angles turned into odom axes
+(:meth:`BaseLinkOdometry.link_angles`), and in base_link (``marker_frame: base_link``)
+relative to that pose; the batoid's body axes (x right, y forward) are base_link's
+(-y, x).
 """
 
 import math
@@ -124,20 +129,20 @@ class PlantDisplay:
                 event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
         return self._pubs[topic]
 
-    def configure(self, bundle, plant, values, frames):
-        """Adopt the model, the display parameters and the frame names."""
+    def configure(self, bundle, plant, values, frames, odometry):
+        """Adopt the model, the display parameters, the frame names and the odometry."""
         self._plant = plant
+        self._odometry = odometry
         self._kind, self._shape = body_shape(bundle)
         self._odom, base = frames
         self._frame = self._odom if values['marker_frame'] == 'odom' else base
-        key = (id(bundle), id(plant), int(values['path_length']), frames,
+        key = (id(bundle), id(plant), id(odometry), int(values['path_length']), frames,
                values['marker_frame'], values['marker_rate'] > 0, values['path_rate'] > 0)
         self._marker_rate = _Rate(float(values['marker_rate']))
         self._path_rate = _Rate(float(values['path_rate']))
         if key == self._key:
             return
         self._key = key
-        self._heading = getattr(plant, 'heading', None)
         self._chain_points = ChainPoints(self._shape) if self._kind == 'chain' else None
         self._markers = None
         if self._kind is not None and values['marker_rate'] > 0:
@@ -154,7 +159,8 @@ class PlantDisplay:
 
     def _template(self):
         if self._kind == 'chain':
-            pts = self._shape.link_positions(self._plant.eta)
+            eta = self._plant.eta
+            pts = self._shape.link_positions(self._odometry.link_angles(eta, np.zeros(3)))
             return body_markers(pts, 0, self._frame)
         from ..models.body_points import wing_points
         left, right = wing_points(self._shape, np.zeros(self._plant.n))
@@ -165,38 +171,34 @@ class PlantDisplay:
             msg.markers.append(marker)
         return msg
 
-    def _yaw(self, theta):
-        return 0.0 if not callable(self._heading) else float(self._heading(theta))
-
-    def _centre(self, theta, w):
-        """Return the centre of mass (3,) as odom reports it: w + com_offset(theta)."""
-        pos = np.asarray(w, dtype=float) + self._plant.com_offset(theta)
-        com = np.zeros(3)
-        com[:min(3, len(pos))] = pos[:3]
-        return com
-
-    def body_points(self, theta, com, chain=None):
+    def body_points(self, theta, w, state, chain=None):
         """
         Return (points (k, 3), positions (markers, 3)) of the body in the marker frame.
 
-        ``com`` is the centre of mass (3,); ``chain`` a link chain's world points at
-        theta and com (computed when None).
+        ``state`` is the BaseLinkState of the plant state (theta, w); ``chain`` a link
+        chain's points in odom (computed when None).
         """
         positions = np.zeros((2, 3))
+        com = state.position
         if self._kind == 'chain':
-            pts = self._chain_points(theta, com) if chain is None else chain
+            pts = self.chain_points(theta, w, state) if chain is None else chain
             if self._frame != self._odom:
                 pts = pts.copy()
-                pts[:, :2] = to_frame(pts[:, :2], com[:2], self._yaw(theta))
+                pts[:, :2] = to_frame(pts[:, :2], com[:2], state.yaw)
             positions[1] = pts[0]
             return pts, positions
         from ..models.body_points import wing_points
-        pts = np.vstack(wing_points(self._shape, np.asarray(theta) - self._plant.eta))
+        body = np.vstack(wing_points(self._shape, np.asarray(theta) - self._plant.eta))
+        pts = np.column_stack((body[:, 1], -body[:, 0], body[:, 2]))
         if self._frame == self._odom:
             pts = pts + com
         return pts, positions
 
-    def update(self, t, theta, w, stamp):
+    def chain_points(self, theta, w, state):
+        """Return a link chain's joint and end points (n + 1, 3) in odom."""
+        return self._chain_points(self._odometry.link_angles(theta, w), state.position[:2])
+
+    def update(self, t, theta, w, stamp, state):
         """After a state publication: publish what is due at integrator time ``t``."""
         stamp_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
         if t < self._t:
@@ -206,20 +208,21 @@ class PlantDisplay:
         path = self._paths is not None and self._path_rate.due(t)
         if not (body or path):
             return
-        com = self._centre(theta, w)
-        chain = None if self._chain_points is None else self._chain_points(theta, com)
+        com = state.position
+        chain = None if self._chain_points is None else self.chain_points(theta, w, state)
         if body:
-            points, positions = self.body_points(theta, com, chain)
+            points, positions = self.body_points(theta, w, state, chain)
             self._pubs['body_markers'].publish(self._markers.write(points, positions,
                                                                    stamp_ns))
         if path:
             com_path = self._paths[0]
-            com_path.append(stamp_ns, com[0], com[1], self._yaw(theta))
+            com_path.append(stamp_ns, com[0], com[1], state.yaw)
             self._pubs['path'].publish(com_path.payload())
             if len(self._paths) > 1:
                 # the head: the free end of link 1, heading away from the body
                 head = chain[0]
-                self._paths[1].append(stamp_ns, head[0], head[1], float(theta[0]) + math.pi)
+                angle = float(self._odometry.link_angles(theta, w)[0]) + math.pi
+                self._paths[1].append(stamp_ns, head[0], head[1], angle)
                 self._pubs['head_path'].publish(self._paths[1].payload())
 
     def clear(self):

@@ -56,6 +56,11 @@ NODE_PARAMETERS = (
     ParameterSpec('engage_time', 0.5, 'shape mode: blend from the current shape into a '
                   'command stream that starts (after start-up, ~/reset or a timeout) over '
                   'this time (s)', min=0.0, max=60.0),
-    ParameterSpec('odom_frame', 'odom', 'Odometry header.frame_id'),
-    ParameterSpec('base_frame', 'base_link', 'Odometry child_frame_id'),
+    ParameterSpec('odom_frame', 'odom', 'Odometry header.frame_id and the /tf parent frame: '
+                  'the pose of base_link at the nominal posture at the start and after '
+                  '~/reset'),
+    ParameterSpec('base_frame', 'base_link', 'Odometry child_frame_id and the /tf child frame '
+                  '(REP 103: x from tail to head, models/base_link.py)'),
+    ParameterSpec('publish_tf', True, 'publish the transform odom_frame -> base_frame on /tf '
+                  '(tf2_msgs/TFMessage, the stamp and pose of odom)'),
 )

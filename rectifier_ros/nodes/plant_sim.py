@@ -18,9 +18,13 @@ plant_sim: a rectifier plant integrated in real time (or faster) under joint com
 Subscribes ``joint_commands`` (sensor_msgs/JointState), integrates the
 scenario's plant with the fixed-step RK4 :class:`PlantStepper`, publishes
 ``joint_states`` (actuator displacements phi = B^T theta, their rates, the
-applied input) and ``odom`` (nav_msgs/Odometry, centre of mass) at
-``publish_rate`` (in simulated time), optionally ``/clock`` from the
-integrator, ``/diagnostics`` at 1 Hz, and serves ``~/reset`` (std_srvs/Trigger).
+applied input), ``odom`` (nav_msgs/Odometry: the pose of ``base_frame`` in
+``odom_frame`` and its twist in base_frame axes, REP 103 / 105,
+:mod:`~rectifier_ros.models.odometry`) and, with ``publish_tf``, the same pose as
+the transform odom_frame -> base_frame on ``/tf``
+(:mod:`~rectifier_ros.nodes.odom_tf`), all at ``publish_rate`` (in simulated time)
+with one stamp, optionally ``/clock`` from the integrator, ``/diagnostics`` at
+1 Hz, and serves ``~/reset`` (std_srvs/Trigger).
 For display (:mod:`~rectifier_ros.nodes.plant_display`) it publishes
 ``body_markers`` (MarkerArray) and ``path`` / ``head_path`` (nav_msgs/Path) at
 ``marker_rate`` / ``path_rate`` in simulated time, stamped like ``joint_states``.
@@ -60,7 +64,6 @@ import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from nav_msgs.msg import Odometry
 import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -71,6 +74,7 @@ from std_srvs.srv import Trigger
 from .messages import time_msg
 from .model_params import build_bundle, bundle_key, declare_default, declare_model_parameters
 from .model_params import MODEL, resolve, SPEED
+from .odom_tf import OdomTf
 from .plant_display import display_values, PARAMETERS as DISPLAY_PARAMETERS, PlantDisplay
 from .plant_params import DYNAMICS, INPUT_MODES, NODE_PARAMETERS
 from .ros_util import add_validator, CLOCK_QOS, declare_spec, diagnostic_array
@@ -85,6 +89,7 @@ from ..core.servo import JointServo, servo_gains
 from ..core.stability import rk4_step_limit
 from ..core.stepper import PlantStepper, SimulationDivergedError
 from ..core.streamed_plant import StreamedPlant
+from ..models.odometry import BaseLinkOdometry
 
 #: Reasons a command is dropped (counters on /diagnostics).
 DROP_REASONS = ('no_names', 'wrong_joint_count', 'unknown_joint', 'duplicate_joint',
@@ -145,9 +150,10 @@ class PlantSim(Node):
         self._commands = None
         self._driver = None
         self._recovered = 0       # recoveries reported on /diagnostics so far
+        self._odometry = None
+        self._odom_tf = OdomTf(self)
         self._commit(self._configure(parameter_values(self)))
         self._js_pub = self.create_publisher(JointState, 'joint_states', STREAM_QOS)
-        self._odom_pub = self.create_publisher(Odometry, 'odom', STREAM_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', STREAM_QOS)
         self.create_subscription(JointState, 'joint_commands', self._on_command,
                                  STREAM_SUB_QOS)
@@ -249,6 +255,7 @@ class PlantSim(Node):
             feedforward=bool(values['servo_feedforward']),
             engage_time=float(values['engage_time']),
             odom_frame=str(values['odom_frame']), base_frame=str(values['base_frame']),
+            publish_tf=bool(values['publish_tf']),
             step_limit=limit, display=display_values(values),
             max_frequency=0.5 * float(values['servo_bandwidth']) if servo else math.inf,
             b_inv_t=np.linalg.inv(plant.B.T) if exact else None)
@@ -272,6 +279,7 @@ class PlantSim(Node):
             self._commands.configure(**self._stream_settings(cfg))
         if old is None or old.plant is not cfg.plant:
             self._stepper = PlantStepper(cfg.plant, cfg.dt, 'shape' if cfg.exact else 'torque')
+            self._odometry = BaseLinkOdometry(cfg.bundle, cfg.plant)
             self._clear_commands(rest)
             self._fault = ''
         elif (old.dt, old.mode, old.exact) != (cfg.dt, cfg.mode, cfg.exact) or \
@@ -310,8 +318,9 @@ class PlantSim(Node):
         if not cfg.lockstep or old is None or old.plant is not cfg.plant:
             self._lock.clear()
         self._anchor()
+        self._odom_tf.configure(cfg.publish_tf)
         self._display.configure(cfg.bundle, cfg.plant, cfg.display,
-                                (cfg.odom_frame, cfg.base_frame))
+                                (cfg.odom_frame, cfg.base_frame), self._odometry)
 
     def _stream_settings(self, cfg):
         """Return the CommandStream settings of ``cfg``."""
@@ -527,30 +536,15 @@ class PlantSim(Node):
         js.velocity = (plant.B.T @ theta_dot).tolist()
         js.effort = [] if cfg.exact else stepper.u.tolist()
         self._js_pub.publish(js)
-        self._odom_pub.publish(self._odometry(now, theta, theta_dot))
-        self._display.update(stepper.t, theta, stepper.w, now)
-
-    def _odometry(self, now, theta, theta_dot):
-        cfg = self._cfg
-        odom = Odometry()
-        odom.header.stamp = now
-        odom.header.frame_id = cfg.odom_frame
-        odom.child_frame_id = cfg.base_frame
-        pos, vel, yaw, rate = self._driver.body_motion()
-        odom.pose.pose.orientation.z = math.sin(yaw / 2)
-        odom.pose.pose.orientation.w = math.cos(yaw / 2)
-        odom.twist.twist.angular.z = rate
-        p = odom.pose.pose.position
-        for attr, value in zip(('x', 'y', 'z'), pos):
-            setattr(p, attr, float(value))
-        lin = odom.twist.twist.linear
-        for attr, value in zip(('x', 'y', 'z'), vel):
-            setattr(lin, attr, float(value))
-        return odom
+        w = stepper.w
+        state = self._odometry.update(stepper.t, theta, theta_dot, w, stepper.v)
+        self._odom_tf.publish(now, state, cfg.odom_frame, cfg.base_frame)
+        self._display.update(stepper.t, theta, w, now, state)
 
     def _on_reset(self, request, response):
         try:
             self._driver.reset()
+            self._odometry.reset()
             self._lock.clear()
             self._anchor()
             self._window = (time.perf_counter(), 0.0, self._compute)
@@ -591,6 +585,7 @@ class PlantSim(Node):
             'last_recovery': self._driver.last_recovery,
             'fault': self._fault,
             'lockstep': cfg.lockstep,
+            'tf': self._odom_tf.tf_state,
         }
         out.update(self._lock.statistics())
         self._counts['overruns'] = self._pacing.overruns
