@@ -189,3 +189,16 @@ def test_the_disk_odometry_is_a_rotation(bundles):
     state = odo.update(0.0, np.zeros(2), np.zeros(2), np.array([1.5]), np.array([0.8]))
     assert state.yaw == -1.5 and state.yaw_rate == -0.8
     np.testing.assert_array_equal(state.position, 0.0)
+
+
+def test_the_batoid_odometry_turns_body_axes_into_base_link(bundles):
+    # velocity axes (y, x, z) of the body: (b_y, b_x, b_z) -> base_link (b_y, -b_x, b_z)
+    bundle = bundles['batoid']
+    plant = BilinearPlant(bundle.bilinear)
+    odo = BaseLinkOdometry(bundle, plant)
+    theta = np.array(plant.eta)
+    state = odo.update(0.0, theta, np.zeros(plant.n), np.array([0.5, 0.1, -0.2]),
+                       np.array([0.3, 0.02, 0.01]))
+    np.testing.assert_array_equal(state.position, [0.5, -0.1, -0.2])
+    np.testing.assert_array_equal(state.linear, [0.3, -0.02, 0.01])
+    assert state.yaw == 0.0 and state.yaw_rate == 0.0

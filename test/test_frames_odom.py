@@ -171,6 +171,7 @@ def check_twist_is_the_pose_derivative(odoms):
         third = max(np.max(np.abs(np.diff(f, 2))) / dt ** 2 for f in world)
         bound = 2 * dt ** 2 / 6 * third + 1e-9
         err = np.max(np.abs(fd[name] - published[1:-1]))
+        print(f'twist {name}: central difference off by {err:.3g} (bound {bound:.3g})')
         assert err <= bound, (name, err, bound)
     return float(np.max(np.abs(vx)))
 
@@ -190,6 +191,8 @@ def test_forward_moves_base_link_along_plus_x_in_odom(plant, leech):
     late = t >= 1.0
     assert t[0] < 0.05 and abs(x[0]) < 1e-3          # base_link starts at the odom origin
     dx = (x[late][-1] - x[late][0]) / (t[late][-1] - t[late][0])
+    print(f'forward: odom x speed {dx:.4f} m/s, mean twist.linear.x {np.mean(vx[late]):.4f}, '
+          f'max |yaw| {np.max(np.abs(yaw)):.4f} rad')
     assert 0.5 * FORWARD < dx < 1.1 * FORWARD, dx
     # the mean forward twist is the mean speed along +x: the heading stays near 0
     assert np.max(np.abs(yaw)) < 0.1
@@ -221,6 +224,8 @@ def test_a_positive_yaw_rate_turns_counter_clockwise(plant, leech, yaw_rate):
     t, x, y, yaw, vx, vy, wz = poses(h.odoms)
     late = t >= 1.0
     rate = (yaw[late][-1] - yaw[late][0]) / (t[late][-1] - t[late][0])
+    print(f'turn {yaw_rate:+}: odom yaw rate {rate:+.4f} rad/s, mean angular.z '
+          f'{np.mean(wz[late]):+.4f}, mean linear.x {np.mean(vx[late]):.4f} m/s')
     assert math.copysign(1.0, rate) == math.copysign(1.0, yaw_rate)
     assert abs(rate) > abs(yaw_rate) / 3, rate
     assert np.mean(wz[late]) == pytest.approx(rate, rel=0.05)
@@ -230,6 +235,44 @@ def test_a_positive_yaw_rate_turns_counter_clockwise(plant, leech, yaw_rate):
     assert heading_speed > 0.3 * FORWARD and np.mean(vx[late]) > 0.3 * FORWARD
     check_tf_is_odom(h)
     check_twist_is_the_pose_derivative(h.odoms)
+
+
+def test_base_link_body_markers_sit_where_the_transform_puts_base_link(plant, leech):
+    # marker_frame base_link: the body drawn relative to the pose odom and /tf carry.  Its
+    # mass-weighted link centres are at the origin, and its heading (the heading weights
+    # w_h of docs/steering.md over the link directions, which point from head to tail)
+    # is pi: base_link x from tail to head.  A marker frame turned by any other angle
+    # than the TF's yaw fails the second check by that angle.  Tolerance 1e-9 (rounding
+    # of ~20 additions of order-1 numbers).
+    from rectifier_ros.models.link_chain.body_frame import BodyFrame
+    from visualization_msgs.msg import MarkerArray
+    bundle = leech.bundle
+    chain = bundle.extras['chain']
+    weights = BodyFrame(chain, bundle.info['eta']).heading_weights
+    gait = leech.plan(speed=-FORWARD).gait
+    h = plant(bundle, dynamics='nonlinear', input_mode='shape', marker_rate=20.0,
+              marker_frame='base_link')
+    markers = h.subscribe('body_markers', MarkerArray, 1000)
+    drive(h, gait, 'position', until=1.5)
+    odoms = {stamp_ns(m): m for m in h.odoms}
+    turned = 0.0
+    checked = 0
+    for msg in markers:
+        strip = msg.markers[0]
+        assert strip.header.frame_id == 'base_link'
+        odom = odoms.get(stamp_ns(strip))
+        if odom is None:
+            continue
+        checked += 1
+        pts = np.array([[p.x, p.y] for p in strip.points])
+        seg = np.diff(pts, axis=0)
+        centres = 0.5 * (pts[:-1] + pts[1:])
+        np.testing.assert_allclose(chain.masses @ centres / chain.masses.sum(), 0.0,
+                                   atol=1e-9)
+        angles = np.angle(-(seg[:, 0] + 1j * seg[:, 1]))    # tail -> head, near 0
+        assert weights @ angles == pytest.approx(0.0, abs=1e-9)
+        turned = max(turned, abs(yaw_of(odom.pose.pose.orientation)))
+    assert checked >= 20 and turned > 1e-3      # the body did turn in odom meanwhile
 
 
 def test_publish_tf_false_publishes_no_transform(plant, leech):

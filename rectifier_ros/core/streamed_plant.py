@@ -257,31 +257,3 @@ class StreamedPlant:
                               'that shape and engages the command stream again')
         if self.on_recovery is not None:
             self.on_recovery(self.last_recovery)
-
-    # -- output -----------------------------------------------------------------------
-    def body_motion(self, eps=1e-6):
-        """
-        Return the body's pose and twist: ``(position, velocity, yaw, yaw_rate)``.
-
-        The centre of mass ``w + com_offset(theta)`` and its velocity (the
-        offset's rate by central differences along ``theta_dot``, step
-        ``eps``); the plant's ``heading(theta)`` (0 without one) and its rate;
-        the velocity in the body frame (rotated by ``-yaw``, the nav_msgs
-        convention for a twist in the child frame), padded to three axes.
-        """
-        stepper = self.stepper
-        plant, theta, theta_dot = stepper.plant, stepper.theta, stepper.theta_dot
-        pos = stepper.w + plant.com_offset(theta)
-        vel = stepper.v + (plant.com_offset(theta + eps * theta_dot)
-                           - plant.com_offset(theta - eps * theta_dot)) / (2 * eps)
-        heading = getattr(plant, 'heading', None)
-        yaw = rate = 0.0
-        if callable(heading):
-            yaw = float(heading(theta))
-            rate = float(heading(theta + eps * theta_dot)
-                         - heading(theta - eps * theta_dot)) / (2 * eps)
-        vx = float(vel[0])
-        vy = float(vel[1]) if len(vel) > 1 else 0.0
-        c, s = math.cos(yaw), math.sin(yaw)
-        body = [c * vx + s * vy, -s * vx + c * vy, float(vel[2]) if len(vel) > 2 else 0.0]
-        return np.asarray(pos, dtype=float), np.array(body), yaw, rate
