@@ -82,7 +82,7 @@ class CommandedAxis(NamedTuple):
         return f'{"+" if self.sign > 0 else "-"}{self.component}'
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class BaseLinkAxes:
     """
     Where base_link lies in a model's axes (module docstring).

@@ -47,6 +47,7 @@ import numpy as np
 
 from .base_link import base_link_axes
 from .link_chain.body_frame import BodyFrame
+from ..core.plant import Plant
 
 #: Step (in units of theta_dot) of the central difference of the centre-of-mass offset.
 COM_EPS = 1e-6
@@ -119,6 +120,8 @@ class BaseLinkOdometry:
 
     def _com(self, theta, theta_dot, w, v):
         plant = self._plant
+        if type(plant).com_offset is Plant.com_offset:     # w is the centre of mass
+            return np.asarray(w, dtype=float), np.asarray(v, dtype=float)
         theta, theta_dot = np.asarray(theta, dtype=float), np.asarray(theta_dot, dtype=float)
         pos = np.asarray(w, dtype=float) + plant.com_offset(theta)
         vel = np.asarray(v, dtype=float) + (

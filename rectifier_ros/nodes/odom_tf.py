@@ -91,6 +91,7 @@ class OdomTf:
         self.tf_message = (lambda transforms: TFMessage(transforms=transforms)) \
             if TF_AVAILABLE else None
         self.requested = False
+        self._warned = False
 
     def configure(self, publish_tf):
         """Create or destroy the /tf publisher for ``publish_tf``."""
@@ -101,7 +102,8 @@ class OdomTf:
         elif not want and self.tf_publisher is not None:
             self._node.destroy_publisher(self.tf_publisher)
             self.tf_publisher = None
-        if self.requested and not TF_AVAILABLE:
+        if self.requested and not TF_AVAILABLE and not self._warned:
+            self._warned = True
             self._node.get_logger().warning(
                 'publish_tf: tf2_msgs is not installed, /tf is not published (odom is)')
 
