@@ -297,3 +297,30 @@ def test_reset_puts_base_link_back_at_the_odom_origin(plant, leech):
     first = next(m for m in h.odoms[count:] if stamp_ns(m) == 0)
     p, q = first.pose.pose.position, first.pose.pose.orientation
     assert (p.x, p.y, q.z, q.w) == (0.0, 0.0, 0.0, 1.0)
+
+
+def test_the_disk_turns_clockwise_at_a_positive_speed(plant):
+    # smr (3.9): base_link is the disk, its yaw rate -varpi (models/base_link.py).  The
+    # optimal orbit for speed +1 (a circle of radius r) streamed as the mass position
+    # (B = I: shape exact, engaged over engage_time 0.5 s); the disk spins up towards the
+    # speed with time constant tau = J / (a + c r^2), so from 3.5 s on it turns clockwise at
+    # no less than 1 - exp(-(3.5 - 0.5) / tau) of it (2 % below for the engage's blend).
+    smr = load_scenario('smr')
+    gait = smr.plan(speed=1.0).gait
+    params = smr.model_parameters
+    r = float(np.abs(gait.phi_hat[0]))
+    assert np.abs(gait.phi_hat[1]) == pytest.approx(r)              # a circle (Lemma 4)
+    tau = params['disk_inertia'] / (params['bearing_friction'] + params['friction'] * r ** 2)
+    floor = 1.0 - math.exp(-(3.5 - 0.5) / tau) - 0.02
+    h = plant(smr.bundle, input_mode='shape')
+    assert h.node._cfg.exact
+    drive(h, gait, 'position', until=4.0)
+    t, x, y, yaw, vx, vy, wz = poses(h.odoms)
+    late = t >= 3.5
+    print(f'disk: odom yaw rate {np.mean(wz[late]):+.4f} rad/s at speed +1 '
+          f'(floor {floor:.3f}, tau {tau:.3f} s)')
+    assert np.all(x == 0.0) and np.all(y == 0.0) and np.all(vx == 0.0)
+    assert -1.0 < np.mean(wz[late]) < -floor
+    assert yaw[-1] < -1.0
+    check_tf_is_odom(h)
+    check_twist_is_the_pose_derivative(h.odoms)
