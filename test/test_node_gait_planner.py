@@ -36,7 +36,7 @@ import pytest
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rectifier_ros.core.errors import RectifierValueError
-from rectifier_ros.core.plan_worker import PlanOutcome, SolverThread
+from rectifier_ros.core.plan_worker import PlanOutcome, PlanWorker
 from rectifier_ros.models import registry, smr
 from rectifier_ros.nodes.gait_planner import GaitPlanner, NODE_PARAMETERS, STATUSES
 from rectifier_ros.nodes.messages import gait_to_trajectory
@@ -256,22 +256,33 @@ def test_plan_outcome_json_fast_path_and_fallback_agree():
         {'n': 3, 'nan': None, 'inf': None, 't': [1, 2], 'flag': True}
 
 
-def test_solver_thread_runs_jobs_in_order_and_ends_when_stopped():
-    worker = SolverThread()
-    seen, done = [], threading.Event()
-    for k in range(3):
-        worker.submit(lambda k=k: seen.append((k, threading.current_thread())))
-    worker.submit(done.set)
-    assert done.wait(10.0)
-    first = seen[0][1]
-    assert [k for k, _ in seen] == [0, 1, 2] and all(t is first for _, t in seen)
-    assert first is not threading.current_thread() and first.daemon
+def test_plan_worker_runs_the_newest_job_and_drops_waiting_ones():
+    notified = threading.Semaphore(0)
+    worker = PlanWorker(notified.release)
+    gate, started = threading.Event(), threading.Event()
+
+    def first():
+        started.set()
+        assert gate.wait(10.0)
+        return threading.current_thread()
+
+    assert worker.submit(1, first) == []
+    assert started.wait(10.0) and worker.running == 1
+    assert worker.submit(2, lambda: 2) == []
+    assert worker.submit(3, lambda: 1 / 0) == [2]        # 2 waited: replaced, never runs
+    assert worker.pending == 3
+    gate.set()
+    assert notified.acquire(timeout=10.0) and notified.acquire(timeout=10.0)
+    ends = worker.finished()
+    assert [e.key for e in ends] == [1, 3] and worker.finished() == []
+    thread = ends[0].value
+    assert thread is not threading.current_thread() and thread.daemon
+    assert ends[0].error is None and isinstance(ends[1].error, ZeroDivisionError)
     worker.stop()
-    first.join(10.0)
-    assert not first.is_alive()
-    again = threading.Event()
-    worker.submit(again.set)                  # a later job starts a new thread
-    assert again.wait(10.0)
+    thread.join(10.0)
+    assert not thread.is_alive()
+    assert worker.submit(4, lambda: 4) == []              # a later job starts a new thread
+    assert notified.acquire(timeout=10.0) and worker.finished()[0].value == 4
     worker.stop()
 
 

@@ -30,7 +30,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rectifier_ros.core.errors import InvalidArgumentError
 from rectifier_ros.nodes.gait_planner import GaitPlanner
-from rectifier_ros.nodes.messages import cmd_vel_speed
+from rectifier_ros.nodes.messages import cmd_vel_twist
 from rectifier_ros.nodes.plan_answer import FIELDS
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -75,6 +75,7 @@ def test_setting_a_parameter_to_its_value_does_not_replan(planner):
     # A changed value still re-plans.
     assert h.node.set_parameters([Parameter('speed', value=1.2)])[0].successful
     assert h.spin_until(lambda: h.node.counts['plan_attempts'] == attempts + 1, 10.0)
+    assert h.spin_until(lambda: not h.node.planning, 10.0)     # the plan runs in its thread
     assert h.node.gait.speed_target == 1.2
 
 
@@ -126,9 +127,11 @@ def test_cmd_vel_twist_when_not_stamped(planner):
         'gait_planner', '/')).get('/cmd_vel') == ['geometry_msgs/msg/TwistStamped'], 5.0)
 
 
-def test_cmd_vel_speed_is_linear_x_in_the_scenario_convention():
-    assert cmd_vel_speed(_plain(-0.2)) == -0.2
-    assert cmd_vel_speed(_stamped(0.3).twist) == 0.3
+def test_cmd_vel_twist_reads_linear_x_y_and_angular_z():
+    msg = _plain(-0.2)
+    msg.linear.y, msg.angular.z = 0.1, 0.5
+    assert cmd_vel_twist(msg) == (-0.2, 0.1, 0.5)
+    assert cmd_vel_twist(_stamped(0.3).twist) == (0.3, 0.0, 0.0)
 
 
 # -- the ~/plan_gait answer ----------------------------------------------------------------

@@ -13,24 +13,26 @@
 # limitations under the License.
 
 """
-Running plans off the caller's thread: the solver thread and the plan outcome.
+Running plans off the caller's thread: the plan worker and the plan outcome.
 
-:class:`SolverThread` runs solves one at a time in one daemon thread, so
-that a caller waiting for a solve (the ``gait_planner`` node's executor
-callback) can stop waiting at once when it is told to (a shutdown) instead
-of after the solve.  :class:`PlanOutcome` is the result of one plan attempt
+:class:`PlanWorker` runs plan jobs in one daemon thread and hands each
+outcome back without blocking the caller: the caller submits a job under an
+increasing key and is notified (``notify()``, called from the worker thread,
+e.g. an rclpy guard condition's ``trigger``) when an outcome is ready, then
+collects it with :meth:`PlanWorker.finished` in its own thread.  Only the
+newest job waits: a job that has not started when a newer one is submitted
+is dropped (its key is returned by :meth:`PlanWorker.submit`); a running job
+cannot be interrupted and finishes, and the caller discards its outcome if
+a newer key exists.  :class:`PlanOutcome` is the result of one plan attempt
 as the planner reports it (status and JSON-able payload).
 """
 
+from collections import deque
 from dataclasses import dataclass
 import json
-import queue
 import threading
 
 from .jsonable import jsonable
-
-#: How often a caller waiting for a solve checks whether to keep waiting (s).
-WAIT_POLL = 0.05
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,67 +51,93 @@ class PlanOutcome:
             return json.dumps(jsonable(self.payload), allow_nan=False, sort_keys=True)
 
 
-class PlanCancelled(Exception):
-    """The wait for a solve was abandoned (the caller stopped waiting)."""
+@dataclass(frozen=True, eq=False)
+class Finished:
+    """A job's end: its ``key``, and ``value`` (its return) or ``error`` (what it raised)."""
+
+    key: int
+    value: object = None
+    error: BaseException = None
 
 
-class SolverThread:
+class PlanWorker:
     """
-    One daemon thread that runs the solves handed to it, one at a time.
+    One daemon thread that runs the newest job handed to it (module docstring).
 
-    Started on the first job and kept for the next ones (no thread start
-    handshake per solve).
+    Started on the first job and kept for the next ones.  ``notify()`` is
+    called in the worker thread after each outcome is queued; it must not
+    block (an rclpy guard condition's ``trigger`` does not).
     """
 
-    def __init__(self, name='gait_planner_solve'):
+    def __init__(self, notify, name='gait_planner_solve'):
         """Create the worker; its thread starts with the first job."""
+        self._notify = notify
         self._name = name
-        self._jobs = queue.SimpleQueue()
+        self._lock = threading.Condition()
+        self._pending = None
+        self._running = None
+        self._done = deque()
         self._thread = None
+        self._stopped = False
 
-    def submit(self, job):
-        """Run ``job()`` in the thread (after any job still running)."""
-        if self._thread is None:
-            self._thread = threading.Thread(target=self._loop, args=(self._jobs,),
-                                            name=self._name, daemon=True)
-            self._thread.start()
-        self._jobs.put(job)
-
-    @staticmethod
-    def _loop(jobs):
-        for job in iter(jobs.get, None):
-            job()
-
-    def run(self, fn, keep_waiting, poll=WAIT_POLL):
+    def submit(self, key, job):
         """
-        Run ``fn()`` in the thread and return its result (or raise its exception).
+        Run ``job()`` in the thread under ``key``; return the keys of jobs it replaced.
 
-        Every ``poll`` seconds ``keep_waiting()`` is asked; once it is false
-        the wait ends with :class:`PlanCancelled` (the solve itself runs on
-        in the daemon thread, its result is dropped).
+        A job submitted while another runs waits for it; a job still waiting is
+        replaced (its key is returned, it never runs).
         """
-        box = {}
-        done = threading.Event()
+        with self._lock:
+            dropped = [] if self._pending is None else [self._pending[0]]
+            self._pending = (key, job)
+            self._stopped = False
+            if self._thread is None:
+                self._thread = threading.Thread(target=self._loop, name=self._name, daemon=True)
+                self._thread.start()
+            self._lock.notify()
+        return dropped
 
-        def work():
+    @property
+    def running(self):
+        """Key of the job running now, or None."""
+        with self._lock:
+            return self._running
+
+    @property
+    def pending(self):
+        """Key of the job waiting to run, or None."""
+        with self._lock:
+            return None if self._pending is None else self._pending[0]
+
+    def finished(self):
+        """Return (and forget) the :class:`Finished` jobs, oldest first."""
+        out = []
+        while self._done:
+            out.append(self._done.popleft())
+        return out
+
+    def _loop(self):
+        while True:
+            with self._lock:
+                while self._pending is None and not self._stopped:
+                    self._lock.wait()
+                if self._stopped:
+                    self._thread = None
+                    return
+                (key, job), self._pending = self._pending, None
+                self._running = key
             try:
-                box['result'] = fn()
-            except BaseException as exc:  # noqa: B902 - re-raised in the caller
-                box['error'] = exc
-            finally:
-                done.set()
-
-        self.submit(work)
-        while not done.wait(poll):
-            if not keep_waiting():
-                raise PlanCancelled()
-        if 'error' in box:
-            raise box['error']
-        return box['result']
+                end = Finished(key, value=job())
+            except BaseException as exc:  # noqa: B902 - handed to the caller
+                end = Finished(key, error=exc)
+            with self._lock:
+                self._running = None
+            self._done.append(end)
+            self._notify()
 
     def stop(self):
-        """Let the thread end after its current job (a later submit starts a new one)."""
-        if self._thread is not None:
-            self._jobs.put(None)
-            self._jobs = queue.SimpleQueue()
-            self._thread = None
+        """Drop a waiting job and let the thread end after its current job."""
+        with self._lock:
+            self._pending = None
+            self._stopped = True
+            self._lock.notify()

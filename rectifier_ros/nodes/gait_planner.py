@@ -41,30 +41,41 @@ Interfaces (relative names): service ``~/plan_gait`` (std_srvs/Trigger, JSON
 message), topic ``gait`` (JointTrajectory, reliable + transient local, depth 1),
 ``gait_markers`` (MarkerArray, same QoS: a link chain's body at a few phases of the gait,
 ``base_link``, published with each gait),
-subscription ``cmd_vel`` (geometry_msgs/Twist), ``/diagnostics``.
+``gait_target`` (geometry_msgs/TwistStamped, same QoS: the REP 103 twist of ``base_link``
+each gait was planned for, stamped like its ``gait`` message),
+subscription ``cmd_vel`` (geometry_msgs/TwistStamped or Twist), ``/diagnostics``.
 
-``cmd_vel``: ``linear.x`` is the target average speed in the scenario's own
-sign convention (the first axis of the model's body velocity v; for the leech
-negative = head first).  Other fields are ignored.  The value is written to the
-``speed`` parameter when the (rate-limited) re-plan runs, so ``speed`` always
-shows the commanded target; |linear.x| < ``cmd_vel_deadband`` and non-finite
-values are ignored and counted.
+``cmd_vel`` is REP 103 in ``base_link`` axes (``linear.x > 0`` forward,
+``angular.z > 0`` counter-clockwise), converted at this boundary to the
+model's axes (:mod:`.twist_command`, :mod:`rectifier_ros.models.base_link`):
+the ``speed`` parameter keeps the model's sign (leech: ``speed = -linear.x``)
+and ``yaw_rate`` is ``angular.z``.  The command is written to ``speed`` and
+``yaw_rate`` when the (rate-limited) re-plan runs, so the parameters always
+show the commanded target; speeds below ``cmd_vel_deadband`` are ignored,
+non-finite values and commands that cannot be planned (across the swimming
+axis, a turn tighter than ``min_turn_radius``, out of the parameter ranges)
+are rejected; all are counted.  Which planner runs (body-frame turning
+planner for a straight link chain at every yaw rate, the scenario's optimum
+otherwise; ``refine``) is :mod:`.plan_job`'s.
 
 Plan outcomes (``status`` in the JSON): ``ok``, ``invalid`` (the parameters do
 not make a problem), ``infeasible``, ``unbounded``, ``boundary`` (optimum at an
 end of the searched range), ``amplitude`` (refused by the small-oscillation
 bound), ``failed`` (numerical failure), ``error`` (internal, logged).  Only
-``ok`` publishes; otherwise the last good gait stays latched.
+``ok`` publishes; otherwise the last good gait stays latched
+(``refine_failed``: the refinement failed, the bilinear gait is not published).
 
-Solving blocks the executor for one solve (solve times per model in
-``bench/RESULTS.md``).  The solve itself runs in a daemon thread
-(:class:`~rectifier_ros.core.plan_worker.SolverThread`) that the callback
-waits for, so that SIGINT / SIGTERM end the wait at once; the executor still
-runs nothing else meanwhile.  An ``ok`` service answer is sent
-after the gait is published; the diagnostics and the result's log line follow
-after the reply.  Rate limiting, the 1 Hz
-diagnostics timer excepted, uses wall time (steady clock), also under
-``use_sim_time``.
+Plans never block the executor: each runs in the worker thread
+(:class:`~rectifier_ros.core.plan_worker.PlanWorker`), which hands the
+outcome back through a guard condition; the executor publishes it and answers
+the service calls waiting for it (:mod:`.deferred_service`).  A newer plan
+request supersedes an older one: a request not yet started is dropped, a
+running one finishes and its result is discarded; either way its service
+calls are answered with the outcome of the newest plan, and
+``plans_superseded`` counts it.  An ``ok`` service answer is sent after the
+gait is published; the diagnostics and the result's log line follow.  Rate
+limiting, the 1 Hz diagnostics timer excepted, uses wall time (steady clock),
+also under ``use_sim_time``.
 """
 
 from dataclasses import dataclass, replace as dc_replace
@@ -84,17 +95,20 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
+from .deferred_service import DeferredService
 from .markers import envelope_markers
-from .messages import below_speed_floor, check_names, cmd_vel_speed, gait_to_trajectory
-from .messages import MAX_JOINTS, MAX_POINTS
+from .messages import below_speed_floor, check_names, cmd_vel_twist, gait_to_trajectory
+from .messages import MAX_JOINTS, MAX_POINTS, twist_stamped
 from .model_params import build_bundle, bundle_key, declare_default, declare_model_parameters
 from .model_params import freeze, resolve
 from .plan_answer import answer_text
+from .plan_job import check_turn, REFINE_FIELDS, REFINE_MODES, run_plan
 from .ros_util import add_validator, diagnostic_array, LATCHED_QOS, parameter_values
 from .ros_util import run_node, STREAM_SUB_QOS
+from .twist_command import gait_twist, model_command, NONFINITE, OK, REJECTED
 from ..core.amplitude import AMPLITUDE_MEASURES, gait_amplitudes
 from ..core.errors import InvalidArgumentError, RectifierValueError
-from ..core.plan_worker import PlanCancelled, PlanOutcome, SolverThread
+from ..core.plan_worker import PlanOutcome, PlanWorker
 from ..core.threads import limit_blas_threads
 from ..core.validation import check_frequency_range
 from ..models.body_points import gait_shapes
@@ -128,14 +142,31 @@ NODE_PARAMETERS = (
                   'actuator_norm = ||phi_hat||', choices=AMPLITUDE_MEASURES),
     ParameterSpec('allow_large_amplitude', False,
                   'publish gaits beyond max_shape_amplitude anyway'),
+    ParameterSpec('yaw_rate', 0.0,
+                  'target average yaw rate, rad/s, counter-clockwise positive (REP 103 and the '
+                  "model's sign); nonzero needs a model that turns (a straight link chain)",
+                  min=-100.0, max=100.0),
+    ParameterSpec('min_turn_radius', 2.0,
+                  'smallest turn radius |speed| / |yaw_rate| accepted, in body lengths '
+                  '(0 = no bound)', min=0.0, max=1e6),
+    ParameterSpec('refine', 'none',
+                  'nonlinear = refine the bilinear optimum on the nonlinear link chain '
+                  '(rectifier-gait plan --refine nonlinear); straight gaits only',
+                  choices=REFINE_MODES),
 )
 READ_ONLY = ('scenario', 'model')
 #: Changes of these (and of every ``<family>.*``) re-plan when replan_on_change.
 REPLAN_NAMES = frozenset(s.name for s in PLANNING_PARAMETERS) | {
     'joint_names', 'max_shape_amplitude', 'max_shape_amplitude_measure',
-    'allow_large_amplitude'}
+    'allow_large_amplitude', 'yaw_rate', 'min_turn_radius', 'refine'}
 STATUSES = ('ok', 'invalid', 'infeasible', 'unbounded', 'boundary', 'amplitude', 'failed',
-            'error')
+            'refine_failed', 'error')
+#: ``header.frame_id`` of ``gait_target`` (REP 105 ``base_link``).
+BASE_FRAME = 'base_link'
+#: Fields of the latched gait's plan repeated on /diagnostics.
+LATCHED_KEYS = ('speed_predicted', 'yaw_rate_predicted', 'curvature', 'frame', 'refine',
+                'speed_nonlinear', 'cost_bilinear_optimum', 'cost_speed_corrected',
+                'refine_iterations', 'refine_time')
 DIAGNOSTICS_PERIOD = 1.0
 #: Phases of one period shown on ``gait_markers`` (the body envelope of a gait).
 ENVELOPE_PHASES = 4
@@ -146,6 +177,16 @@ BUNDLE_CACHE = 4
 class _Config:
     scenario: Scenario
     values: dict
+    axes: object
+
+
+@dataclass(eq=False)
+class _Request:
+    """A plan request: its trigger, configuration and the service replies waiting for it."""
+
+    trigger: str
+    config: _Config
+    replies: list
 
 
 class GaitPlanner(Node):
@@ -158,22 +199,27 @@ class GaitPlanner(Node):
     """
 
     def __init__(self, **kwargs):
-        self._solver = SolverThread()
+        self._worker = PlanWorker(lambda: self._done_guard.trigger())
+        self._requests = {}
+        self._generation = 0
         self._counts = dict.fromkeys(
-            ('plan_attempts', 'plans_served', 'plan_failures', 'rejected_parameter_sets',
-             'cmd_vel_received', 'cmd_vel_ignored_deadband', 'cmd_vel_ignored_nonfinite',
-             'cmd_vel_unchanged', 'cmd_vel_rejected', 'replans_coalesced'), 0)
+            ('plan_attempts', 'plans_served', 'plan_failures', 'plans_superseded',
+             'rejected_parameter_sets', 'cmd_vel_received', 'cmd_vel_ignored_deadband',
+             'cmd_vel_ignored_nonfinite', 'cmd_vel_unchanged', 'cmd_vel_rejected',
+             'replans_coalesced'), 0)
         super().__init__('gait_planner', **kwargs)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._bundles = {}
         self._candidate = None
         self._suppress_replan = False
         self._pending_reasons = set()
-        self._pending_speed = None
+        self._pending_command = None
         self._trailing_timer = None
         self._last_auto = -math.inf
         self._last = None
         self._gait = None
+        self._target = None
+        self._latched = {}
         self._scenario_path = None
         self._family = None
         try:
@@ -184,8 +230,10 @@ class GaitPlanner(Node):
             raise
         self._gait_pub = self.create_publisher(JointTrajectory, 'gait', LATCHED_QOS)
         self._envelope_pub = self.create_publisher(MarkerArray, 'gait_markers', LATCHED_QOS)
+        self._target_pub = self.create_publisher(TwistStamped, 'gait_target', LATCHED_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_service(Trigger, '~/plan_gait', self._on_plan_gait)
+        self._done_guard = self.create_guard_condition(self._on_plan_done)
+        self._service = DeferredService(self, Trigger, '~/plan_gait', self._on_plan_gait)
         self._cmd_vel_sub = None
         self._subscribe_cmd_vel(values['cmd_vel_stamped'])
         self._replan_guard = self.create_guard_condition(self._on_replan_guard)
@@ -213,6 +261,16 @@ class GaitPlanner(Node):
     def gait(self):
         """Return the last published :class:`~rectifier_ros.core.gait.Gait`, or None."""
         return self._gait
+
+    @property
+    def target(self):
+        """Return ``(speed, yaw_rate)`` (model axes) the latched gait was planned for, or None."""
+        return self._target
+
+    @property
+    def planning(self):
+        """Whether a plan is running or waiting in the worker thread."""
+        return bool(self._requests)
 
     @property
     def model(self):
@@ -281,7 +339,9 @@ class GaitPlanner(Node):
         scenario = Scenario(name=planning['scenario'] or family, path=self._scenario_path,
                             family=family, planning=planning, model_parameters=params,
                             _bundle=bundle)
-        return _Config(scenario=scenario, values=dict(values))
+        check_turn(scenario, values['yaw_rate'], values['refine'], values['min_turn_radius'])
+        from ..models.base_link import base_link_axes
+        return _Config(scenario=scenario, values=dict(values), axes=base_link_axes(bundle))
 
     def _validate(self, candidate, changed):
         try:
@@ -327,8 +387,8 @@ class GaitPlanner(Node):
         return result
 
     def destroy_node(self):
-        """Destroy the node (rclpy semantics); the solver thread ends after its solve."""
-        self._solver.stop()
+        """Destroy the node (rclpy semantics); the worker thread ends after its plan."""
+        self._worker.stop()
         return super().destroy_node()
 
     # -- planning ---------------------------------------------------------------------
@@ -369,38 +429,81 @@ class GaitPlanner(Node):
                 'optimization with max_amplitude (beta blend, 3.2), or set '
                 'allow_large_amplitude: true to accept it.')
 
-    def _summary(self, result):
-        try:
-            return result.summary()
-        except (TypeError, ValueError) as exc:    # keep the status even if a field is bad
-            self.get_logger().warning(f'incomplete solver summary ({exc!r})')
-            return {'status': result.status, 'message': result.message,
-                    'solve_time': result.solve_time, 'beta': result.beta,
-                    **(result.gait.summary() if result.gait is not None else {})}
+    def _plan(self, trigger, automatic=False, reply=None):
+        """
+        Hand a plan with the current parameters to the worker thread; never raise.
 
-    def _solve(self, trigger):
+        The outcome comes back in :meth:`_on_plan_done`; ``reply`` (a service
+        :class:`~.deferred_service.Reply`) is answered with it.  Requests that
+        have not finished are superseded by this one.
+        """
+        if automatic:
+            self._last_auto = time.monotonic()
+        self._counts['plan_attempts'] += 1
         config = self._config
         values = config.values
-        # rclpy's logger is slow per line (it inspects the caller's source, and publishes
-        # on /rosout): a service call, whose caller gets the whole result, logs at debug
-        # level; automatic plans (start, parameters, cmd_vel) at info.
+        self._generation += 1
+        key = self._generation
+        request = _Request(trigger, config, [] if reply is None else [reply])
+        for old in [k for k in self._requests if k not in (key, self._worker.running)]:
+            self._supersede(old, request)
+        self._requests[key] = request
         log = self.get_logger()
-        info = log.debug if trigger == 'service' else log.info
-        info(f'planning ({trigger}): {config.scenario.family}, objective '
-             f'{values["objective"]}, speed {values["speed"]:g}')
-        try:
-            result = self._run_solver(config.scenario)
-        except RectifierValueError as exc:
-            return self._failure('invalid', str(exc), trigger)
-        except np.linalg.LinAlgError as exc:
-            return self._failure('failed', f'numerical failure: {exc}', trigger)
-        summary = self._summary(result)
+        (log.debug if trigger == 'service' else log.info)(
+            f'planning ({trigger}): {config.scenario.family}, objective {values["objective"]}, '
+            f'speed {values["speed"]:g}, yaw rate {values["yaw_rate"]:g}, refine '
+            f'{values["refine"]}')
+        self._worker.submit(key, lambda: run_plan(config.scenario, values['yaw_rate'],
+                                                  values['refine']))
+
+    def _supersede(self, key, newer):
+        """Discard request ``key``; its service calls wait for ``newer`` instead."""
+        old = self._requests.pop(key, None)
+        if old is not None:
+            self._counts['plans_superseded'] += 1
+            newer.replies.extend(old.replies)
+
+    def _on_plan_done(self):
+        """Guard condition of the worker: take finished plans, publish the newest."""
+        for end in self._worker.finished():
+            request = self._requests.get(end.key)
+            if request is None:
+                continue
+            if end.key != self._generation:          # a newer request exists
+                self._supersede(end.key, self._requests[self._generation])
+                continue
+            del self._requests[end.key]
+            try:
+                outcome = self._outcome(request, end)
+            except Exception as exc:  # noqa: B902 - report, log and keep serving
+                self.get_logger().error('planning failed:\n' + traceback.format_exc())
+                outcome = self._failure('error', f'internal error: {exc!r}', request.trigger)
+            self._record(outcome)
+            text = answer_text(outcome.payload)
+            for reply in request.replies:
+                reply.send(lambda response: self._fill(response, outcome.ok, text))
+
+    @staticmethod
+    def _fill(response, success, text):
+        response.success = success
+        response.message = text
+
+    def _outcome(self, request, end):
+        """The :class:`PlanOutcome` of a finished plan; publish its gait if it is ok."""
+        trigger, config = request.trigger, request.config
+        values = config.values
+        if isinstance(end.error, RectifierValueError):
+            return self._failure('invalid', str(end.error), trigger)
+        if isinstance(end.error, np.linalg.LinAlgError):
+            return self._failure('failed', f'numerical failure: {end.error}', trigger)
+        if end.error is not None:
+            raise end.error
+        product = end.value
+        summary = dict(product.summary)
         summary.update(model=config.scenario.family, scenario=values['scenario'])
-        if result.status != 'ok':
-            return self._failure(result.status, result.message, trigger, summary)
-        if not self.context.ok():
-            raise PlanCancelled()
-        gait = result.gait
+        if product.status != 'ok':
+            return self._failure(product.status, product.message, trigger, summary)
+        gait = product.gait
         measures = gait_amplitudes(gait)
         summary['amplitude_check'] = {
             'measure': values['max_shape_amplitude_measure'],
@@ -411,53 +514,38 @@ class GaitPlanner(Node):
         refusal = self._amplitude_refusal(measures, values)
         if refusal:
             return self._failure('amplitude', refusal, trigger, summary)
+        if not self.context.ok():
+            return self._failure('error', 'shutting down', trigger, summary)
         # Published before the reply: an 'ok' answer means it is latched.
         now = self.get_clock().now()
+        stamp = now.to_msg()
         self._gait_pub.publish(gait_to_trajectory(gait, values['samples_per_cycle'],
-                                                  stamp=now.to_msg()))
-        self._publish_envelope(config.scenario, gait, now.nanoseconds)
+                                                  stamp=stamp))
+        twist = gait_twist(config.axes, product.speed_target, product.yaw_rate_target)
+        self._target_pub.publish(twist_stamped(stamp, BASE_FRAME, *twist))
+        self._publish_envelope(config.scenario, product.display_gait, now.nanoseconds)
         self._gait = gait
+        self._target = (product.speed_target, product.yaw_rate_target)
         summary.update(status='ok', trigger=trigger, published=True, latched_gait=True,
                        samples_per_cycle=values['samples_per_cycle'])
-        text = (f'gait published ({trigger}): omega {gait.omega:.6g} rad/s, predicted speed '
-                f'{gait.speed:.6g} m/s, cost {gait.cost:.6g}, solve {result.solve_time:.3g} s')
+        self._latched = {k: summary[k] for k in LATCHED_KEYS if k in summary}
+        self._latched.update(gait_target_linear_x=twist[0], gait_target_linear_y=twist[1],
+                             gait_target_angular_z=twist[2])
+        text = (f'gait published ({trigger}): omega {gait.omega:.6g} rad/s, speed target '
+                f'{product.speed_target:.6g} m/s, yaw rate target {product.yaw_rate_target:.6g} '
+                f'rad/s, cost {gait.cost:.6g}, solve {summary.get("solve_time", 0):.3g} s')
+        log = self.get_logger()
+        info = log.debug if trigger == 'service' else log.info
         self._after_callback(lambda: info(text))
         return PlanOutcome(True, 'ok', summary)
 
     def _publish_envelope(self, scenario, gait, stamp_ns):
         """Latch the body at ENVELOPE_PHASES phases on ``gait_markers`` (link chains only)."""
         chain = scenario.bundle.extras.get('chain')
-        if chain is None:
+        if chain is None or gait is None:
             return
         shapes = gait_shapes(chain, gait, count=ENVELOPE_PHASES)
-        self._envelope_pub.publish(envelope_markers(shapes, stamp_ns, frame_id='base_link'))
-
-    def _run_solver(self, scenario):
-        """
-        Run ``scenario.plan()`` in the solver thread and wait for it.
-
-        The executor callback still waits for the whole solve; the thread
-        only lets a shutdown (SIGINT / SIGTERM) end the wait at once instead
-        of after the solve.
-        """
-        return self._solver.run(scenario.plan, self.context.ok)
-
-    def _plan(self, trigger, automatic=False):
-        """Plan with the current parameters; publish on success; never raise."""
-        if automatic:
-            self._last_auto = time.monotonic()
-        self._counts['plan_attempts'] += 1
-        try:
-            outcome = self._solve(trigger)
-        except PlanCancelled:
-            outcome = self._failure('error', 'shutting down during the solve', trigger)
-            self._last = outcome
-            return outcome
-        except Exception as exc:  # noqa: B902 - report, log and keep serving
-            self.get_logger().error('planning failed:\n' + traceback.format_exc())
-            outcome = self._failure('error', f'internal error: {exc!r}', trigger)
-        self._record(outcome)
-        return outcome
+        self._envelope_pub.publish(envelope_markers(shapes, stamp_ns, frame_id=BASE_FRAME))
 
     def _record(self, outcome):
         self._last = outcome
@@ -492,16 +580,13 @@ class GaitPlanner(Node):
         self._diagnostics_due = False
         self._publish_diagnostics()
 
-    def _on_plan_gait(self, request, response):
+    def _on_plan_gait(self, request, reply):
         try:
-            outcome = self._plan('service')
-            response.success = outcome.ok
-            response.message = answer_text(outcome.payload)
+            self._plan('service', reply=reply)
         except Exception as exc:  # noqa: B902 - a service callback must answer
             self.get_logger().error('plan_gait failed:\n' + traceback.format_exc())
-            response.success = False
-            response.message = json.dumps({'status': 'error', 'message': repr(exc)})
-        return response
+            text = json.dumps({'status': 'error', 'message': repr(exc)})
+            reply.send(lambda response: self._fill(response, False, text))
 
     # -- automatic re-planning (parameters, cmd_vel): rate-limited, latest wins ---------
     def _request_plan(self, reason):
@@ -519,29 +604,44 @@ class GaitPlanner(Node):
     def _run_pending(self):
         self._trailing_timer = None
         reasons, self._pending_reasons = self._pending_reasons, set()
-        speed, self._pending_speed = self._pending_speed, None
-        if speed is not None and not self._apply_speed(speed):
+        command, self._pending_command = self._pending_command, None
+        if command is not None and not self._apply_command(*command):
             reasons.discard('cmd_vel')
-        if reasons == {'cmd_vel'} and self._gait is not None and self._last.ok and \
-                self._gait.speed_target == self._config.values['speed']:
+        values = self._config.values
+        if reasons == {'cmd_vel'} and \
+                self._planned_target() == (values['speed'], values['yaw_rate']):
             self._counts['cmd_vel_unchanged'] += 1
             return
         if reasons:
             self._plan('+'.join(sorted(reasons)), automatic=True)
 
-    def _apply_speed(self, speed):
-        """Write a commanded speed to the ``speed`` parameter; False if rejected."""
-        if speed == self._config.values['speed']:
+    def _planned_target(self):
+        """(speed, yaw rate) of the newest plan in progress, else of the latched gait."""
+        if self._requests:
+            values = self._requests[self._generation].config.values
+            return values['speed'], values['yaw_rate']
+        if self._last is not None and self._last.ok:
+            return self._target
+        return None
+
+    def _apply_command(self, speed, yaw_rate):
+        """Write a commanded speed and yaw rate to the parameters; False if rejected."""
+        values = self._config.values
+        changed = [Parameter(name, Parameter.Type.DOUBLE, value)
+                   for name, value in (('speed', speed), ('yaw_rate', yaw_rate))
+                   if value != values[name]]
+        if not changed:
             return True
         self._suppress_replan = True
         try:
-            result = self.set_parameters([Parameter('speed', Parameter.Type.DOUBLE, speed)])[0]
+            result = self.set_parameters_atomically(changed)
         finally:
             self._suppress_replan = False
         if result.successful:
             return True
         self._counts['cmd_vel_rejected'] += 1
-        self._record(self._failure('invalid', f'cmd_vel linear.x = {speed:g} rejected: '
+        self._record(self._failure('invalid', f'cmd_vel (speed {speed:g} m/s, yaw rate '
+                                   f'{yaw_rate:g} rad/s in the model\'s axes) rejected: '
                                    f'{result.reason}', 'cmd_vel'))
         return False
 
@@ -559,17 +659,20 @@ class GaitPlanner(Node):
     def _on_cmd_vel(self, msg):
         try:
             self._counts['cmd_vel_received'] += 1
-            speed = cmd_vel_speed(msg.twist if self._cmd_vel_stamped else msg)
-            if not math.isfinite(speed):
+            twist = cmd_vel_twist(msg.twist if self._cmd_vel_stamped else msg)
+            command = model_command(self._config.axes, *twist,
+                                    self._config.values['cmd_vel_deadband'])
+            if command.kind == NONFINITE:
                 self._counts['cmd_vel_ignored_nonfinite'] += 1
-                self.get_logger().warning(f'ignoring non-finite cmd_vel linear.x = {speed}',
-                                          throttle_duration_sec=5.0)
-                return
-            if below_speed_floor(speed, self._config.values['cmd_vel_deadband']):
+                self.get_logger().warning(f'ignoring {command.reason}', throttle_duration_sec=5.0)
+            elif command.kind == REJECTED:
+                self._counts['cmd_vel_rejected'] += 1
+                self._record(self._failure('invalid', command.reason, 'cmd_vel'))
+            elif command.kind == OK:
+                self._pending_command = (command.speed, command.yaw_rate)
+                self._request_plan('cmd_vel')
+            else:
                 self._counts['cmd_vel_ignored_deadband'] += 1
-                return
-            self._pending_speed = speed
-            self._request_plan('cmd_vel')
         except Exception:  # noqa: B902 - a subscription callback must never raise
             self.get_logger().error('cmd_vel failed:\n' + traceback.format_exc())
 
@@ -586,6 +689,7 @@ class GaitPlanner(Node):
             values.update(last_outcome=last.status, last_trigger=p.get('trigger'),
                           last_reason=p.get('message', ''),
                           solve_time=p.get('solve_time'))
+            values.update({f'last_{k}': p[k] for k in REFINE_FIELDS if k in p})
             if last.ok:
                 level, message = DiagnosticStatus.OK, 'gait published'
             elif self._gait is not None:
@@ -595,9 +699,15 @@ class GaitPlanner(Node):
                 level, message = DiagnosticStatus.ERROR, f'last plan {last.status}; no gait'
         if self._gait is not None:
             values.update(frequency=self._gait.omega, period=self._gait.period,
-                          speed_target=self._gait.speed_target,
-                          speed_predicted=self._gait.speed, cost=self._gait.cost)
-        values.update(model=self._family, speed_parameter=self._config.values['speed'])
+                          speed_target=self._target[0], yaw_rate_target=self._target[1],
+                          speed_predicted=self._latched.get('speed_predicted'),
+                          cost=self._gait.cost)
+            values.update(self._latched)
+        config = self._config.values
+        values.update(model=self._family, speed_parameter=config['speed'],
+                      yaw_rate_parameter=config['yaw_rate'], refine=config['refine'],
+                      planning='running' if self._worker.running is not None else (
+                          'waiting' if self._requests else 'idle'))
         self._diag_pub.publish(diagnostic_array(self, 'gait planner', level, message, values))
 
     def _on_diagnostics_timer(self):

@@ -33,6 +33,7 @@ from array import array
 from dataclasses import dataclass
 
 from builtin_interfaces.msg import Duration, Time
+from geometry_msgs.msg import TwistStamped
 import numpy as np
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
@@ -187,15 +188,26 @@ def trajectory_arrays(msg, max_points=MAX_POINTS, max_joints=MAX_JOINTS):
                             accelerations=fields['accelerations'], efforts=fields['effort'])
 
 
-def cmd_vel_speed(twist):
+def cmd_vel_twist(twist):
     """
-    Return the target speed (m/s) a ``cmd_vel`` ``geometry_msgs/Twist`` commands.
+    Return ``(linear.x, linear.y, angular.z)`` of a ``cmd_vel`` ``geometry_msgs/Twist``.
 
-    ``linear.x`` in the scenario's own sign convention: the first axis of the model's
-    body velocity v (for the leech, negative = head first); the other fields are
-    ignored.  The one place the convention of ``cmd_vel`` is defined.
+    REP 103 in ``base_link`` axes: ``linear.x > 0`` forward (tail to head), ``linear.y``
+    to the left, ``angular.z > 0`` counter-clockwise seen from above (m/s, rad/s).  The
+    planner converts it to the model's axes (:mod:`.twist_command`).
     """
-    return float(twist.linear.x)
+    return float(twist.linear.x), float(twist.linear.y), float(twist.angular.z)
+
+
+def twist_stamped(stamp, frame_id, linear_x, linear_y, angular_z):
+    """Return a ``geometry_msgs/TwistStamped`` (REP 103 twist in ``frame_id`` axes)."""
+    msg = TwistStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.twist.linear.x = float(linear_x)
+    msg.twist.linear.y = float(linear_y)
+    msg.twist.angular.z = float(angular_z)
+    return msg
 
 
 def below_speed_floor(speed, deadband):

@@ -24,8 +24,8 @@ Floats are rounded to what their accuracy supports:
   (:data:`~rectifier_ros.core.search.OMEGA_RTOL` = 1e-10) from which they are evaluated;
 * phases (``phase_lag``, ``joints[].phase``): 1e-6 rad, the phase error of a joint whose
   amplitude is 1e-4 of the largest one when the amplitudes carry a relative error of 1e-10;
-* ``solve_time``: 1e-6 s;
-* inputs (``speed_target``, ``amplitude_check.bound``) are sent as given.
+* ``solve_time`` and ``refine_time``: 1e-6 s;
+* inputs (``speed_target``, ``yaw_rate_target``, ``amplitude_check.bound``) are sent as given.
 """
 
 import json
@@ -36,11 +36,16 @@ from ..core.jsonable import jsonable
 #: ``(when, field names)`` in the order sent.
 FIELDS = (
     ('every answer', ('status', 'message', 'trigger', 'published', 'latched_gait')),
-    ('the solver ran', ('model', 'scenario', 'solve_time', 'n_evaluations',
+    ('the solver ran', ('model', 'scenario', 'refine', 'solve_time', 'n_evaluations',
                         'frequency_range', 'boundary', 'trend')),
     ('the solver returned a gait', ('objective', 'frequency', 'period', 'speed_target',
                                     'speed_predicted', 'cost', 'beta', 'phase_lag',
                                     'shape_amplitude', 'joints')),
+    ('the turning planner returned a gait', ('frame', 'yaw_rate_target', 'yaw_rate_predicted',
+                                             'curvature', 'turn_speed_predicted',
+                                             'turn_plan_speed', 'lateral_speed_predicted')),
+    ('the refinement ran', ('refine_status', 'speed_nonlinear', 'cost_bilinear_optimum',
+                            'cost_speed_corrected', 'refine_iterations', 'refine_time')),
     ('the amplitude check ran (ok, amplitude)', ('amplitude_check',
                                                  'max_actuator_amplitude')),
     ('ok', ('samples_per_cycle',)),
@@ -79,13 +84,13 @@ def rounded(name, value):
     """Return the value of field ``name`` rounded as the module docstring says."""
     if name == 'phase_lag':
         return decimals(value, PHASE_DECIMALS)
-    if name == 'solve_time':
+    if name in ('solve_time', 'refine_time'):
         return decimals(value, TIME_DECIMALS)
     if name == 'joints' and isinstance(value, list):
         return [_round_joint(j) if isinstance(j, dict) else j for j in value]
     if name == 'amplitude_check' and isinstance(value, dict):
         return {k: v if k == 'bound' else significant(v) for k, v in value.items()}
-    if name == 'speed_target':
+    if name in ('speed_target', 'yaw_rate_target'):
         return value                    # the commanded value itself, exact
     if name == 'frequency_range' and isinstance(value, list):
         return [significant(v) for v in value]
