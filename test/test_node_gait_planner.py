@@ -76,10 +76,16 @@ def period_of(msg):
     return t[-1] * len(t) / (len(t) - 1)
 
 
-def twist(x):
-    """Return a TwistStamped (the default cmd_vel type) with twist.linear.x = x."""
+def twist(axes, speed):
+    """
+    Return the TwistStamped (the default cmd_vel type) that commands model ``speed``.
+
+    REP 103 through the model's base_link axes: the disk-mass rectifier's speed is its
+    disk's angular velocity, ``angular.z = -speed`` (models/base_link.py).
+    """
     msg = TwistStamped()
-    msg.twist.linear.x = float(x)
+    msg.twist.linear.x, msg.twist.linear.y, msg.twist.angular.z = \
+        axes.twist_from_model(float(speed))
     return msg
 
 
@@ -366,7 +372,7 @@ def test_cmd_vel_replans_rate_limited_latest_wins(planner):
     start_attempts = h.node.counts['plan_attempts']
     received = h.node.counts['cmd_vel_received']
     for speed in (1.2, 1.4, 1.6):
-        pub.publish(twist(speed))
+        pub.publish(twist(h.node.axes, speed))
     assert h.spin_until(lambda: h.node.counts['cmd_vel_received'] == received + 3, 5.0)
     assert h.spin_until(lambda: h.value('speed') == 1.6 and h.node.gait.speed_target == 1.6,
                         10.0 + interval)
@@ -386,14 +392,14 @@ def test_cmd_vel_replans_rate_limited_latest_wins(planner):
     # Ignored: deadband and non-finite values; the same speed again does not re-plan.
     attempts = h.node.counts['plan_attempts']
     for x in (0.0, 1e-4, math.nan, math.inf, 1.6):
-        pub.publish(twist(x))
+        pub.publish(twist(h.node.axes, x))
     assert h.spin_until(lambda: h.node.counts['cmd_vel_unchanged'] == 1, 5.0 + interval)
     c = h.node.counts
     assert c['cmd_vel_ignored_deadband'] == 2 and c['cmd_vel_ignored_nonfinite'] == 2
     assert c['plan_attempts'] == attempts and h.value('speed') == 1.6
 
     # Out of the speed range: rejected by the parameter check, the gait stays.
-    pub.publish(twist(500.0))
+    pub.publish(twist(h.node.axes, 500.0))
     assert h.spin_until(lambda: h.node.counts['cmd_vel_rejected'] == 1, 5.0 + interval)
     assert h.node.last_outcome.status == 'invalid' and h.value('speed') == 1.6
     assert h.node.gait.speed_target == 1.6

@@ -187,9 +187,13 @@ def test_fuzzed_cmd_vel_keeps_the_node_serving(planner):
     @given(st.lists(st.one_of(st.floats(-200, 200), _specials), min_size=3, max_size=8))
     def burst(values):
         received = h.node.counts['cmd_vel_received']     # bursts fit the depth-10 queue
-        for x in values:
+        for k, x in enumerate(values):
+            # The SMR's speed is its disk's rotation, angular.z = -speed (REP 103,
+            # models/base_link.py); a linear velocity (every third message) is rejected.
             msg = TwistStamped()
-            msg.twist.linear.x = float(x)
+            msg.twist.angular.z = float(x)
+            if k % 3 == 2:
+                msg.twist.linear.y = float(x)
             pub.publish(msg)
         assert h.spin_until(
             lambda: h.node.counts['cmd_vel_received'] == received + len(values), 10.0)
@@ -203,4 +207,4 @@ def test_fuzzed_cmd_vel_keeps_the_node_serving(planner):
 
     burst()
     assert h.node.counts['cmd_vel_ignored_nonfinite'] > 0
-    assert h.node.counts['cmd_vel_rejected'] > 0              # |x| > 100 m/s
+    assert h.node.counts['cmd_vel_rejected'] > 0      # |x| > 100 m/s, linear velocities

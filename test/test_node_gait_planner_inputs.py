@@ -86,7 +86,7 @@ def _drive(h, msg_type, qos, value, make):
     received = h.node.counts['cmd_vel_received']
     # Best effort: repeat until one arrives (the discovery of the reader may lag the writer).
     for _ in range(50):
-        pub.publish(make(value))
+        pub.publish(make(*h.node.axes.twist_from_model(value)))
         if h.spin_until(lambda: h.node.counts['cmd_vel_received'] > received, 0.1):
             break
     assert h.spin_until(lambda: h.node.gait is not None and
@@ -94,15 +94,15 @@ def _drive(h, msg_type, qos, value, make):
     h.probe.destroy_publisher(pub)
 
 
-def _stamped(x):
-    msg = TwistStamped()
-    msg.twist.linear.x = float(x)
+def _plain(x, y=0.0, z=0.0):
+    msg = Twist()
+    msg.linear.x, msg.linear.y, msg.angular.z = float(x), float(y), float(z)
     return msg
 
 
-def _plain(x):
-    msg = Twist()
-    msg.linear.x = float(x)
+def _stamped(x, y=0.0, z=0.0):
+    msg = TwistStamped()
+    msg.twist = _plain(x, y, z)
     return msg
 
 
@@ -128,9 +128,7 @@ def test_cmd_vel_twist_when_not_stamped(planner):
 
 
 def test_cmd_vel_twist_reads_linear_x_y_and_angular_z():
-    msg = _plain(-0.2)
-    msg.linear.y, msg.angular.z = 0.1, 0.5
-    assert cmd_vel_twist(msg) == (-0.2, 0.1, 0.5)
+    assert cmd_vel_twist(_plain(-0.2, 0.1, 0.5)) == (-0.2, 0.1, 0.5)
     assert cmd_vel_twist(_stamped(0.3).twist) == (0.3, 0.0, 0.0)
 
 

@@ -73,12 +73,6 @@ def _entered(h, double):
     return h.spin_until(lambda: double.entered.acquire(blocking=False), 30.0)
 
 
-def _stamped(x):
-    msg = TwistStamped()
-    msg.twist.linear.x = float(x)
-    return msg
-
-
 def _values(msg, name):
     for status in msg.status:
         if status.hardware_id == name:
@@ -111,9 +105,10 @@ def test_callbacks_are_answered_while_a_refinement_runs(planner, monkeypatch):
                                     for d in diags), 10.0)
     # ... and cmd_vel is taken: a new target, a request that supersedes the service's.
     received = h.node.counts['cmd_vel_received']
-    axes = h.node._config.axes
-    speed = axes.model_from_twist(1.25, 0.0, 0.0)[0]
-    pub.publish(_stamped(axes.twist_from_model(1.25, 0.0, 0.0)[0]))
+    speed = 1.25
+    msg = TwistStamped()
+    msg.twist.angular.z = h.node.axes.twist_from_model(speed)[2]      # the SMR's disk
+    pub.publish(msg)
     assert h.spin_until(lambda: h.node.counts['cmd_vel_received'] == received + 1, 10.0)
     assert h.spin_until(lambda: h.value('speed') == speed, 10.0)
     assert not future.done() and not gaits and h.node.planning

@@ -111,6 +111,7 @@ from ..core.errors import InvalidArgumentError, RectifierValueError
 from ..core.plan_worker import PlanOutcome, PlanWorker
 from ..core.threads import limit_blas_threads
 from ..core.validation import check_frequency_range
+from ..models.base_link import base_link_axes
 from ..models.body_points import gait_shapes
 from ..models.registry import ParameterSpec
 from ..scenarios import check_planning, PLANNING_PARAMETERS, Scenario
@@ -268,6 +269,11 @@ class GaitPlanner(Node):
         return self._target
 
     @property
+    def axes(self):
+        """Return the :class:`~rectifier_ros.models.base_link.BaseLinkAxes` of the model."""
+        return self._config.axes
+
+    @property
     def planning(self):
         """Whether a plan is running or waiting in the worker thread."""
         return bool(self._requests)
@@ -340,7 +346,6 @@ class GaitPlanner(Node):
                             family=family, planning=planning, model_parameters=params,
                             _bundle=bundle)
         check_turn(scenario, values['yaw_rate'], values['refine'], values['min_turn_radius'])
-        from ..models.base_link import base_link_axes
         return _Config(scenario=scenario, values=dict(values), axes=base_link_axes(bundle))
 
     def _validate(self, candidate, changed):
