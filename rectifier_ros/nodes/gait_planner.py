@@ -37,26 +37,22 @@ built); an invalid set is rejected with the reason and the old values stay.
 Several dependent values (``frequency_min`` and ``frequency_max``) must be
 changed in one ``set_parameters_atomically`` call.
 
-Interfaces (relative names): service ``~/plan_gait`` (std_srvs/Trigger, JSON
-message), topic ``gait`` (JointTrajectory, reliable + transient local, depth 1),
-``gait_markers`` (MarkerArray, same QoS: a link chain's body at a few phases of the gait,
-``base_link``, published with each gait),
-``gait_target`` (geometry_msgs/TwistStamped, same QoS: the REP 103 twist of ``base_link``
-each gait was planned for, stamped like its ``gait`` message),
-subscription ``cmd_vel`` (geometry_msgs/TwistStamped or Twist), ``/diagnostics``.
+Interfaces (relative names, docs/ros.md): service ``~/plan_gait`` (std_srvs/Trigger,
+JSON message); latched topics (reliable + transient local, depth 1) ``gait``
+(JointTrajectory), ``gait_markers`` (MarkerArray: a link chain's body at a few phases,
+``base_link``) and ``gait_target`` (TwistStamped: the REP 103 twist of ``base_link`` the
+gait was planned for, stamped like its ``gait``); ``cmd_vel`` (TwistStamped or Twist);
+``/diagnostics`` (:mod:`.planner_diagnostics`).
 
-``cmd_vel`` is REP 103 in ``base_link`` axes (``linear.x > 0`` forward,
-``angular.z > 0`` counter-clockwise), converted at this boundary to the
-model's axes (:mod:`.twist_command`, :mod:`rectifier_ros.models.base_link`):
-the ``speed`` parameter keeps the model's sign (leech: ``speed = -linear.x``)
-and ``yaw_rate`` is ``angular.z``.  The command is written to ``speed`` and
-``yaw_rate`` when the (rate-limited) re-plan runs, so the parameters always
-show the commanded target; speeds below ``cmd_vel_deadband`` are ignored,
-non-finite values and commands that cannot be planned (across the swimming
-axis, a turn tighter than ``min_turn_radius``, out of the parameter ranges)
-are rejected; all are counted.  Which planner runs (body-frame turning
-planner for a straight link chain at every yaw rate, the scenario's optimum
-otherwise; ``refine``) is :mod:`.plan_job`'s.
+``cmd_vel`` is REP 103 (``linear.x > 0`` forward, ``angular.z > 0`` counter-clockwise),
+converted here to the model's axes by :mod:`.twist_command`
+(:mod:`rectifier_ros.models.base_link`): ``speed`` keeps the model's sign (leech:
+``speed = -linear.x``), ``yaw_rate = angular.z``.  A command is written to ``speed`` and
+``yaw_rate`` when its (rate-limited) re-plan runs; speeds below ``cmd_vel_deadband`` are
+ignored, non-finite values and commands that cannot be planned (across the swimming
+axis, a turn tighter than ``min_turn_radius``, out of range) rejected; all counted.
+Which planner runs (the body-frame turning planner for a straight link chain, at every
+yaw rate; the scenario's optimum otherwise; ``refine``) is :mod:`.plan_job`'s.
 
 Plan outcomes (``status`` in the JSON): ``ok``, ``invalid`` (the parameters do
 not make a problem), ``infeasible``, ``unbounded``, ``boundary`` (optimum at an
@@ -85,7 +81,7 @@ import sys
 import time
 import traceback
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, TwistStamped
 import numpy as np
 from rclpy.clock import Clock, ClockType
@@ -102,11 +98,13 @@ from .messages import MAX_JOINTS, MAX_POINTS, twist_stamped
 from .model_params import build_bundle, bundle_key, declare_default, declare_model_parameters
 from .model_params import freeze, resolve
 from .plan_answer import answer_text
-from .plan_job import check_turn, REFINE_FIELDS, REFINE_MODES, run_plan
+from .plan_job import amplitude_check, check_turn, REFINE_MODES, run_plan
+from .plan_requests import PlanRequests
+from .planner_diagnostics import diagnostic_status, latched_fields
 from .ros_util import add_validator, diagnostic_array, LATCHED_QOS, parameter_values
 from .ros_util import run_node, STREAM_SUB_QOS
 from .twist_command import gait_twist, model_command, NONFINITE, OK, REJECTED
-from ..core.amplitude import AMPLITUDE_MEASURES, gait_amplitudes
+from ..core.amplitude import AMPLITUDE_MEASURES
 from ..core.errors import InvalidArgumentError, RectifierValueError
 from ..core.plan_worker import PlanOutcome, PlanWorker
 from ..core.threads import limit_blas_threads
@@ -164,10 +162,6 @@ STATUSES = ('ok', 'invalid', 'infeasible', 'unbounded', 'boundary', 'amplitude',
             'refine_failed', 'error')
 #: ``header.frame_id`` of ``gait_target`` (REP 105 ``base_link``).
 BASE_FRAME = 'base_link'
-#: Fields of the latched gait's plan repeated on /diagnostics.
-LATCHED_KEYS = ('speed_predicted', 'yaw_rate_predicted', 'curvature', 'frame', 'refine',
-                'speed_nonlinear', 'cost_bilinear_optimum', 'cost_speed_corrected',
-                'refine_iterations', 'refine_time')
 DIAGNOSTICS_PERIOD = 1.0
 #: Phases of one period shown on ``gait_markers`` (the body envelope of a gait).
 ENVELOPE_PHASES = 4
@@ -181,15 +175,6 @@ class _Config:
     axes: object
 
 
-@dataclass(eq=False)
-class _Request:
-    """A plan request: its trigger, configuration and the service replies waiting for it."""
-
-    trigger: str
-    config: _Config
-    replies: list
-
-
 class GaitPlanner(Node):
     """
     The gait planner node (see the module docstring).
@@ -201,8 +186,7 @@ class GaitPlanner(Node):
 
     def __init__(self, **kwargs):
         self._worker = PlanWorker(lambda: self._done_guard.trigger())
-        self._requests = {}
-        self._generation = 0
+        self._requests = PlanRequests()
         self._counts = dict.fromkeys(
             ('plan_attempts', 'plans_served', 'plan_failures', 'plans_superseded',
              'rejected_parameter_sets', 'cmd_vel_received', 'cmd_vel_ignored_deadband',
@@ -251,7 +235,7 @@ class GaitPlanner(Node):
     @property
     def counts(self):
         """Return a copy of the counters reported on /diagnostics."""
-        return dict(self._counts)
+        return dict(self._counts, plans_superseded=self._requests.superseded)
 
     @property
     def last_outcome(self):
@@ -421,19 +405,6 @@ class GaitPlanner(Node):
                        latched_gait=self._gait is not None)
         return PlanOutcome(False, status, payload)
 
-    def _amplitude_refusal(self, measures, values):
-        measure = values['max_shape_amplitude_measure']
-        bound = values['max_shape_amplitude']
-        value = measures[measure]
-        if value <= bound or values['allow_large_amplitude']:
-            return None
-        return (f'refused: {measure} amplitude {value:.6g} exceeds max_shape_amplitude = '
-                f'{bound:g}. The bilinear model (2.6) linearizes the dynamics about the '
-                'nominal posture and holds for small oscillations only, so the predicted '
-                'speed and cost of this gait cannot be trusted. Lower |speed|, bound the '
-                'optimization with max_amplitude (beta blend, 3.2), or set '
-                'allow_large_amplitude: true to accept it.')
-
     def _plan(self, trigger, automatic=False, reply=None):
         """
         Hand a plan with the current parameters to the worker thread; never raise.
@@ -447,12 +418,7 @@ class GaitPlanner(Node):
         self._counts['plan_attempts'] += 1
         config = self._config
         values = config.values
-        self._generation += 1
-        key = self._generation
-        request = _Request(trigger, config, [] if reply is None else [reply])
-        for old in [k for k in self._requests if k not in (key, self._worker.running)]:
-            self._supersede(old, request)
-        self._requests[key] = request
+        key = self._requests.add(trigger, config, reply, running=self._worker.running)
         log = self.get_logger()
         (log.debug if trigger == 'service' else log.info)(
             f'planning ({trigger}): {config.scenario.family}, objective {values["objective"]}, '
@@ -461,23 +427,12 @@ class GaitPlanner(Node):
         self._worker.submit(key, lambda: run_plan(config.scenario, values['yaw_rate'],
                                                   values['refine']))
 
-    def _supersede(self, key, newer):
-        """Discard request ``key``; its service calls wait for ``newer`` instead."""
-        old = self._requests.pop(key, None)
-        if old is not None:
-            self._counts['plans_superseded'] += 1
-            newer.replies.extend(old.replies)
-
     def _on_plan_done(self):
         """Guard condition of the worker: take finished plans, publish the newest."""
         for end in self._worker.finished():
-            request = self._requests.get(end.key)
-            if request is None:
+            request = self._requests.finished(end.key)
+            if request is None:                       # superseded by a newer request
                 continue
-            if end.key != self._generation:          # a newer request exists
-                self._supersede(end.key, self._requests[self._generation])
-                continue
-            del self._requests[end.key]
             try:
                 outcome = self._outcome(request, end)
             except Exception as exc:  # noqa: B902 - report, log and keep serving
@@ -494,7 +449,7 @@ class GaitPlanner(Node):
         response.message = text
 
     def _outcome(self, request, end):
-        """The :class:`PlanOutcome` of a finished plan; publish its gait if it is ok."""
+        """Return the :class:`PlanOutcome` of a finished plan; publish its gait if ok."""
         trigger, config = request.trigger, request.config
         values = config.values
         if isinstance(end.error, RectifierValueError):
@@ -509,14 +464,8 @@ class GaitPlanner(Node):
         if product.status != 'ok':
             return self._failure(product.status, product.message, trigger, summary)
         gait = product.gait
-        measures = gait_amplitudes(gait)
-        summary['amplitude_check'] = {
-            'measure': values['max_shape_amplitude_measure'],
-            'value': measures[values['max_shape_amplitude_measure']],
-            'bound': values['max_shape_amplitude'],
-            'allow_large_amplitude': values['allow_large_amplitude']}
-        summary['max_actuator_amplitude'] = measures['actuator_max']
-        refusal = self._amplitude_refusal(measures, values)
+        fields, refusal = amplitude_check(gait, values)
+        summary.update(fields)
         if refusal:
             return self._failure('amplitude', refusal, trigger, summary)
         if not self.context.ok():
@@ -533,9 +482,7 @@ class GaitPlanner(Node):
         self._target = (product.speed_target, product.yaw_rate_target)
         summary.update(status='ok', trigger=trigger, published=True, latched_gait=True,
                        samples_per_cycle=values['samples_per_cycle'])
-        self._latched = {k: summary[k] for k in LATCHED_KEYS if k in summary}
-        self._latched.update(gait_target_linear_x=twist[0], gait_target_linear_y=twist[1],
-                             gait_target_angular_z=twist[2])
+        self._latched = latched_fields(summary, twist)
         text = (f'gait published ({trigger}): omega {gait.omega:.6g} rad/s, speed target '
                 f'{product.speed_target:.6g} m/s, yaw rate target {product.yaw_rate_target:.6g} '
                 f'rad/s, cost {gait.cost:.6g}, solve {summary.get("solve_time", 0):.3g} s')
@@ -623,7 +570,7 @@ class GaitPlanner(Node):
     def _planned_target(self):
         """(speed, yaw rate) of the newest plan in progress, else of the latched gait."""
         if self._requests:
-            values = self._requests[self._generation].config.values
+            values = self._requests.newest_config().values
             return values['speed'], values['yaw_rate']
         if self._last is not None and self._last.ok:
             return self._target
@@ -646,7 +593,7 @@ class GaitPlanner(Node):
             return True
         self._counts['cmd_vel_rejected'] += 1
         self._record(self._failure('invalid', f'cmd_vel (speed {speed:g} m/s, yaw rate '
-                                   f'{yaw_rate:g} rad/s in the model\'s axes) rejected: '
+                                   f'{yaw_rate:g} rad/s, model axes) rejected: '
                                    f'{result.reason}', 'cmd_vel'))
         return False
 
@@ -685,34 +632,12 @@ class GaitPlanner(Node):
     def _publish_diagnostics(self):
         if not self.context.ok():
             return
-        last = self._last
-        values = dict(self._counts)
-        if last is None:
-            level, message = DiagnosticStatus.OK, 'no plan yet'
-        else:
-            p = last.payload
-            values.update(last_outcome=last.status, last_trigger=p.get('trigger'),
-                          last_reason=p.get('message', ''),
-                          solve_time=p.get('solve_time'))
-            values.update({f'last_{k}': p[k] for k in REFINE_FIELDS if k in p})
-            if last.ok:
-                level, message = DiagnosticStatus.OK, 'gait published'
-            elif self._gait is not None:
-                level = DiagnosticStatus.WARN
-                message = f'last plan {last.status}; previous gait still latched'
-            else:
-                level, message = DiagnosticStatus.ERROR, f'last plan {last.status}; no gait'
-        if self._gait is not None:
-            values.update(frequency=self._gait.omega, period=self._gait.period,
-                          speed_target=self._target[0], yaw_rate_target=self._target[1],
-                          speed_predicted=self._latched.get('speed_predicted'),
-                          cost=self._gait.cost)
-            values.update(self._latched)
-        config = self._config.values
-        values.update(model=self._family, speed_parameter=config['speed'],
-                      yaw_rate_parameter=config['yaw_rate'], refine=config['refine'],
-                      planning='running' if self._worker.running is not None else (
-                          'waiting' if self._requests else 'idle'))
+        state = 'running' if self._worker.running is not None else (
+            'waiting' if self._requests else 'idle')
+        self._counts['plans_superseded'] = self._requests.superseded
+        level, message, values = diagnostic_status(
+            self._counts, self._last, self._gait, self._target, self._latched,
+            self._config.values, self._family, state)
         self._diag_pub.publish(diagnostic_array(self, 'gait planner', level, message, values))
 
     def _on_diagnostics_timer(self):

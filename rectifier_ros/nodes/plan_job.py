@@ -36,12 +36,14 @@ The result is a :class:`PlanProduct`: status, message, the gait to publish (None
 """
 
 from dataclasses import dataclass, replace
+import time
 
 import numpy as np
 
 from ..commands import refine as refinement
 from ..commands.refine import refine_scenario
 from ..commands.turning import turn_plan
+from ..core.amplitude import gait_amplitudes
 from ..core.errors import InvalidArgumentError, RectifierValueError
 
 #: Values of the node's ``refine`` parameter.
@@ -118,6 +120,7 @@ def _ok_gait(result):
 
 
 def _turning(scenario, yaw_rate):
+    start = time.perf_counter()
     try:
         tp = turn_plan(scenario, yaw_rate)
     except InvalidArgumentError as exc:
@@ -131,7 +134,8 @@ def _turning(scenario, yaw_rate):
                            summary, speed_target=float(scenario.planning['speed']))
     result = tp.result
     summary = {**result.summary(), **tp.summary(), 'frame': 'body', 'refine': 'none',
-               'speed_target': tp.speed_target, 'speed_predicted': tp.speed_predicted}
+               'speed_target': tp.speed_target, 'speed_predicted': tp.speed_predicted,
+               'solve_time': time.perf_counter() - start}     # every solve of the root finds
     gait = _ok_gait(result)
     return PlanProduct(result.status, result.message, summary, gait=gait,
                        display_gait=None if gait is None else _link_angle_gait(scenario, tp),
@@ -140,7 +144,7 @@ def _turning(scenario, yaw_rate):
 
 def _link_angle_gait(scenario, tp):
     """
-    The turning gait as link angles at a fixed heading, for display.
+    Return the turning gait as link angles at a fixed heading, for display.
 
     theta = eta + T phi (``BodyFrame``, models/link_chain/body_frame.py); the actuators'
     matrix becomes ``chain.B @ B``, since B^T T = I.
@@ -176,7 +180,7 @@ def _refined(scenario):
 
 def check_turn(scenario, yaw_rate, refine, min_turn_radius):
     """
-    Raise :class:`~rectifier_ros.core.errors.InvalidArgumentError` unless ``yaw_rate`` can be planned.
+    Raise :class:`~rectifier_ros.core.errors.InvalidArgumentError` unless the yaw rate plans.
 
     A nonzero yaw rate needs a model that turns (:func:`turn_refusal`), no refinement
     (straight gaits only) and a turn radius ``|speed| / |yaw_rate|`` of at least
@@ -200,3 +204,28 @@ def check_turn(scenario, yaw_rate, refine, min_turn_radius):
             f'yaw_rate {yaw_rate:g} rad/s at speed {speed:g} m/s is a turn of radius '
             f'{radius:.4g} m, below min_turn_radius = {min_turn_radius:g} body lengths '
             f'({floor:.4g} m); turn slower or swim faster')
+
+
+def amplitude_check(gait, values):
+    """
+    Check a gait against the node's small-oscillation bound.
+
+    ``values`` holds ``max_shape_amplitude``, ``max_shape_amplitude_measure`` and
+    ``allow_large_amplitude``.  Returns ``(fields, refusal)``: the answer's
+    ``amplitude_check`` and ``max_actuator_amplitude``, and why the gait is refused
+    (None if it is not).
+    """
+    measures = gait_amplitudes(gait)
+    measure, bound = values['max_shape_amplitude_measure'], values['max_shape_amplitude']
+    value = measures[measure]
+    fields = {'amplitude_check': {'measure': measure, 'value': value, 'bound': bound,
+                                  'allow_large_amplitude': values['allow_large_amplitude']},
+              'max_actuator_amplitude': measures['actuator_max']}
+    if value <= bound or values['allow_large_amplitude']:
+        return fields, None
+    return fields, (f'refused: {measure} amplitude {value:.6g} exceeds max_shape_amplitude = '
+                    f'{bound:g}. The bilinear model (2.6) linearizes the dynamics about the '
+                    'nominal posture and holds for small oscillations only, so the predicted '
+                    'speed and cost of this gait cannot be trusted. Lower |speed|, bound the '
+                    'optimization with max_amplitude (beta blend, 3.2), or set '
+                    'allow_large_amplitude: true to accept it.')
