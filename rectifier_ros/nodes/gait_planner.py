@@ -477,7 +477,7 @@ class GaitPlanner(Node):
                                                   stamp=stamp))
         twist = gait_twist(config.axes, product.speed_target, product.yaw_rate_target)
         self._target_pub.publish(twist_stamped(stamp, BASE_FRAME, *twist))
-        self._publish_envelope(config.scenario, product.display_gait, now.nanoseconds)
+        self._publish_envelope(config.scenario, gait, now.nanoseconds)
         self._gait = gait
         self._target = (product.speed_target, product.yaw_rate_target)
         summary.update(status='ok', trigger=trigger, published=True, latched_gait=True,
@@ -494,7 +494,7 @@ class GaitPlanner(Node):
     def _publish_envelope(self, scenario, gait, stamp_ns):
         """Latch the body at ENVELOPE_PHASES phases on ``gait_markers`` (link chains only)."""
         chain = scenario.bundle.extras.get('chain')
-        if chain is None or gait is None:
+        if chain is None:
             return
         shapes = gait_shapes(chain, gait, count=ENVELOPE_PHASES)
         self._envelope_pub.publish(envelope_markers(shapes, stamp_ns, frame_id=BASE_FRAME))

@@ -58,11 +58,10 @@ class PlanProduct:
     """
     What one plan produced.
 
-    ``status`` is the solver's (``ok``, ``infeasible``, ...), ``invalid`` or ``failed``
-    (an exception of the numerics) or ``refine_failed``; ``gait`` is the gait to publish
-    (None unless ``ok``), ``display_gait`` the same motion as link angles of the whole
-    chain (for markers; the body-frame gait's shape is the joint angles), ``summary`` the
-    JSON-able fields of the plan.  ``speed_target`` and ``yaw_rate_target`` are what the
+    ``status`` is the solver's (``ok``, ``infeasible``, ...) or ``refine_failed``;
+    ``gait`` is the gait to publish (None unless ``ok``; a link chain's shape is its link
+    angles, also for a gait planned in the body frame), ``summary`` the JSON-able fields
+    of the plan.  ``speed_target`` and ``yaw_rate_target`` are what the
     gait was planned for, in the model's axes and sign.
     """
 
@@ -70,7 +69,6 @@ class PlanProduct:
     message: str
     summary: dict
     gait: object = None
-    display_gait: object = None
     speed_target: float = float('nan')
     yaw_rate_target: float = 0.0
 
@@ -111,7 +109,6 @@ def run_plan(scenario, yaw_rate=0.0, refine='none'):
     result = scenario.plan()
     summary = {**result.summary(), 'refine': 'none'}
     return PlanProduct(result.status, result.message, summary, gait=_ok_gait(result),
-                       display_gait=_ok_gait(result),
                        speed_target=float(scenario.planning['speed']))
 
 
@@ -136,18 +133,19 @@ def _turning(scenario, yaw_rate):
     summary = {**result.summary(), **tp.summary(), 'frame': 'body', 'refine': 'none',
                'speed_target': tp.speed_target, 'speed_predicted': tp.speed_predicted,
                'solve_time': time.perf_counter() - start}     # every solve of the root finds
-    gait = _ok_gait(result)
+    gait = None if result.status != 'ok' else _link_angle_gait(scenario, tp)
     return PlanProduct(result.status, result.message, summary, gait=gait,
-                       display_gait=None if gait is None else _link_angle_gait(scenario, tp),
                        speed_target=tp.speed_target, yaw_rate_target=tp.yaw_rate_target)
 
 
 def _link_angle_gait(scenario, tp):
     """
-    Return the turning gait as link angles at a fixed heading, for display.
+    Return the turning gait with the chain's link angles as its shape.
 
-    theta = eta + T phi (``BodyFrame``, models/link_chain/body_frame.py); the actuators'
-    matrix becomes ``chain.B @ B``, since B^T T = I.
+    theta = eta + T phi at a fixed heading (``BodyFrame``, models/link_chain/body_frame.py),
+    the actuators' matrix ``chain.B @ B``: since chain.B^T T = I the actuator motion, the
+    torques and hence the ``gait`` message are the body-frame gait's, and shapes, markers
+    and the shape amplitude measures mean link angles as for every other link-chain gait.
     """
     from ..models.link_chain.body_frame import BodyFrame
     chain = scenario.bundle.extras['chain']
@@ -174,7 +172,6 @@ def _refined(scenario):
     ok = summary['status'] == 'ok'
     return PlanProduct(summary['status'], summary['message'], summary,
                        gait=refined.gait if ok else None,
-                       display_gait=refined.gait if ok else None,
                        speed_target=float(refined.speed_target))
 
 
