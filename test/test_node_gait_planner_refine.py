@@ -212,3 +212,22 @@ def test_real_leech_refinement_through_the_node(planner):
     assert gaits[-1].header.stamp == targets[-1].header.stamp
     assert targets[-1].twist.linear.x == pytest.approx(0.157, rel=1e-12)   # forward
     assert h.node.gait.omega == pytest.approx(p['frequency'], rel=1e-9)
+
+
+def test_a_plan_that_ends_after_the_node_is_destroyed_is_dropped_quietly(planner,
+                                                                          monkeypatch):
+    double = SlowRefinement()
+    monkeypatch.setattr(plan_job, 'refine_scenario', double)
+    h = planner(params_file=SMR, cli=REFINE)
+    _plan_async(h)
+    assert _entered(h, double)
+    node = h.node
+    thread = node._worker._thread
+    errors = []
+    monkeypatch.setattr(threading, 'excepthook', errors.append)
+    h.executor.remove_node(node)
+    h.nodes.remove(node)
+    node.destroy_node()                        # the worker ends after its plan
+    double.release.set()
+    thread.join(30.0)
+    assert not thread.is_alive() and errors == []

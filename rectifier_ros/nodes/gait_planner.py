@@ -185,7 +185,7 @@ class GaitPlanner(Node):
     """
 
     def __init__(self, **kwargs):
-        self._worker = PlanWorker(lambda: self._done_guard.trigger())
+        self._worker = PlanWorker(self._notify_done)
         self._requests = PlanRequests()
         self._counts = dict.fromkeys(
             ('plan_attempts', 'plans_served', 'plan_failures', 'plans_superseded',
@@ -426,6 +426,13 @@ class GaitPlanner(Node):
             f'{values["refine"]}')
         self._worker.submit(key, lambda: run_plan(config.scenario, values['yaw_rate'],
                                                   values['refine']))
+
+    def _notify_done(self):
+        """Wake the executor for a finished plan (called in the worker thread)."""
+        try:
+            self._done_guard.trigger()
+        except Exception:  # noqa: B902 - the node was destroyed while the plan ran
+            pass
 
     def _on_plan_done(self):
         """Guard condition of the worker: take finished plans, publish the newest."""
