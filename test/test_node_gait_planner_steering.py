@@ -194,3 +194,31 @@ def test_yaw_rate_parameter_checks(planner):
     assert not result.successful and 'straight gaits only' in result.reason
     result = h.set_params({'yaw_rate': math.nan})
     assert not result.successful
+
+
+@pytest.mark.parametrize('name', ['leech', 'leech_bow', 'smr', 'cownose_rect'])
+def test_model_command_follows_the_base_link_axes(name):
+    from rectifier_ros.models.base_link import base_link_axes
+    from rectifier_ros.nodes.twist_command import DEADBAND, gait_twist, model_command, OK
+    from rectifier_ros.nodes.twist_command import REJECTED
+    from rectifier_ros.scenarios import load_scenario
+    axes = base_link_axes(load_scenario(name).bundle)
+    # The twist a gait at model speed -0.1 is planned for commands that speed again.
+    twist = gait_twist(axes, -0.1, 0.0)
+    command = model_command(axes, *twist, 1e-3)
+    assert command.kind == OK and command.speed == pytest.approx(-0.1, abs=1e-15)
+    assert command.yaw_rate == 0.0
+    # Anything else in the base_link plane is across the axis or absent: rejected.
+    component = axes.commanded_axis.component
+    for other in {'linear.x', 'linear.y', 'angular.z'} - {component}:
+        values = dict.fromkeys(('linear.x', 'linear.y', 'angular.z'), 0.0)
+        values[component], values[other] = twist[('linear.x', 'linear.y',
+                                                  'angular.z').index(component)], 0.05
+        command = model_command(axes, *values.values(), 1e-3)
+        if axes.kind == 'planar' and other == 'angular.z':
+            # A yaw rate of a link chain; whether its posture turns is the parameters'
+            # check (test_families_that_cannot_turn_reject_a_yaw_rate).
+            assert command.kind == OK and command.yaw_rate == 0.05
+        else:
+            assert command.kind == REJECTED and command.reason, (name, other)
+    assert model_command(axes, 0.0, 0.0, 0.0, 1e-3).kind == DEADBAND
