@@ -214,8 +214,7 @@ def test_real_leech_refinement_through_the_node(planner):
     assert h.node.gait.omega == pytest.approx(p['frequency'], rel=1e-9)
 
 
-def test_a_plan_that_ends_after_the_node_is_destroyed_is_dropped_quietly(planner,
-                                                                          monkeypatch):
+def test_a_plan_ending_after_the_node_is_destroyed_is_dropped(planner, monkeypatch):
     double = SlowRefinement()
     monkeypatch.setattr(plan_job, 'refine_scenario', double)
     h = planner(params_file=SMR, cli=REFINE)
