@@ -36,7 +36,7 @@ import pytest
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rectifier_ros.core.errors import RectifierValueError
-from rectifier_ros.core.plan_worker import PlanOutcome, SolverThread
+from rectifier_ros.core.plan_worker import PlanOutcome, PlanWorker
 from rectifier_ros.models import registry, smr
 from rectifier_ros.nodes.gait_planner import GaitPlanner, NODE_PARAMETERS, STATUSES
 from rectifier_ros.nodes.messages import gait_to_trajectory
@@ -76,10 +76,16 @@ def period_of(msg):
     return t[-1] * len(t) / (len(t) - 1)
 
 
-def twist(x):
-    """Return a TwistStamped (the default cmd_vel type) with twist.linear.x = x."""
+def twist(axes, speed):
+    """
+    Return the TwistStamped (the default cmd_vel type) that commands model ``speed``.
+
+    REP 103 through the model's base_link axes: the disk-mass rectifier's speed is its
+    disk's angular velocity, ``angular.z = -speed`` (models/base_link.py).
+    """
     msg = TwistStamped()
-    msg.twist.linear.x = float(x)
+    msg.twist.linear.x, msg.twist.linear.y, msg.twist.angular.z = \
+        axes.twist_from_model(float(speed))
     return msg
 
 
@@ -256,22 +262,33 @@ def test_plan_outcome_json_fast_path_and_fallback_agree():
         {'n': 3, 'nan': None, 'inf': None, 't': [1, 2], 'flag': True}
 
 
-def test_solver_thread_runs_jobs_in_order_and_ends_when_stopped():
-    worker = SolverThread()
-    seen, done = [], threading.Event()
-    for k in range(3):
-        worker.submit(lambda k=k: seen.append((k, threading.current_thread())))
-    worker.submit(done.set)
-    assert done.wait(10.0)
-    first = seen[0][1]
-    assert [k for k, _ in seen] == [0, 1, 2] and all(t is first for _, t in seen)
-    assert first is not threading.current_thread() and first.daemon
+def test_plan_worker_runs_the_newest_job_and_drops_waiting_ones():
+    notified = threading.Semaphore(0)
+    worker = PlanWorker(notified.release)
+    gate, started = threading.Event(), threading.Event()
+
+    def first():
+        started.set()
+        assert gate.wait(10.0)
+        return threading.current_thread()
+
+    assert worker.submit(1, first) == []
+    assert started.wait(10.0) and worker.running == 1
+    assert worker.submit(2, lambda: 2) == []
+    assert worker.submit(3, lambda: 1 / 0) == [2]        # 2 waited: replaced, never runs
+    assert worker.pending == 3
+    gate.set()
+    assert notified.acquire(timeout=10.0) and notified.acquire(timeout=10.0)
+    ends = worker.finished()
+    assert [e.key for e in ends] == [1, 3] and worker.finished() == []
+    thread = ends[0].value
+    assert thread is not threading.current_thread() and thread.daemon
+    assert ends[0].error is None and isinstance(ends[1].error, ZeroDivisionError)
     worker.stop()
-    first.join(10.0)
-    assert not first.is_alive()
-    again = threading.Event()
-    worker.submit(again.set)                  # a later job starts a new thread
-    assert again.wait(10.0)
+    thread.join(10.0)
+    assert not thread.is_alive()
+    assert worker.submit(4, lambda: 4) == []              # a later job starts a new thread
+    assert notified.acquire(timeout=10.0) and worker.finished()[0].value == 4
     worker.stop()
 
 
@@ -355,7 +372,7 @@ def test_cmd_vel_replans_rate_limited_latest_wins(planner):
     start_attempts = h.node.counts['plan_attempts']
     received = h.node.counts['cmd_vel_received']
     for speed in (1.2, 1.4, 1.6):
-        pub.publish(twist(speed))
+        pub.publish(twist(h.node.axes, speed))
     assert h.spin_until(lambda: h.node.counts['cmd_vel_received'] == received + 3, 5.0)
     assert h.spin_until(lambda: h.value('speed') == 1.6 and h.node.gait.speed_target == 1.6,
                         10.0 + interval)
@@ -375,14 +392,14 @@ def test_cmd_vel_replans_rate_limited_latest_wins(planner):
     # Ignored: deadband and non-finite values; the same speed again does not re-plan.
     attempts = h.node.counts['plan_attempts']
     for x in (0.0, 1e-4, math.nan, math.inf, 1.6):
-        pub.publish(twist(x))
+        pub.publish(twist(h.node.axes, x))
     assert h.spin_until(lambda: h.node.counts['cmd_vel_unchanged'] == 1, 5.0 + interval)
     c = h.node.counts
     assert c['cmd_vel_ignored_deadband'] == 2 and c['cmd_vel_ignored_nonfinite'] == 2
     assert c['plan_attempts'] == attempts and h.value('speed') == 1.6
 
     # Out of the speed range: rejected by the parameter check, the gait stays.
-    pub.publish(twist(500.0))
+    pub.publish(twist(h.node.axes, 500.0))
     assert h.spin_until(lambda: h.node.counts['cmd_vel_rejected'] == 1, 5.0 + interval)
     assert h.node.last_outcome.status == 'invalid' and h.value('speed') == 1.6
     assert h.node.gait.speed_target == 1.6
