@@ -72,25 +72,38 @@ class ChainPoints:
     """
     Joint and end points of a link chain written into one (n + 1, 3) array (z = 0).
 
-    The same points as ``LinkChain.link_positions`` by the recursion of the chain, in
-    complex form: from the head p_0 = 0, p_{i+1} = p_i + 2 l_i exp(j theta_i); then all
-    are shifted so that the mass-weighted mean of the link centres (p_i + p_{i+1}) / 2 is
-    the centre of mass w (its definition in (2.3)).  ``points`` is overwritten by each call.
+    The same points as ``LinkChain.link_positions`` as one linear map of the link
+    directions: from the head p_0 = 0, p_{i+1} = p_i + 2 l_i (cos theta_i, sin theta_i),
+    then all shifted so that the mass-weighted mean of the link centres (p_i + p_{i+1}) / 2
+    is the centre of mass w (its definition in (2.3)).  Both steps are linear in the
+    directions and in w, so p = A D^T with the constant (n + 1, n + 1) matrix
+    A = [(I - 1 c^T) S diag(2 l) | 1] (S sums the links before each point, S_ik = 1 for
+    k < i; c holds the centre weights of the points; the last column adds w) and D the
+    (3, n + 1) rows (cos theta, w_x), (sin theta, w_y), (0, 0).  Each call is one cos,
+    one sin and one product written straight into ``points`` (or the ``out`` array given
+    to the constructor), which each call overwrites; z comes out as +0 exactly (the
+    w column adds 1 * +0 to every sum).
     """
 
-    def __init__(self, chain):
-        self._two_l = 2.0 * np.asarray(chain.half_lengths, dtype=float)
+    def __init__(self, chain, out=None):
+        two_l = 2.0 * np.asarray(chain.half_lengths, dtype=float)
+        n = len(two_l)
         weights = np.asarray(chain.masses, dtype=float) / float(np.sum(chain.masses))
-        self._centre_weights = 0.5 * (np.append(weights, 0.0) + np.append(0.0, weights))
-        self._z = np.zeros(len(self._two_l) + 1, dtype=complex)
-        self.points = np.zeros((len(self._two_l) + 1, 3))
+        centre_weights = 0.5 * (np.append(weights, 0.0) + np.append(0.0, weights))
+        sums = np.tril(np.ones((n + 1, n)), -1) * two_l
+        self._map = np.column_stack((sums - np.outer(np.ones(n + 1), centre_weights @ sums),
+                                     np.ones(n + 1)))
+        self._rows = np.zeros((3, n + 1))
+        self._cos, self._sin = self._rows[0, :n], self._rows[1, :n]
+        self._n = n
+        self.points = np.zeros((n + 1, 3)) if out is None else out
+        if self.points.shape != (n + 1, 3) or not self.points.flags.c_contiguous:
+            raise ValueError(f'out must be a C-contiguous ({n + 1}, 3) array')
 
     def __call__(self, theta, w):
         """Return ``points`` for link angles ``theta`` (n) and centre of mass ``w`` (2)."""
-        z = self._z
-        z[0] = 0.0
-        np.cumsum(self._two_l * np.exp(1j * np.asarray(theta, dtype=float)), out=z[1:])
-        z += complex(w[0], w[1]) - self._centre_weights @ z
-        pts = self.points
-        pts[:, 0], pts[:, 1] = z.real, z.imag
-        return pts
+        rows, n = self._rows, self._n
+        np.cos(theta, out=self._cos)
+        np.sin(theta, out=self._sin)
+        rows[0, n], rows[1, n] = w[0], w[1]
+        return np.matmul(self._map, rows.T, out=self.points)

@@ -36,6 +36,7 @@ layout) and :class:`PathStream` (a ring of poses).  :class:`PlantDisplay` is wha
 
 from collections import deque
 import math
+import struct
 
 from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import Path
@@ -44,7 +45,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from .cdr_template import build, CdrTemplate, sentinel_seconds, sentinels_f64
+from .cdr_template import build, CdrTemplate, HEADER, sentinel_seconds, sentinels_f64
 from .messages import time_msg
 
 BODY_COLOR = (0.95, 0.55, 0.1, 1.0)
@@ -222,22 +223,45 @@ class PathTrail:
         return msg
 
 
-def _split_ns(stamp_ns):
-    sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
-    return sec, nsec
+#: A builtin_interfaces/Time in CDR (int32 sec, uint32 nanosec) and a sequence length.
+_TIME, _COUNT = struct.Struct('<iI'), struct.Struct('<I')
+
+
+def _runs(indices):
+    """Split ascending-by-one stretches of ``indices``: [(position in indices, first, count)]."""
+    idx = np.asarray(indices).reshape(-1)
+    breaks = np.flatnonzero(np.diff(idx) != 1) + 1
+    starts = np.concatenate(([0], breaks))
+    ends = np.concatenate((breaks, [len(idx)]))
+    return [(int(a), int(idx[a]), int(b - a)) for a, b in zip(starts, ends)]
+
+
+def _time_offsets(cdr, secs, nsecs):
+    """Return the byte offsets of Time fields located by their sentinels (sec, nanosec)."""
+    sec, nsec = cdr.locate_u32(secs), cdr.locate_u32(nsecs)
+    if not np.array_equal(nsec, sec + 1):
+        raise ValueError('unexpected CDR layout of builtin_interfaces/Time')
+    return [4 * int(i) for i in sec]
 
 
 class MarkerStream:
     """
     A MarkerArray of fixed layout as publishable bytes: points, positions, stamps rewritten.
 
-    ``msg`` is the template (its strings, types, scales, colours and point counts stay);
-    :meth:`write` takes all markers' points in marker order ((k_total, 3)), each marker's
-    ``pose.position`` ((markers, 3)) and the stamp of every header.
+    ``msg`` is the template (its strings, types, scales, colours and point counts stay).
+    ``points`` ((k_total, 3): all markers' points in marker order) and ``positions``
+    ((markers, 3): each marker's ``pose.position``) are the numbers a publication carries.
+    The CDR bytes are a list of pieces: the template's constant bytes, the stretches of
+    consecutive doubles (a marker's points, a position) as views of ``points`` and
+    ``positions``, and the header stamps; :meth:`payload` joins them with the stamp
+    given, :meth:`write` sets the numbers first.  ``position_points`` maps a marker to the
+    point its ``pose.position`` repeats (a head sphere on a strip's first point): that
+    position's bytes are the point's, and its row of ``positions`` is not used.
     """
 
-    def __init__(self, msg):
+    def __init__(self, msg, position_points=None):
         data = serialize_message(msg)
+        self._position_points = dict(position_points or {})
         build(lambda: self._build(deserialize_message(data, MarkerArray)))   # no shared fields
 
     def _build(self, msg):
@@ -254,38 +278,92 @@ class MarkerStream:
             pos.x, pos.y, pos.z = (float(v) for v in values[3 * (total + j):3 * (total + j) + 3])
             m.header.stamp.sec, m.header.stamp.nanosec = int(secs[j]), int(nsecs[j])
         self.counts = counts
-        self._cdr = CdrTemplate(msg)
-        self._points = self._cdr.locate_f64(values[:3 * total]).reshape(total, 3)
-        self._positions = self._cdr.locate_f64(values[3 * total:]).reshape(count, 3)
-        self._sec = self._cdr.locate_u32(secs)
-        self._nsec = self._cdr.locate_u32(nsecs)
+        cdr = CdrTemplate(msg)
+        self.points = np.zeros((total, 3))
+        self.positions = np.zeros((count, 3))
+        variable = [(at, 8, None) for at in _time_offsets(cdr, secs, nsecs)]
+        point_bytes = memoryview(self.points).cast('B')
+        for source, found in ((self.points, cdr.locate_f64(values[:3 * total])),
+                              (self.positions, cdr.locate_f64(values[3 * total:]))):
+            raw = memoryview(source).cast('B')
+            for at, first, size in _runs(found):
+                for start in range(at, at + size, 3 if source is self.positions else size):
+                    view = raw[8 * start:8 * (at + size)]
+                    if source is self.positions:
+                        point = self._position_points.get(start // 3)
+                        view = raw[8 * start:8 * start + 24] if point is None else \
+                            point_bytes[24 * point:24 * point + 24]
+                    variable.append((HEADER + 8 * (first + start - at), len(view), view))
+        template = memoryview(bytes(cdr.buffer))
+        self._pieces, self._stamp_pieces, end = [], [], 0
+        for start, size, view in sorted(variable, key=lambda piece: piece[0]):
+            if start < end:
+                raise ValueError('unexpected CDR layout of visualization_msgs/MarkerArray')
+            self._pieces.append(template[end:start])
+            if view is None:
+                self._stamp_pieces.append(len(self._pieces))
+            self._pieces.append(view)
+            end = start + size
+        self._pieces.append(template[end:])
+        self._last = self.payload(0)
 
     def write(self, points, positions, stamp_ns):
-        """Write ``points`` (k_total, 3), ``positions`` (markers, 3), the stamp; return bytes."""
-        cdr = self._cdr
-        cdr.f64[self._points] = points
-        cdr.f64[self._positions] = positions
-        cdr.u32[self._sec], cdr.u32[self._nsec] = _split_ns(stamp_ns)
-        return cdr.payload()
+        """Set ``points`` (k_total, 3), ``positions`` (markers, 3); return :meth:`payload`."""
+        self.points[...] = points
+        self.positions[...] = positions
+        return self.payload(stamp_ns)
+
+    def payload(self, stamp_ns):
+        """Return the bytes of ``points`` and ``positions`` with every stamp ``stamp_ns``."""
+        pieces, stamp = self._pieces, _TIME.pack(*divmod(stamp_ns, 1_000_000_000))
+        for k in self._stamp_pieces:
+            pieces[k] = stamp
+        self._last = out = b''.join(pieces)
+        return out
 
     def message(self):
-        """Return the current bytes as a MarkerArray (for tests and logs)."""
-        return deserialize_message(self._cdr.payload(), MarkerArray)
+        """Return the bytes of the last payload as a MarkerArray (for tests and logs)."""
+        return deserialize_message(self._last, MarkerArray)
+
+
+class _Rows:
+    """
+    Serialized PoseStamped rows of one layout: ``length`` bytes each, ``count`` of them.
+
+    :meth:`put` writes a pose into a row with one struct: the stamp, the constant bytes
+    up to the position (the frame name), x and y, the constant bytes up to the
+    orientation's z (position z and orientation x, y: zero), z and w.
+    """
+
+    def __init__(self, element, at_xy, at_q, count):
+        self.length, self.layout = len(element), (len(element), at_xy, at_q)
+        self.rows = bytearray(bytes(element) * count)
+        self.view = memoryview(self.rows)
+        self._format = struct.Struct(f'<iI{at_xy - 8}s2d{at_q - at_xy - 16}s2d')
+        self._name = bytes(element[8:at_xy])
+        self._zeros = bytes(element[at_xy + 16:at_q])
+
+    def put(self, k, stamp, x, y, qz, qw):
+        """Write the pose into row ``k``."""
+        self._format.pack_into(self.rows, k * self.length, stamp[0], stamp[1], self._name,
+                               x, y, self._zeros, qz, qw)
 
 
 class PathStream:
     """
     A nav_msgs/Path of the latest ``max_length`` poses (oldest first) as publishable bytes.
 
-    The poses live in a ring of serialized PoseStamped (the layout of a sequence element
-    after the first, whose doubles are 8-byte aligned); :meth:`payload` writes the oldest
-    into the first element of the CDR bytes of a full path, copies the rest as one or two
-    blocks, and returns the first ``len(self)`` poses (the path is stamped with its newest
-    pose, zero when empty).  Positions are planar (z = 0), orientations a yaw about z.
+    The CDR bytes of a Path are a prefix (its header, the sequence length) and the poses,
+    each a serialized PoseStamped: the first one laid out from the prefix's end, the others
+    (``stride`` bytes each) as any later sequence element, whose doubles CDR aligns to 8
+    bytes from the payload's start; the two layouts differ when the frame name moves the
+    first pose's doubles by 4 bytes.  The poses live in a mirrored ring of rows in the
+    later elements' layout (each pose written at rows k and k + ``max_length``, so the
+    latest poses are one block, oldest first), and, when the layouts differ, a ring in
+    the first pose's.  :meth:`payload` joins the prefix (the stamp of the newest pose,
+    zero when empty, and the length) and those blocks.  Positions are planar (z = 0),
+    orientations a yaw about z.
     """
-
-    FIELDS = (('sec', '<u4'), ('nsec', '<u4'), ('x', '<f8'), ('y', '<f8'), ('qz', '<f8'),
-              ('qw', '<f8'))
 
     def __init__(self, max_length, frame_id='odom'):
         size = int(max_length)
@@ -296,7 +374,7 @@ class PathStream:
 
     def _build(self):
         size, frame_id = self.max_length, self.frame_id
-        full = size + 2                      # spare elements give the sequence stride
+        full = 3                             # three elements: both layouts and the stride
         msg = Path()
         msg.header.frame_id = frame_id
         values = sentinels_f64(4 * full).reshape(4, full)
@@ -310,29 +388,29 @@ class PathStream:
             msg.poses.append(pose)
         msg.header.stamp.sec, msg.header.stamp.nanosec = int(secs[full]), int(nsecs[full])
         cdr = CdrTemplate(msg)
-        sec, nsec = cdr.locate_u32(secs), cdr.locate_u32(nsecs)
-        fx, fy, fqz, fqw = (cdr.locate_f64(v) for v in values)
-        byte = {'sec': 4 * sec[:full], 'nsec': 4 * nsec[:full], 'x': 4 + 8 * fx,
-                'y': 4 + 8 * fy, 'qz': 4 + 8 * fqz, 'qw': 4 + 8 * fqw}
-        starts = 4 * sec[:full]              # each element begins with its stamp
-        self._count_at = int(sec[0]) - 1     # the sequence length precedes pose 0
-        if cdr.u32[self._count_at] != full:
+        buf = cdr.buffer
+        stamps = _time_offsets(cdr, secs, nsecs)
+        fx, fy, fqz, fqw = (HEADER + 8 * cdr.locate_f64(v) for v in values)
+        if not (np.array_equal(fy, fx + 8) and np.array_equal(fqw, fqz + 8)):
+            raise ValueError('unexpected CDR layout of geometry_msgs/Pose')
+        starts = stamps[:full] + [len(buf)]  # each element begins with its stamp
+        head, count_at = stamps[full], starts[0] - 4    # the length precedes pose 0
+        if _COUNT.unpack_from(buf, count_at)[0] != full or head >= count_at or \
+                starts[2] - starts[1] != starts[3] - starts[2]:
             raise ValueError('unexpected CDR layout of nav_msgs/Path')
-        self._stride = stride = int(starts[2] - starts[1])
-        self._start = int(starts[0]), int(starts[1])
-        self._buffer, self._u32 = cdr.buffer, cdr.u32
-        self._head = 4 * int(sec[full]), 4 * int(nsec[full])
-        self._ring = bytearray(bytes(cdr.buffer[starts[1]:starts[2]]) * size)
-        self._views, self._first = {}, {}
-        for name, dtype in self.FIELDS:
-            self._views[name] = np.ndarray((size,), dtype=dtype, buffer=self._ring,
-                                           offset=int(byte[name][1] - starts[1]),
-                                           strides=(stride,))
-            self._first[name] = np.ndarray((1,), dtype=dtype, buffer=cdr.buffer,
-                                           offset=int(byte[name][0]))
-        self._uniform = starts[1] - starts[0] == stride and all(
-            byte[name][0] - starts[0] == byte[name][1] - starts[1] for name in byte)
+
+        def rows(k, count):
+            element = buf[starts[k]:starts[k + 1]]
+            return _Rows(element, int(fx[k]) - starts[k], int(fqz[k]) - starts[k], count)
+        self._rows = rows(1, 2 * size)
+        first = rows(0, size)
+        self._first = None if first.layout == self._rows.layout else first
+        self._prefix = bytearray(buf[:starts[0]])
+        self._prefix_format = struct.Struct(f'<iI{count_at - head - 8}sI')
+        self._header_name = bytes(buf[head + 8:count_at])
+        self._head = head
         self._next = self._count = 0
+        self._newest = (0, 0)
 
     def __len__(self):
         return self._count
@@ -343,41 +421,30 @@ class PathStream:
 
     def append(self, stamp_ns, x, y, yaw=0.0):
         """Add the pose at ``stamp_ns``: position (x, y), heading ``yaw`` (rad)."""
-        k, v = self._next, self._views
-        v['sec'][k], v['nsec'][k] = _split_ns(stamp_ns)
-        v['x'][k], v['y'][k] = x, y
-        v['qz'][k], v['qw'][k] = math.sin(0.5 * yaw), math.cos(0.5 * yaw)
-        self._next = (k + 1) % self.max_length
-        self._count = min(self._count + 1, self.max_length)
-
-    def _copy_rows(self, at, first, count):
-        """Copy ``count`` ring rows from row ``first`` on (wrapping) to byte ``at``."""
-        buf, ring, stride, size = self._buffer, memoryview(self._ring), self._stride, \
-            self.max_length
-        part = min(count, size - first)
-        buf[at:at + part * stride] = ring[first * stride:(first + part) * stride]
-        if count > part:
-            at += part * stride
-            buf[at:at + (count - part) * stride] = ring[:(count - part) * stride]
+        k, size = self._next, self.max_length
+        self._newest = stamp = divmod(int(stamp_ns), 1_000_000_000)
+        qz, qw = math.sin(0.5 * yaw), math.cos(0.5 * yaw)
+        self._rows.put(k, stamp, x, y, qz, qw)
+        self._rows.put(k + size, stamp, x, y, qz, qw)
+        if self._first is not None:
+            self._first.put(k, stamp, x, y, qz, qw)
+        self._next = (k + 1) % size
+        self._count = min(self._count + 1, size)
 
     def payload(self):
         """Return the serialized Path of the poses held, oldest first."""
-        n, size, stride, buf = self._count, self.max_length, self._stride, self._buffer
-        self._u32[self._count_at] = n
-        head_sec, head_nsec = self._head
+        n, prefix = self._count, self._prefix
+        sec, nsec = self._newest if n else (0, 0)
+        self._prefix_format.pack_into(prefix, self._head, sec, nsec, self._header_name, n)
         if n == 0:
-            buf[head_sec:head_sec + 4] = buf[head_nsec:head_nsec + 4] = bytes(4)
-            return bytes(memoryview(buf)[:self._start[0]])
-        oldest, newest = (self._next - n) % size, (self._next - 1) % size
-        if self._uniform:                    # pose 0 laid out as the others: all rows
-            self._copy_rows(self._start[0], oldest, n)
-        else:
-            for name, first in self._first.items():
-                first[0] = self._views[name][oldest]
-            self._copy_rows(self._start[1], (oldest + 1) % size, n - 1)
-        row = memoryview(self._ring)[newest * stride:newest * stride + 8]
-        buf[head_sec:head_sec + 4], buf[head_nsec:head_nsec + 4] = row[:4], row[4:]
-        return bytes(memoryview(buf)[:self._start[1] + (n - 1) * stride])
+            return bytes(prefix)
+        oldest, rows = (self._next - n) % self.max_length, self._rows
+        stride, view = rows.length, rows.view
+        if self._first is None:              # pose 0 laid out as the others: one block
+            return b''.join((prefix, view[oldest * stride:(oldest + n) * stride]))
+        length = self._first.length
+        return b''.join((prefix, self._first.view[oldest * length:(oldest + 1) * length],
+                         view[(oldest + 1) * stride:(oldest + n) * stride]))
 
     def message(self):
         """Return :meth:`payload` as a nav_msgs/Path (for tests and logs)."""

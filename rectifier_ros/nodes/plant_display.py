@@ -38,13 +38,15 @@ import numpy as np
 from rclpy.event_handler import PublisherEventCallbacks
 from visualization_msgs.msg import MarkerArray
 
-from .markers import body_markers, MarkerStream, PathStream, to_frame, wing_markers
+from .markers import body_markers, MarkerStream, PathStream, wing_markers
 from .ros_util import STREAM_QOS
 from ..core.errors import InvalidArgumentError
 from ..models.body_points import ChainPoints
 from ..models.registry import ParameterSpec
 
 FRAMES = ('odom', 'base_link')
+#: The centre of mass in base_link.
+ORIGIN = (0.0, 0.0)
 #: plant_sim's display parameters (declared with its own).
 PARAMETERS = (
     ParameterSpec('marker_rate', 30.0, 'rate of body_markers in simulated time (Hz); '
@@ -78,21 +80,22 @@ def body_shape(bundle):
 
 
 class _Rate:
-    """Ticks at ``rate`` Hz of simulated time (:meth:`due`); restarts when time goes back."""
+    """Ticks at ``rate`` Hz of simulated time (:meth:`due`); :meth:`restart` after a reset."""
+
+    #: Tolerance of a tick's time (s): a tick at a period's round-off is due.
+    SLACK = 1e-9
 
     def __init__(self, rate):
         self.period = 1.0 / rate if rate > 0 else math.inf
-        self.next = -math.inf
-        self._last = -math.inf
+        self.restart()
+
+    def restart(self):
+        """Tick at the next call (time went back)."""
+        self.next = -math.inf if self.period < math.inf else math.inf
 
     def due(self, t):
         """Return whether a tick is due at ``t`` (s), and if so schedule the next one."""
-        if self.period == math.inf:
-            return False
-        if t < self._last:                       # a reset: time went back
-            self.next = -math.inf
-        self._last = t
-        if t < self.next - 1e-9:
+        if t < self.next - self.SLACK:
             return False
         ahead = self.next + self.period
         self.next = ahead if ahead > t else t + self.period
@@ -140,14 +143,20 @@ class PlantDisplay:
                values['marker_frame'], values['marker_rate'] > 0, values['path_rate'] > 0)
         self._marker_rate = _Rate(float(values['marker_rate']))
         self._path_rate = _Rate(float(values['path_rate']))
+        self._idle_until = -math.inf
         if key == self._key:
             return
         self._key = key
-        self._chain_points = ChainPoints(self._shape) if self._kind == 'chain' else None
-        self._markers = None
+        self._markers = self._marker_points = self._odom_points = None
         if self._kind is not None and values['marker_rate'] > 0:
             self._publisher(MarkerArray, 'body_markers')
-            self._markers = MarkerStream(self._template())
+            # a chain's head sphere sits on the strip's first point
+            self._markers = MarkerStream(self._template(),
+                                         {1: 0} if self._kind == 'chain' else None)
+        if self._kind == 'chain':
+            self._odom_points = ChainPoints(self._shape)
+            if self._markers is not None:       # computed straight into the stream's points
+                self._marker_points = ChainPoints(self._shape, out=self._markers.points)
         self._paths = None
         if values['path_rate'] > 0:
             self._publisher(Path, 'path')
@@ -171,20 +180,21 @@ class PlantDisplay:
             msg.markers.append(marker)
         return msg
 
-    def body_points(self, theta, w, state, chain=None):
+    def body_points(self, theta, w, state):
         """
         Return (points (k, 3), positions (markers, 3)) of the body in the marker frame.
 
-        ``state`` is the BaseLinkState of the plant state (theta, w); ``chain`` a link
-        chain's points in odom (computed when None).
+        ``state`` is the BaseLinkState of the plant state (theta, w).  A chain in base_link
+        is the chain of the link angles turned by -yaw about a centre of mass at the origin.
         """
         positions = np.zeros((2, 3))
         com = state.position
         if self._kind == 'chain':
-            pts = self.chain_points(theta, w, state) if chain is None else chain
-            if self._frame != self._odom:
-                pts = pts.copy()
-                pts[:, :2] = to_frame(pts[:, :2], com[:2], state.yaw)
+            angles = self._odometry.link_angles(theta, w)
+            if self._frame == self._odom:
+                pts = self._odom_points(angles, com).copy()
+            else:
+                pts = self._odom_points(angles - state.yaw, ORIGIN).copy()
             positions[1] = pts[0]
             return pts, positions
         from ..models.body_points import wing_points
@@ -194,36 +204,61 @@ class PlantDisplay:
             pts = pts + com
         return pts, positions
 
-    def chain_points(self, theta, w, state):
-        """Return a link chain's joint and end points (n + 1, 3) in odom."""
-        return self._chain_points(self._odometry.link_angles(theta, w), state.position[:2])
-
     def update(self, t, theta, w, stamp, state):
-        """After a state publication: publish what is due at integrator time ``t``."""
-        stamp_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
-        if t < self._t:
-            self.clear()                          # a reset: the paths restart
+        """
+        After a state publication: publish what is due at integrator time ``t``.
+
+        Until the next tick of either rate (``_idle_until``) a call is one comparison.
+        """
+        if self._t <= t < self._idle_until:
+            self._t = t
+            return
+        if t < self._t:                           # a reset: the paths and rates restart
+            self.clear()
+            self._marker_rate.restart()
+            self._path_rate.restart()
         self._t = t
         body = self._markers is not None and self._marker_rate.due(t)
         path = self._paths is not None and self._path_rate.due(t)
+        self._idle_until = min(
+            (rate.next for rate, stream in ((self._marker_rate, self._markers),
+                                            (self._path_rate, self._paths))
+             if stream is not None), default=math.inf) - _Rate.SLACK
         if not (body or path):
             return
-        com = state.position
-        chain = None if self._chain_points is None else self.chain_points(theta, w, state)
+        stamp_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+        if self._kind == 'chain':
+            self._update_chain(theta, w, stamp_ns, state, body, path)
+            return
         if body:
-            points, positions = self.body_points(theta, w, state, chain)
+            points, positions = self.body_points(theta, w, state)
             self._pubs['body_markers'].publish(self._markers.write(points, positions,
                                                                    stamp_ns))
         if path:
-            com_path = self._paths[0]
-            com_path.append(stamp_ns, com[0], com[1], state.yaw)
-            self._pubs['path'].publish(com_path.payload())
-            if len(self._paths) > 1:
-                # the head: the free end of link 1, heading away from the body
-                head = chain[0]
-                angle = float(self._odometry.link_angles(theta, w)[0]) + math.pi
-                self._paths[1].append(stamp_ns, head[0], head[1], angle)
-                self._pubs['head_path'].publish(self._paths[1].payload())
+            self._publish_path(0, 'path', stamp_ns, state.position, state.yaw)
+
+    def _update_chain(self, theta, w, stamp_ns, state, body, path):
+        """Publish a link chain's markers and paths: its points once per stream and tick."""
+        angles = self._odometry.link_angles(theta, w)
+        com, head = state.position, None
+        if body:
+            if self._frame == self._odom:
+                head = self._marker_points(angles, com)[0]
+            else:
+                self._marker_points(angles - state.yaw, ORIGIN)
+            self._pubs['body_markers'].publish(self._markers.payload(stamp_ns))
+        if path:
+            self._publish_path(0, 'path', stamp_ns, com, state.yaw)
+            if head is None:
+                head = self._odom_points(angles, com)[0]
+            # the head: the free end of link 1, heading away from the body
+            self._publish_path(1, 'head_path', stamp_ns, head,
+                               float(angles[0]) + math.pi)
+
+    def _publish_path(self, k, topic, stamp_ns, xy, yaw):
+        path = self._paths[k]
+        path.append(stamp_ns, xy[0], xy[1], yaw)
+        self._pubs[topic].publish(path.payload())
 
     def clear(self):
         """Forget the paths (after a reset of the state)."""
