@@ -267,3 +267,90 @@ def test_templates_built_one_after_another_find_their_fields():
             stream.append(k * NS, 0.1 * k, 0.0, 0.0)
         assert stream.message() == want
         markers.MarkerStream(markers.body_markers(np.random.default_rng(1).random((19, 2)), 0))
+
+
+#: The message definitions whose CDR layout MarkerStream and PathStream write into: every
+#: field, in order, of every type reachable from MarkerArray and Path (the Jazzy
+#: definitions).  The streams locate their fields in a template serialized at run time,
+#: but they assume the layout around them (a Time is sec then nanosec, a Point three
+#: adjacent doubles, a Path's poses follow its header, a pose's stamp starts its
+#: element): a changed definition must fail here and be checked against those assumptions.
+STREAM_LAYOUT = {
+    'visualization_msgs/MarkerArray': {'markers': 'sequence<visualization_msgs/Marker>'},
+    'visualization_msgs/Marker': {
+        'header': 'std_msgs/Header', 'ns': 'string', 'id': 'int32', 'type': 'int32',
+        'action': 'int32', 'pose': 'geometry_msgs/Pose', 'scale': 'geometry_msgs/Vector3',
+        'color': 'std_msgs/ColorRGBA', 'lifetime': 'builtin_interfaces/Duration',
+        'frame_locked': 'boolean', 'points': 'sequence<geometry_msgs/Point>',
+        'colors': 'sequence<std_msgs/ColorRGBA>', 'texture_resource': 'string',
+        'texture': 'sensor_msgs/CompressedImage',
+        'uv_coordinates': 'sequence<visualization_msgs/UVCoordinate>', 'text': 'string',
+        'mesh_resource': 'string', 'mesh_file': 'visualization_msgs/MeshFile',
+        'mesh_use_embedded_materials': 'boolean'},
+    'std_msgs/Header': {'stamp': 'builtin_interfaces/Time', 'frame_id': 'string'},
+    'builtin_interfaces/Time': {'sec': 'int32', 'nanosec': 'uint32'},
+    'geometry_msgs/Pose': {'position': 'geometry_msgs/Point',
+                           'orientation': 'geometry_msgs/Quaternion'},
+    'geometry_msgs/Point': {'x': 'double', 'y': 'double', 'z': 'double'},
+    'geometry_msgs/Quaternion': {'x': 'double', 'y': 'double', 'z': 'double', 'w': 'double'},
+    'geometry_msgs/Vector3': {'x': 'double', 'y': 'double', 'z': 'double'},
+    'std_msgs/ColorRGBA': {'r': 'float', 'g': 'float', 'b': 'float', 'a': 'float'},
+    'builtin_interfaces/Duration': {'sec': 'int32', 'nanosec': 'uint32'},
+    'sensor_msgs/CompressedImage': {'header': 'std_msgs/Header', 'format': 'string',
+                                    'data': 'sequence<uint8>'},
+    'visualization_msgs/UVCoordinate': {'u': 'float', 'v': 'float'},
+    'visualization_msgs/MeshFile': {'filename': 'string', 'data': 'sequence<uint8>'},
+    'nav_msgs/Path': {'header': 'std_msgs/Header',
+                      'poses': 'sequence<geometry_msgs/PoseStamped>'},
+    'geometry_msgs/PoseStamped': {'header': 'std_msgs/Header', 'pose': 'geometry_msgs/Pose'},
+}
+
+
+def test_the_message_layouts_the_streams_write_into_are_the_pinned_ones():
+    import importlib
+    from nav_msgs.msg import Path
+    from visualization_msgs.msg import MarkerArray
+    found = {}
+
+    def collect(cls):
+        name = f'{cls.__module__.split(".")[0]}/{cls.__name__}'
+        if name in found:
+            return
+        found[name] = cls.get_fields_and_field_types()
+        for kind in found[name].values():
+            base = kind[len('sequence<'):-1] if kind.startswith('sequence<') else kind
+            if '/' in base:
+                package, type_name = base.split('/')
+                collect(getattr(importlib.import_module(f'{package}.msg'), type_name))
+    collect(MarkerArray)
+    collect(Path)
+    assert {k: list(v.items()) for k, v in found.items()} == \
+        {k: list(v.items()) for k, v in STREAM_LAYOUT.items()}
+
+
+def test_a_position_on_a_point_and_the_chain_z_are_written_exactly(leech):
+    # A head sphere whose position is the strip's first point (position_points): the same
+    # bytes, its row of positions unused; the chain's z is +0 (not -0) from the product.
+    from rclpy.serialization import deserialize_message
+    from rectifier_ros.models.body_points import ChainPoints
+    from visualization_msgs.msg import MarkerArray
+    plant, _ = leech
+    first = plant.link_positions(plant.eta, (0.0, 0.0))
+    stream = markers.MarkerStream(markers.body_markers(first, 0, frame_id='odom'), {1: 0})
+    chain = ChainPoints(plant.chain, out=stream.points)
+    rng = np.random.default_rng(9)
+    for k in range(3):
+        theta, w = rng.normal(0.0, 0.7, plant.n), rng.normal(0.0, 0.3, 2)
+        stream.positions[1] = 99.0                             # not used
+        points = chain(theta, w)
+        assert not np.any(np.signbit(points[:, 2]))
+        got = deserialize_message(stream.payload(k * NS + 5), MarkerArray)
+        want = markers.body_markers(plant.link_positions(theta, w), k * NS + 5)
+        for m, g in zip(want.markers, got.markers):
+            m.scale = g.scale
+        strip, head = got.markers
+        np.testing.assert_allclose(marker_xyz(strip)[:, :2], marker_xyz(want.markers[0])[:, :2],
+                                   atol=1e-13)
+        assert [head.pose.position.x, head.pose.position.y, head.pose.position.z] == \
+            list(marker_xyz(strip)[0])
+        assert stream.message() == got

@@ -101,9 +101,9 @@ class ChainPoints:
             raise ValueError(f'out must be a C-contiguous ({n + 1}, 3) array')
 
     def __call__(self, theta, w):
-        """Return ``points`` for link angles ``theta`` (n) and centre of mass ``w`` (2)."""
+        """Return ``points`` for link angles ``theta`` (n) and centre of mass ``w`` (2 or 3)."""
         rows, n = self._rows, self._n
         np.cos(theta, out=self._cos)
         np.sin(theta, out=self._sin)
-        rows[0, n], rows[1, n] = w[0], w[1]
+        rows[:2, n] = w[:2]
         return np.matmul(self._map, rows.T, out=self.points)

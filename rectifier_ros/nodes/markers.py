@@ -357,12 +357,11 @@ class PathStream:
     each a serialized PoseStamped: the first one laid out from the prefix's end, the others
     (``stride`` bytes each) as any later sequence element, whose doubles CDR aligns to 8
     bytes from the payload's start; the two layouts differ when the frame name moves the
-    first pose's doubles by 4 bytes.  The poses live in a mirrored ring of rows in the
-    later elements' layout (each pose written at rows k and k + ``max_length``, so the
-    latest poses are one block, oldest first), and, when the layouts differ, a ring in
-    the first pose's.  :meth:`payload` joins the prefix (the stamp of the newest pose,
-    zero when empty, and the length) and those blocks.  Positions are planar (z = 0),
-    orientations a yaw about z.
+    first pose's doubles by 4 bytes.  The poses live in a ring of rows in the later
+    elements' layout and, when the layouts differ, a ring in the first pose's.
+    :meth:`payload` joins the prefix (the stamp of the newest pose, zero when empty, and
+    the length) and the rows, oldest first (one or two blocks of the ring).  Positions
+    are planar (z = 0), orientations a yaw about z.
     """
 
     def __init__(self, max_length, frame_id='odom'):
@@ -402,7 +401,7 @@ class PathStream:
         def rows(k, count):
             element = buf[starts[k]:starts[k + 1]]
             return _Rows(element, int(fx[k]) - starts[k], int(fqz[k]) - starts[k], count)
-        self._rows = rows(1, 2 * size)
+        self._rows = rows(1, size)
         first = rows(0, size)
         self._first = None if first.layout == self._rows.layout else first
         self._prefix = bytearray(buf[:starts[0]])
@@ -425,7 +424,6 @@ class PathStream:
         self._newest = stamp = divmod(int(stamp_ns), 1_000_000_000)
         qz, qw = math.sin(0.5 * yaw), math.cos(0.5 * yaw)
         self._rows.put(k, stamp, x, y, qz, qw)
-        self._rows.put(k + size, stamp, x, y, qz, qw)
         if self._first is not None:
             self._first.put(k, stamp, x, y, qz, qw)
         self._next = (k + 1) % size
@@ -438,13 +436,18 @@ class PathStream:
         self._prefix_format.pack_into(prefix, self._head, sec, nsec, self._header_name, n)
         if n == 0:
             return bytes(prefix)
-        oldest, rows = (self._next - n) % self.max_length, self._rows
-        stride, view = rows.length, rows.view
-        if self._first is None:              # pose 0 laid out as the others: one block
-            return b''.join((prefix, view[oldest * stride:(oldest + n) * stride]))
-        length = self._first.length
-        return b''.join((prefix, self._first.view[oldest * length:(oldest + 1) * length],
-                         view[(oldest + 1) * stride:(oldest + n) * stride]))
+        size, rows = self.max_length, self._rows
+        oldest, stride, view = (self._next - n) % size, rows.length, rows.view
+        pieces = [prefix]
+        if self._first is not None:          # pose 0 in its own layout, the rest as rows
+            length = self._first.length
+            pieces.append(self._first.view[oldest * length:(oldest + 1) * length])
+            oldest, n = (oldest + 1) % size, n - 1
+        wrap = min(n, size - oldest)
+        pieces.append(view[oldest * stride:(oldest + wrap) * stride])
+        if n > wrap:
+            pieces.append(view[:(n - wrap) * stride])
+        return b''.join(pieces)
 
     def message(self):
         """Return :meth:`payload` as a nav_msgs/Path (for tests and logs)."""

@@ -220,10 +220,10 @@ class PlantDisplay:
         self._t = t
         body = self._markers is not None and self._marker_rate.due(t)
         path = self._paths is not None and self._path_rate.due(t)
-        self._idle_until = min(
-            (rate.next for rate, stream in ((self._marker_rate, self._markers),
-                                            (self._path_rate, self._paths))
-             if stream is not None), default=math.inf) - _Rate.SLACK
+        ahead = self._marker_rate.next if self._markers is not None else math.inf
+        if self._paths is not None and self._path_rate.next < ahead:
+            ahead = self._path_rate.next
+        self._idle_until = ahead - _Rate.SLACK
         if not (body or path):
             return
         stamp_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
