@@ -13,12 +13,13 @@
 # limitations under the License.
 
 """
-A serialized message whose numeric fields are rewritten in place (a publisher's bytes).
+The CDR bytes of a message with its numeric fields located (for a publisher's bytes).
 
 ``rclpy`` converts a message to its C form field by field on every publish; for a message
-of fixed layout (same strings, same sequence lengths) only the numbers change, so they can
-be written straight into the CDR bytes that ``serialize_message`` produced once, and the
-bytes published (``Publisher.publish`` accepts ``bytes``).  The fields are found by value:
+of fixed layout (same strings, same sequence lengths) only the numbers change, so the
+bytes ``serialize_message`` produced once can be published with new numbers put in their
+place (``Publisher.publish`` accepts ``bytes``; :mod:`.markers` builds its streams on
+this).  The fields are found by value:
 the template is built with distinct sentinel values (:func:`sentinels_f64`,
 :func:`sentinel_seconds`) and :meth:`CdrTemplate.locate_f64` / :meth:`locate_u32` return
 their indices in the float64 / uint32 views of the buffer.  The serializer leaves padding
@@ -80,10 +81,10 @@ def sentinel_seconds(count):
 
 class CdrTemplate:
     """
-    The CDR bytes of ``msg`` with float64 and uint32 views (``f64``, ``u32``, ``i32``).
+    The CDR bytes of ``msg`` (``buffer``) with float64 and uint32 views (``f64``, ``u32``).
 
-    ``f64[i]`` is the double at byte ``HEADER + 8 i``; ``u32[i]`` / ``i32[i]`` the 4-byte
-    word at byte ``4 i``.
+    ``f64[i]`` is the double at byte ``HEADER + 8 i``; ``u32[i]`` the 4-byte word at byte
+    ``4 i``.
     """
 
     def __init__(self, msg):
@@ -92,7 +93,6 @@ class CdrTemplate:
         self.f64 = np.frombuffer(self.buffer, dtype='<f8', offset=HEADER,
                                  count=(size - HEADER) // 8)
         self.u32 = np.frombuffer(self.buffer, dtype='<u4', count=size // 4)
-        self.i32 = np.frombuffer(self.buffer, dtype='<i4', count=size // 4)
 
     @staticmethod
     def _locate(view, values, what):
@@ -115,7 +115,3 @@ class CdrTemplate:
     def locate_u32(self, values):
         """Return the ``u32`` indices of the 4-byte words ``values`` (each present once)."""
         return self._locate(self.u32, np.asarray(values, dtype='<u4'), 'uint32')
-
-    def payload(self, end=None):
-        """Return the bytes to publish: the buffer, or its first ``end`` bytes."""
-        return bytes(self.buffer) if end is None else bytes(memoryview(self.buffer)[:end])

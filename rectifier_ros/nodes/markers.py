@@ -27,8 +27,8 @@ show); ids are fixed per namespace so that each publication replaces the previou
 * :class:`PathTrail`: a nav_msgs/Path of the latest ``max_length`` poses.
 
 For a stream at tens of Hz the message objects cost more than the plant they show
-(``bench/bench_markers.py``), so the streams publish serialized bytes written in place
-(:mod:`~rectifier_ros.nodes.cdr_template`): :class:`MarkerStream` (a MarkerArray of fixed
+(``bench/bench_markers.py``), so the streams publish CDR bytes: a template's, numbers put in
+place (:mod:`~rectifier_ros.nodes.cdr_template`): :class:`MarkerStream` (a MarkerArray of fixed
 layout) and :class:`PathStream` (a ring of poses).  :class:`PlantDisplay` is what
 ``plant_sim`` publishes from its state: ``body_markers``, ``path`` (centre of mass) and
 ``head_path`` at rates in simulated time.

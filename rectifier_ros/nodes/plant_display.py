@@ -20,8 +20,9 @@ the state and the stamp that state carries; it publishes, at its own rates in si
 time, the body as a MarkerArray (:class:`~rectifier_ros.nodes.markers.MarkerStream`) and
 the latest poses of the centre of mass and of the head as nav_msgs/Path
 (:class:`~rectifier_ros.nodes.markers.PathStream`), all as serialized bytes.  The body is
-what the model offers: a link chain's joint and end points (``LinkChain.link_positions``
-of its absolute link angles and the centre of mass), or a batoid's two wing grids
+what the model offers: a link chain's joint and end points (``body_points.ChainPoints`` of
+its absolute link angles and the centre of mass, computed once per tick straight into the
+marker stream's points; the head path takes the head from them), or a batoid's two wing grids
 (``body_points.wing_points`` of the bilinear shape) as POINTS; other models show their
 path only.  Everything is drawn in the frames odom and TF use: the pose of base_link
 (:class:`~rectifier_ros.models.odometry.BaseLinkState`, the one odom carries) places
