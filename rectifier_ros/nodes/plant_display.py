@@ -236,7 +236,9 @@ class PlantDisplay:
             self._pubs['body_markers'].publish(self._markers.write(points, positions,
                                                                    stamp_ns))
         if path:
-            self._publish_path(0, 'path', stamp_ns, state.position, state.yaw)
+            com, path = state.position, self._paths[0]
+            path.append(stamp_ns, com[0], com[1], state.yaw)
+            self._pubs['path'].publish(path.payload())
 
     def _update_chain(self, theta, w, stamp_ns, state, body, path):
         """Publish a link chain's markers and paths: its points once per stream and tick."""
@@ -249,17 +251,14 @@ class PlantDisplay:
                 self._marker_points(angles - state.yaw, ORIGIN)
             self._pubs['body_markers'].publish(self._markers.payload(stamp_ns))
         if path:
-            self._publish_path(0, 'path', stamp_ns, com, state.yaw)
+            com_path, head_path = self._paths
+            com_path.append(stamp_ns, com[0], com[1], state.yaw)
+            self._pubs['path'].publish(com_path.payload())
             if head is None:
                 head = self._odom_points(angles, com)[0]
             # the head: the free end of link 1, heading away from the body
-            self._publish_path(1, 'head_path', stamp_ns, head,
-                               float(angles[0]) + math.pi)
-
-    def _publish_path(self, k, topic, stamp_ns, xy, yaw):
-        path = self._paths[k]
-        path.append(stamp_ns, xy[0], xy[1], yaw)
-        self._pubs[topic].publish(path.payload())
+            head_path.append(stamp_ns, head[0], head[1], float(angles[0]) + math.pi)
+            self._pubs['head_path'].publish(head_path.payload())
 
     def clear(self):
         """Forget the paths (after a reset of the state)."""
