@@ -243,21 +243,22 @@ class PlantDisplay:
     def _update_chain(self, theta, w, stamp_ns, state, body, path):
         """Publish a link chain's markers and paths: its points once per stream and tick."""
         angles = self._odometry.link_angles(theta, w)
-        com, head = state.position, None
+        com, points = state.position, None
         if body:
             if self._frame == self._odom:
-                head = self._marker_points(angles, com)[0]
+                points = self._marker_points(angles, com)
             else:
                 self._marker_points(angles - state.yaw, ORIGIN)
             self._pubs['body_markers'].publish(self._markers.payload(stamp_ns))
         if path:
             com_path, head_path = self._paths
-            com_path.append(stamp_ns, com[0], com[1], state.yaw)
+            com_path.append(stamp_ns, com.item(0), com.item(1), state.yaw)
             self._pubs['path'].publish(com_path.payload())
-            if head is None:
-                head = self._odom_points(angles, com)[0]
-            # the head: the free end of link 1, heading away from the body
-            head_path.append(stamp_ns, head[0], head[1], float(angles[0]) + math.pi)
+            if points is None:
+                points = self._odom_points(angles, com)
+            # the head (point 0): the free end of link 1, heading away from the body
+            head_path.append(stamp_ns, points.item(0, 0), points.item(0, 1),
+                             angles.item(0) + math.pi)
             self._pubs['head_path'].publish(head_path.payload())
 
     def clear(self):
