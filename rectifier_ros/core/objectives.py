@@ -116,6 +116,7 @@ class PolynomialObjective(Objective):
         self._shift = definite_shift
         self._cache_model = None
         self._cache = None
+        self._blocks = None
 
     def coefficients(self, model):
         """Return ``{k: M_k}`` for ``model`` (Hermitian, validated)."""
@@ -137,8 +138,18 @@ class PolynomialObjective(Objective):
                     raise InvalidArgumentError(
                         f'objective {self.name}: coefficient of omega**{k} is not Hermitian')
                 coeffs[int(k)] = 0.5 * (M + M.conj().T)
-            self._cache_model, self._cache = model, coeffs
+            blocks = []
+            n = model.n
+            for k, M in coeffs.items():
+                parts = (M[:n, :n], M[:n, n:], M[n:, n:])
+                blocks.append((k,) + tuple(P if np.any(P) else None for P in parts))
+            self._cache_model, self._cache, self._blocks = model, coeffs, blocks
         return self._cache
+
+    def _nonzero_blocks(self, model):
+        """Return ``[(k, M_qq, M_qu, M_uu)]`` of ``M_k``, a block None where it is zero."""
+        self.coefficients(model)
+        return self._blocks
 
     def pi(self, model, omega):
         w = np.atleast_1d(np.asarray(omega, dtype=float))
@@ -154,21 +165,19 @@ class PolynomialObjective(Objective):
     def quadratic(self, model, omega, Tq, Tu):
         # Block-sparse evaluation: no (K, n + l, n + l) stack is formed.
         w = np.atleast_1d(np.asarray(omega, dtype=float))
-        n = model.n
         ident = Tq is None                      # Tq = I (see Objective.quadratic)
         TqH = None if ident else np.conj(np.swapaxes(Tq, 1, 2))
         TuH = np.conj(np.swapaxes(Tu, 1, 2))
         r = Tu.shape[2]
         out = np.zeros((w.size, r, r), dtype=complex)
-        for k, M in self.coefficients(model).items():
+        for k, Mqq, Mqu, Muu in self._nonzero_blocks(model):
             part = 0
-            Mqq, Mqu, Muu = M[:n, :n], M[:n, n:], M[n:, n:]
-            if np.any(Mqq):
+            if Mqq is not None:
                 part = part + (Mqq if ident else TqH @ (Mqq @ Tq))
-            if np.any(Mqu):
+            if Mqu is not None:
                 cross = Mqu @ Tu if ident else TqH @ (Mqu @ Tu)
                 part = part + cross + np.conj(np.swapaxes(cross, 1, 2))
-            if np.any(Muu):
+            if Muu is not None:
                 part = part + TuH @ (Muu @ Tu)
             if k:
                 part = part * (w ** k)[:, None, None]

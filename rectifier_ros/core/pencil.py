@@ -38,7 +38,6 @@ combination of the null space of :math:`X - \lambda_oY` that maximizes
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import linalg
 from scipy.linalg import lapack
 
 OK = 0
@@ -77,113 +76,90 @@ def _quad(z, M):
     return np.einsum('ki,kij,kj->k', z.conj(), M, z).real
 
 
-def _cholesky_split(A, L, ok, idx):
-    """Batched Cholesky of A[idx] into L; where it fails, ok = False (one LAPACK call each)."""
-    try:
-        L[idx] = np.linalg.cholesky(A[idx])
-    except np.linalg.LinAlgError:
-        potrf = lapack.zpotrf if np.iscomplexobj(A) else lapack.dpotrf
-        eye = np.eye(A.shape[-1])
-        for k in idx:
-            c, info = potrf(A[k], lower=1, clean=1)
-            if info == 0:
-                L[k] = c
-            else:
-                ok[k] = False
-                L[k] = eye
-
-
-def _definite_estimate(Xn, Yn, shift, vectors):
+def _cholesky_estimate(Xk, Yk, shift, vectors):
     """
-    Cholesky path: lambda = shift + 1/mu_max(L^-1 Y L^-*) where X - shift Y = L L^*.
+    Cholesky path for one pencil: lambda = shift + 1/mu_max(L^-1 Y L^-*), X - shift Y = L L^*.
 
-    Returns (lam, z, mu_max, ok, lower) for the pencils where X - shift Y
-    is positive definite (``ok``); z is unnormalized.  Since L^-1 Y L^-* is
-    congruent to Y, mu_max <= 0 means Y has no positive eigenvalue; its
-    smallest eigenvalue gives the lower end of L, shift + 1/mu_min (-inf when
-    mu_min >= 0; nan where only the top eigenpair was computed).
+    Returns None where X - shift Y is not safely positive definite, else
+    ``(lam, mu_max, lower, z)``: z (unnormalized, only with ``vectors``) is the
+    optimizer.  Since L^-1 Y L^-* is congruent to Y, mu_max <= 0 means Y has
+    no positive eigenvalue; its smallest eigenvalue mu_min gives the lower end
+    of L, shift + 1/mu_min (-inf when mu_min >= 0; nan with ``vectors``, where
+    only the top eigenpair is computed).  One LAPACK sequence per pencil:
+    potrf, hegst (L^-1 Y L^-* in one call), then the eigenvalues.
     """
-    Xs = Xn - shift[:, None, None] * Yn
-    if Xn.shape[-1] >= _LOOP_SIZE:
-        mu, z, ok = _definite_loop(Xs, Yn, vectors)
+    c, info = lapack.zpotrf(Xk - shift * Yk, lower=1, clean=1)
+    if info != 0:
+        return None
+    d = np.abs(c.diagonal())
+    if d.min() <= 1e-7 * max(d.max(), _EPS):    # too close to singular to trust
+        return None
+    M, info = lapack.zhegst(Yk, c, lower=1)
+    if info != 0:
+        return None
+    m = Xk.shape[-1]
+    z = None
+    if vectors:
+        # Only the top pair (MRRR subset: a third of a full eigh); lambda_lo unknown.
+        w, W, _, _, info = lapack.zheevr(M, compute_v=1, range='I', lower=1, il=m, iu=m)
+        if info != 0:
+            return None
+        z, info = lapack.ztrtrs(c, W[:, 0], lower=1, trans=2)   # L^* z = w
+        if info != 0:
+            return None
+        mu_min, mu_max = np.nan, float(w[0])
     else:
-        mu, z, ok = _definite_batched(Xs, Yn, vectors)
-    mu_max = mu[:, -1]
-    lam = shift + 1.0 / np.where(mu_max > 0, mu_max, np.inf)
-    mu_min = mu[:, 0]
-    lower = np.where(mu_min < 0, shift + 1.0 / np.where(mu_min < 0, mu_min, -1.0), -np.inf)
-    lower[np.isnan(mu_min)] = np.nan
-    return lam, z, mu_max, ok, lower
-
-
-#: From this size on the Cholesky path runs LAPACK per pencil (potrf, hegst: the
-#: reduction L^-1 Y L^-* in one call) instead of batched numpy (inv and two products).
-_LOOP_SIZE = 32
-
-
-def _definite_loop(Xs, Yn, vectors):
-    K, m = Xs.shape[0], Xs.shape[-1]
-    mu = np.zeros((K, 2))                      # (mu_min, mu_max)
-    z = np.zeros((K, m), dtype=complex) if vectors else None
-    ok = np.zeros(K, dtype=bool)
-    for k in range(K):
-        c, info = lapack.zpotrf(Xs[k], lower=1, clean=1)
+        w, _, info = lapack.zheevd(M, compute_v=0, lower=1)
         if info != 0:
-            continue
-        d = np.abs(np.diagonal(c))
-        if d.min() <= 1e-7 * max(d.max(), _EPS):
-            continue
-        M, info = lapack.zhegst(Yn[k], c, lower=1)
-        if info != 0:
-            continue
-        if vectors:
-            # Only the top pair (MRRR subset: a third of a full eigh); lambda_lo unknown.
-            w, W = linalg.eigh(M, lower=True, subset_by_index=[m - 1, m - 1], driver='evr',
-                               check_finite=False)
-            x, info = lapack.ztrtrs(c, W[:, 0], lower=1, trans=2)   # L^* x = w
-            if info != 0:
-                continue
-            z[k] = x
-            mu[k] = (np.nan, w[0])
-        else:
-            w = np.linalg.eigvalsh(M, UPLO='L')
-            mu[k] = (w[0], w[-1])
-        ok[k] = True
-    return mu, z, ok
+            return None
+        mu_min, mu_max = float(w[0]), float(w[-1])
+    lam = shift + 1.0 / mu_max if mu_max > 0 else shift
+    lower = shift + 1.0 / mu_min if mu_min < 0 else (np.nan if mu_min != mu_min else -np.inf)
+    return lam, mu_max, lower, z
+
+
+#: Below this order the lowest eigenpairs come from the full decomposition (heevd, what
+#: ``numpy.linalg.eigh`` computes), from it on from the MRRR subset (heevr): the phase
+#: of an eigenvector, hence of the gait, is each driver's own convention.
+_SUBSET_SIZE = 32
+
+
+def _lowest_pair(A):
+    """Return the two lowest eigenvalues (2,) (one when m = 1) and their vectors of Hermitian A."""
+    m = A.shape[-1]
+    if m >= _SUBSET_SIZE:
+        w, v, _, _, info = lapack.zheevr(A, compute_v=1, range='I', lower=1, il=1, iu=2)
+        if info == 0:
+            return w[:2], v[:, :2]
+    else:
+        w, v, info = lapack.zheevd(A, compute_v=1, lower=1)
+        if info == 0:
+            return w[:2], v[:, :2]
+    w, v = np.linalg.eigh(A)
+    return w[:2], v[:, :2]
 
 
 def _lowest_pairs(A):
     """Return the two lowest eigenvalues (K, 2) and their vectors (K, m, 2) of Hermitian A."""
     K, m = A.shape[0], A.shape[-1]
-    if m < _LOOP_SIZE or m < 3:
+    if m < 3:
         w, v = np.linalg.eigh(A)
         return w[:, :2], v[:, :, :2]
     w = np.empty((K, 2))
     v = np.empty((K, m, 2), dtype=complex)
     for k in range(K):
-        w[k], v[k] = linalg.eigh(A[k], subset_by_index=[0, 1], driver='evr',
-                                 check_finite=False)
+        w[k], v[k] = _lowest_pair(A[k])
     return w, v
 
 
-def _definite_batched(Xs, Yn, vectors):
-    K = Xs.shape[0]
-    ok = np.ones(K, dtype=bool)
-    L = np.zeros_like(Xs)
-    _cholesky_split(Xs, L, ok, np.arange(K))
-    # Reject factorizations too close to singular to be trusted.
-    diag = np.abs(np.diagonal(L, axis1=1, axis2=2))
-    ok &= diag.min(axis=1) > 1e-7 * np.maximum(diag.max(axis=1), _EPS)
-    Linv = np.linalg.inv(L)
-    LinvH = np.conj(np.swapaxes(Linv, -1, -2))
-    M = _hermitian(Linv @ Yn @ LinvH)
-    if vectors:
-        mu, W = np.linalg.eigh(M)
-        z = np.einsum('kij,kj->ki', LinvH, W[:, :, -1])
-    else:
-        mu = np.linalg.eigvalsh(M)
-        z = None
-    return mu, z, ok
+def _top_eigenvalue(A):
+    """Return the largest eigenvalue (K,) of each Hermitian A[k]."""
+    K, m = A.shape[0], A.shape[-1]
+    out = np.empty(K)
+    for k in range(K):
+        w, _, _, _, info = lapack.zheevr(A[k], compute_v=0, range='I', lower=1, il=m, iu=m)
+        out[k] = w[0] if info == 0 else np.linalg.eigvalsh(A[k])[-1]
+    return out
 
 
 def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True, fallback_shift=None,
@@ -244,67 +220,62 @@ def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True, fallbac
     z_out = np.full((K, m), np.nan, dtype=complex)
     status = np.full(K, FAILED)
 
-    shift_n = np.zeros(K) if shift is None else np.broadcast_to(
-        np.asarray(shift, dtype=float), (K,)) * to_n
-    est, z_est, mu_max, pd, lower_n = _definite_estimate(Xn, Yn, shift_n, vectors or polish)
+    lower = np.full(K, np.nan)
+    est = np.full(K, np.nan)            # Cholesky estimates (normalized) that need Newton
+    shifts = [np.zeros(K) if shift is None else
+              np.broadcast_to(np.asarray(shift, dtype=float), (K,)) * to_n]
     fallbacks = [] if fallback_shift is None else (
         list(fallback_shift) if isinstance(fallback_shift, (list, tuple)) else [fallback_shift])
-    for fallback in fallbacks:
-        if np.all(pd):
-            break
-        retry = np.flatnonzero(~pd)
-        fb = np.broadcast_to(np.asarray(fallback, dtype=float), (K,))[retry] * to_n[retry]
-        ok_fb = np.isfinite(fb)
-        retry, fb = retry[ok_fb], fb[ok_fb]
-        if retry.size == 0:
+    shifts += [np.broadcast_to(np.asarray(f, dtype=float), (K,)) * to_n for f in fallbacks]
+    shifts = np.array(shifts).T.tolist()        # (K, tries) as Python floats
+    infeasible_tol = 1e2 * _EPS * m
+    rest = []
+    for k in range(K):
+        hit = None
+        for sk in shifts[k]:
+            if sk == sk and abs(sk) != np.inf:
+                hit = _cholesky_estimate(Xn[k], Yn[k], sk, vectors or polish)
+                if hit is not None:
+                    break
+        if hit is None:
+            rest.append(k)
             continue
-        e2, z2, m2, p2, l2 = _definite_estimate(Xn[retry], Yn[retry], fb, vectors or polish)
-        est[retry], mu_max[retry], pd[retry], lower_n[retry] = e2, m2, p2, l2
-        if z_est is not None:
-            z_est[retry] = z2
-    lower = np.where(pd, lower_n / to_n, np.nan)
-    infeasible_pd = pd & (mu_max <= 1e2 * _EPS * m)
-    status[infeasible_pd] = INFEASIBLE
-    fast = pd & ~infeasible_pd
-    if not polish and np.any(fast):
-        idx = np.flatnonzero(fast)
-        status[idx] = OK
-        lam[idx] = est[idx] / to_n[idx]
-        if vectors:
-            zk = z_est[idx]
-            q = _quad(zk, Y[idx])
-            z_out[idx] = zk / np.sqrt(np.where(q > 0, q, np.nan))[:, None]
-    if polish and np.any(fast):
-        # One Newton step verifies the Cholesky estimate (f ~ 0 there) and polishes it.
-        idx = np.flatnonzero(fast)
-        w, v = _lowest_pairs(Xn[idx] - est[idx, None, None] * Yn[idx])
-        f = w[:, 0]
-        zv = v[:, :, 0]
-        slope = _quad(zv, Yn[idx])
-        gap = w[:, 1] - w[:, 0] if m > 1 else np.ones(idx.size)
-        tol = 1e3 * _EPS * m * (1.0 + np.abs(est[idx]))
-        good = (np.abs(f) <= tol) & (slope > 0) & (gap > 1e-9 * (1.0 + np.abs(est[idx])))
-        for j in np.flatnonzero(good):
-            k = idx[j]
-            zk = zv[j]
-            q = np.real(np.vdot(zk, Y[k] @ zk))
-            if q <= 0:
-                continue
+        e, mu_max, lo, zk = hit
+        lower[k] = lo / to_n[k]
+        if mu_max <= infeasible_tol:
+            status[k] = INFEASIBLE
+            continue
+        if not polish:
             status[k] = OK
-            lam[k] = (est[k] + f[j] / slope[j]) / to_n[k]
-            z_out[k] = zk / np.sqrt(q)
-        fast[idx[good]] = status[idx[good]] != OK   # keep the failures for Newton
-        fast[idx[~good]] = True
-    done = status == OK
-    rest = np.flatnonzero(~pd & ~done) if not polish else np.flatnonzero(
-        ~infeasible_pd & ~done)
+            lam[k] = e / to_n[k]
+            if vectors:
+                q = np.real(np.vdot(zk, Y[k] @ zk))
+                z_out[k] = zk / np.sqrt(q) if q > 0 else np.nan
+            continue
+        # One Newton step verifies the Cholesky estimate (f ~ 0 there) and polishes it.
+        w, v = _lowest_pair(Xn[k] - e * Yn[k])
+        f = float(w[0])
+        zv = v[:, 0]
+        slope = np.real(np.vdot(zv, Yn[k] @ zv))
+        gap = float(w[1] - w[0]) if m > 1 else 1.0
+        scale = 1.0 + abs(e)
+        if abs(f) <= 1e3 * _EPS * m * scale and slope > 0 and gap > 1e-9 * scale:
+            q = np.real(np.vdot(zv, Y[k] @ zv))
+            if q > 0:
+                status[k] = OK
+                lam[k] = (e + f / slope) / to_n[k]
+                z_out[k] = zv / np.sqrt(q)
+                continue
+        est[k] = e                      # Newton starts from the estimate
+        rest.append(k)
+    rest = np.array(rest, dtype=int)
     if rest.size and not newton:
         # Still classify the infeasible ones (Y has no positive eigenvalue): cheap.
-        top = np.linalg.eigvalsh(Yn[rest])[:, -1]
-        status[rest[top <= 1e2 * _EPS * m]] = INFEASIBLE
+        top = _top_eigenvalue(Yn[rest])
+        status[rest[top <= infeasible_tol]] = INFEASIBLE
     if rest.size == 0 or not newton:
         return PencilSolution(lam, z_out, status, 1, lower)
-    sub = _newton(Xn[rest], Yn[rest], np.where(fast[rest], est[rest], np.nan), max_iter)
+    sub = _newton(Xn[rest], Yn[rest], est[rest], max_iter)
     lam_n, z_sub, st_sub, iterations = sub
     for j, k in enumerate(rest):
         status[k] = st_sub[j]
@@ -324,14 +295,14 @@ def _newton(Xn, Yn, start_hint, max_iter):
     """Newton's method on f(lambda) = lambda_min(X - lambda Y) (see the module docstring)."""
     K, m = Xn.shape[0], Xn.shape[-1]
     status = np.full(K, FAILED)
-    if m >= _LOOP_SIZE:       # only the top pair of Y is used
-        wy = np.zeros((K, 1))
-        vy = np.zeros((K, m, 1), dtype=complex)
-        for k in range(K):
-            wy[k], vy[k] = linalg.eigh(Yn[k], subset_by_index=[m - 1, m - 1], driver='evr',
-                                       check_finite=False)
-    else:
-        wy, vy = np.linalg.eigh(Yn)
+    wy = np.zeros((K, 1))                   # only the top pair of Y is used
+    vy = np.zeros((K, m, 1), dtype=complex)
+    for k in range(K):
+        w, v, _, _, info = lapack.zheevr(Yn[k], compute_v=1, range='I', lower=1, il=m, iu=m)
+        if info != 0:
+            w, v = np.linalg.eigh(Yn[k])
+            w, v = w[-1:], v[:, -1:]
+        wy[k], vy[k] = w[:1], v[:, :1]
     feasible = wy[:, -1] > 1e2 * _EPS * m
     status[~feasible] = INFEASIBLE
     # Rayleigh upper bound: the top eigenvector of Y is feasible after scaling.

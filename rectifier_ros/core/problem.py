@@ -47,8 +47,10 @@ Y')\hat u` at :math:`\hat u^* Y\hat u = 1` (envelope theorem).
 
 import bisect
 import math
+import weakref
 
 import numpy as np
+from scipy.linalg import lapack
 
 from . import pencil
 from .errors import InvalidArgumentError
@@ -57,6 +59,28 @@ from .reflectors import Complement
 
 #: Continuation reach: a solved frequency within this (log) distance lends its shift.
 CONTINUATION_REACH = np.log(2.0)
+
+
+#: Per model: the speed-independent factors of the shape basis (see :func:`_actuation`).
+_ACTUATION = weakref.WeakKeyDictionary()
+
+
+def _actuation(model):
+    """
+    N (complement of range B), B^+ and the speed-independent terms of B^+ Z and Z^* N.
+
+    Kept per model (weakly: a model's entry goes with it), since every problem of one
+    model, whatever its speed and objective, shares them.
+    """
+    out = _ACTUATION.get(model)
+    if out is None:
+        U, _, _ = np.linalg.svd(model.B, full_matrices=True)
+        N = U[:, model.n_actuators:]
+        Bp = np.linalg.pinv(model.B)
+        out = (N, Bp, 1j * (Bp @ model.D), -(Bp @ model.J), -1j * (model.D.T @ N),
+               -(model.J.T @ N))
+        _ACTUATION[model] = out
+    return out
 
 
 class Problem:
@@ -79,13 +103,11 @@ class Problem:
         self._shift = objective.definite_shift(model, speed)
         self._seen = ([], [], [])       # solved (log omega, lam, lam_lo), sorted
         if basis == 'shape':
-            U, _, _ = np.linalg.svd(model.B, full_matrices=True)
-            N = U[:, ell:]                      # complement of range(B)
-            Bp = np.linalg.pinv(model.B)
+            N, Bp, BpZ1, BpZ2, ZhN1, ZhN2 = _actuation(model)
             base = speed * model.Lambda[0] + model.K
             # B^+ Z(omega) and Z(omega)^* N as polynomials in omega (Z = base + jwD - w^2 J).
-            self._BpZ = (Bp @ base, 1j * (Bp @ model.D), -(Bp @ model.J))
-            self._ZhN = (base.T @ N, -1j * (model.D.T @ N), -(model.J.T @ N))
+            self._BpZ = (Bp @ base, BpZ1, BpZ2)
+            self._ZhN = (base.T @ N, ZhN1, ZhN2)
             self._r = N.shape[1]
         self._n, self._ell = n, ell
 
@@ -97,7 +119,12 @@ class Problem:
         return self._n - self._r
 
     # -- pencils --------------------------------------------------------------
-    def pencils(self, omega):
+    def speed_form(self, omega):
+        r"""Return H (K, n, n), the form of Y over all shapes: (S(omega) - nu Q_1) / (2 a_1 nu)."""
+        w = np.atleast_1d(np.asarray(omega, dtype=float))[:, None, None]
+        return (1j * w * self._skew - self.speed * self._Q1) / self._scale
+
+    def pencils(self, omega, H=None):
         r"""
         Return X, Y (K, r, r) and the maps (Tq, Tu) of the unknown z.
 
@@ -110,12 +137,14 @@ class Problem:
         :math:`X = V^* X_\vartheta V` and :math:`Y = V^* Y_\vartheta V` cost
         O(n^2) per unactuated degree of freedom, with :math:`X_\vartheta`,
         :math:`Y_\vartheta` the forms over all shapes
-        :math:`[\vartheta; B^+Z\vartheta]`.
+        :math:`[\vartheta; B^+Z\vartheta]`.  ``H`` is :meth:`speed_form` at
+        ``omega`` when the caller has it.
         """
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
         m = self.model
         w = omega[:, None, None]
-        H = (1j * w * self._skew - self.speed * self._Q1) / self._scale
+        if H is None:
+            H = self.speed_form(omega)
         if self.basis == 'input':
             Z = m.impedance(omega, self.speed)
             K = Z.shape[0]
@@ -143,15 +172,53 @@ class Problem:
         before (:meth:`_shifts`).  ``newton=False`` leaves the pencils that
         need Newton's method unsolved (status FAILED, cost inf, not counted).
         Shifts come from solved frequencies within ``reach`` (log distance).
+        Frequencies where :meth:`speed_form_negative` proves the constraint
+        unreachable are infeasible without forming X and Y.
         """
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
-        X, Y, Tq, Tu = self.pencils(omega)
+        K = omega.size
+        cost = np.full(K, np.inf)
+        status = np.full(K, pencil.INFEASIBLE)
+        theta_hat = np.zeros((K, self._n), dtype=complex) if vectors else None
+        u_hat = np.zeros((K, self._ell), dtype=complex) if vectors else None
+        H = self.speed_form(omega)
+        todo = np.flatnonzero(~self.speed_form_negative(omega, H))
+        if todo.size:
+            c, st, th, uh = self._solve(omega[todo], H[todo], vectors, newton, reach)
+            cost[todo], status[todo] = c, st
+            if vectors:
+                theta_hat[todo], u_hat[todo] = th, uh
+        self.evaluations += int(np.sum(status != pencil.FAILED)) if not newton else K
+        return cost, status, theta_hat, u_hat
+
+    def speed_form_negative(self, omega, H=None):
+        r"""
+        Frequencies (mask) where the constraint form is negative definite on every shape.
+
+        Y is a congruence of :math:`H(\omega) = (S(\omega) - \nu Q_1)/(2 a_1\nu)`
+        (:meth:`pencils`), so when -H - delta I has a Cholesky factor, with delta
+        = 1e-9 max|H| far above the factorization's rounding error, Y has no
+        positive eigenvalue: no gait reaches the speed (status INFEASIBLE, the
+        same verdict Lemma 2 reaches on X and Y).  One n-by-n factorization per
+        frequency; a frequency that fails the test is solved in full.  ``H``
+        is :meth:`speed_form` at ``omega`` when the caller has it.
+        """
+        if H is None:
+            H = self.speed_form(omega)
+        delta = 1e-9 * np.abs(H).max(axis=(1, 2))
+        A = -H
+        A[:, np.arange(self._n), np.arange(self._n)] -= delta[:, None]
+        out = np.zeros(H.shape[0], dtype=bool)
+        for k in np.flatnonzero((delta > 0) & (delta < np.inf)):
+            out[k] = lapack.zpotrf(A[k], lower=1, clean=0)[1] == 0
+        return out
+
+    def _solve(self, omega, H, vectors, newton, reach):
+        X, Y, Tq, Tu = self.pencils(omega, H)
         shift, fallback = self._shifts(omega, reach)
         sol = pencil.max_lambda(X, Y, shift=shift, vectors=vectors, polish=vectors,
                                 fallback_shift=fallback, newton=newton)
         self._remember(omega, sol)
-        self.evaluations += int(np.sum(sol.status != pencil.FAILED)) if not newton \
-            else omega.size
         cost = np.where(sol.status == pencil.OK, sol.lam,
                         np.where(sol.status == pencil.UNBOUNDED, -np.inf, np.inf))
         if not vectors:
@@ -174,19 +241,33 @@ class Problem:
             los.insert(i, float(lower[k]))
 
     def _nearest_seen(self, omega, reach=CONTINUATION_REACH):
-        """Index of the nearest solved frequency (log distance) and whether it is within reach."""
+        """
+        Nearest solved frequency (log distance) on each side of every frequency.
+
+        Returns ``(j, near, o, o_near)``: the index of the nearest solved
+        frequency and whether it is within ``reach``, and the same for the
+        nearest one on the other side (``o_near`` False where there is none).
+        """
         xs = self._seen[0]
         j = np.zeros(omega.size, dtype=int)
         near = np.zeros(omega.size, dtype=bool)
+        o = np.zeros(omega.size, dtype=int)
+        o_near = np.zeros(omega.size, dtype=bool)
         if not xs:
-            return j, near
+            return j, near, o, o_near
         last = len(xs) - 1
         for k, w in enumerate(omega):
             x = math.log(w)
-            i = bisect.bisect(xs, x)
-            i = i if i <= last and (i == 0 or xs[i] - x < x - xs[i - 1]) else i - 1
-            j[k], near[k] = i, abs(xs[i] - x) <= reach
-        return j, near
+            i = bisect.bisect(xs, x)             # xs[i - 1] <= x < xs[i]
+            left, right = i - 1, i
+            if right > last or (left >= 0 and x - xs[left] <= xs[right] - x):
+                j[k], other = left, right
+            else:
+                j[k], other = right, left
+            near[k] = abs(xs[j[k]] - x) <= reach
+            if 0 <= other <= last:
+                o[k], o_near[k] = other, abs(xs[other] - x) <= reach
+        return j, near, o, o_near
 
     def _shifts(self, omega, reach=CONTINUATION_REACH):
         r"""
@@ -197,20 +278,30 @@ class Problem:
         inside L here, and one Cholesky factorization solves the pencil
         instead of Newton iterations (input power, where the objective's
         shift fails at low frequencies, and L narrows near the optimum to
-        ~20 % of lambda_o).  Where lambda_lo is unknown (a Newton solve)
-        points 50 %, 10 % and 2 % below lambda_o are tried; the objective's
+        ~20 % of lambda_o).  Next the middle of the L of the nearest solved
+        frequency on the other side is tried (where L changes fast, e.g. near
+        the edge of feasibility, the two neighbours' L can both hold the
+        point but only one its middle); where lambda_lo is unknown (a Newton
+        solve) points 50 %, 10 % and 2 % below lambda_o; the objective's
         shift is the last guess.
         """
         default = self._shift
         if not self._seen[0]:
             return default, None
-        j, near = self._nearest_seen(omega, reach)
-        lam, lo = np.asarray(self._seen[1])[j], np.asarray(self._seen[2])[j]
+        j, near, o, o_near = self._nearest_seen(omega, reach)
+        lams, los = np.asarray(self._seen[1]), np.asarray(self._seen[2])
+
+        def middle(i):
+            lam, lo = lams[i], los[i]
+            span = np.abs(lam)
+            return np.where(np.isfinite(lo), 0.5 * (lo + lam),
+                            np.where(np.isneginf(lo), lam - span, lam - 0.5 * span))
+
+        lam = lams[j]
         span = np.abs(lam)
-        mid = np.where(np.isfinite(lo), 0.5 * (lo + lam),
-                       np.where(np.isneginf(lo), lam - span, lam - 0.5 * span))
-        primary = np.where(near, mid, default)
-        fallbacks = [np.where(near, lam - f * span, np.nan) for f in (0.5, 0.1, 0.02)]
+        primary = np.where(near, middle(j), default)
+        fallbacks = [np.where(o_near, middle(o), np.nan)]
+        fallbacks += [np.where(near, lam - f * span, np.nan) for f in (0.5, 0.1, 0.02)]
         return primary, fallbacks + [default]
 
     def grid_costs(self, omega):

@@ -73,6 +73,8 @@ class Complement:
     def sandwich(self, A):
         """Return V^* A V for A (K, n, n) (or (n, n), broadcast)."""
         A = np.broadcast_to(A, (self.U.shape[0], self.n, self.n))
+        if self.r == 1:
+            return self._sandwich_one(A)
         UHA = self._UH @ A                       # (K, r, n)
         AU = A @ self.U                          # (K, n, r)
         UHAU = UHA @ self.U                      # (K, r, r)
@@ -80,3 +82,20 @@ class Complement:
         QAQ = (A - self.U @ THUHA - (AU @ self.T) @ self._UH
                + self.U @ ((self._TH @ UHAU @ self.T) @ self._UH))
         return QAQ[:, self.r:, self.r:]
+
+    def _sandwich_one(self, A):
+        r"""
+        V^* A V for one reflector, :math:`Q = I - \tau u u^*`, from two products with A.
+
+        .. math:: (Q^* A Q)_{1:,1:} = A_{1:,1:} - u_{1:}(\bar\tau\, u^*A)_{1:}
+                  - (\tau A u - |\tau|^2 (u^*Au)\, u)_{1:}\, u_{1:}^*
+        """
+        u = self.U[:, :, 0]                      # (K, n), u[0] = 1
+        uc = u.conj()
+        t = self.T[:, 0, 0]
+        uHA = (uc[:, None, :] @ A)[:, 0, :]       # u^* A, (K, n)
+        Au = (A @ u[:, :, None])[:, :, 0]         # A u, (K, n)
+        uAu = np.einsum('ki,ki->k', uc, Au)
+        row = np.conj(t)[:, None] * uHA[:, 1:]
+        col = t[:, None] * Au[:, 1:] - (np.abs(t) ** 2 * uAu)[:, None] * u[:, 1:]
+        return A[:, 1:, 1:] - u[:, 1:, None] * row[:, None, :] - col[:, :, None] * uc[:, None, 1:]

@@ -62,16 +62,13 @@ def log_grid(lo, hi, points_per_decade):
 
 def local_minima(cost):
     """Return the indices of local minima (interior or edge) of a sampled curve."""
+    cost = np.asarray(cost, dtype=float)
     finite = np.isfinite(cost)
-    idx = []
-    for k in np.flatnonzero(finite):
-        left = cost[k - 1] if k > 0 else np.inf
-        right = cost[k + 1] if k + 1 < cost.size else np.inf
-        left = left if np.isfinite(left) else np.inf
-        right = right if np.isfinite(right) else np.inf
-        if cost[k] <= left and cost[k] <= right:
-            idx.append(k)
-    return sorted(idx, key=lambda k: cost[k])
+    c = np.where(finite, cost, np.inf)      # a non-finite neighbour never bounds a minimum
+    left = np.concatenate(([np.inf], c[:-1]))
+    right = np.concatenate((c[1:], [np.inf]))
+    idx = np.flatnonzero(finite & (c <= left) & (c <= right))
+    return idx[np.argsort(c[idx], kind='stable')].tolist()
 
 
 class FrequencySearch:

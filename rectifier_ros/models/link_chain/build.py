@@ -23,7 +23,17 @@ given, the posture check or the stiffness of (2.5); then the bilinear
 rectifier (2.6) about that posture and the nonlinear plant (2.3) with the
 same stiffness and actuators, in the world frame or (``frame: body``) in the
 body frame of :mod:`.body_frame` and :mod:`.body_bilinear`.
+
+The bilinear rectifier does not depend on the nominal speed unless the
+stiffness is solved from the posture, so a process keeps the last few
+(:data:`CACHE_SIZE`) by the parameters they are built from: a sweep over
+speeds builds the chain's matrices once.  Bundles built from one entry
+share its (frozen) :class:`LinkChain` and
+:class:`~rectifier_ros.core.model.BilinearRectifier`; the plant, which holds
+work buffers, is built for every bundle.
 """
+
+import json
 
 import numpy as np
 
@@ -69,6 +79,25 @@ def posture_from_parameters(params, n):
     return eta
 
 
+#: Chains and bilinear rectifiers kept per process (first in, first out).
+CACHE_SIZE = 8
+#: Parameters the bilinear rectifier does not depend on (without stiffness_from_posture).
+_SPEED_PARAMETERS = ('nominal_speed', 'posture_strict', 'posture_tolerance')
+_CACHE = {}
+
+
+def _cached(key, make):
+    """Return ``_CACHE[key]``, calling ``make()`` to fill it the first time."""
+    key = json.dumps(key, sort_keys=True, default=repr)
+    value = _CACHE.get(key)
+    if value is None:
+        value = make()
+        if len(_CACHE) >= CACHE_SIZE:
+            _CACHE.pop(next(iter(_CACHE)))
+        _CACHE[key] = value
+    return value
+
+
 def build(params):
     """
     Build the link chain :class:`ModelBundle` from resolved family parameters.
@@ -86,10 +115,13 @@ def build(params):
         inertia = None
     damping = _joint_values(params['joint_damping'], n, 'joint_damping')
     stiffness = _joint_values(params['joint_stiffness'], n, 'joint_stiffness')
-    chain = LinkChain.uniform(n, params['mass'], params['length'],
-                              params['cn_per_half_length'], params['ct_per_half_length'],
-                              stiffness=stiffness, damping=damping, inertia=inertia,
-                              name=f'link chain ({params["posture"]})')
+    chain_key = ('chain', n, params['mass'], params['length'], params['cn_per_half_length'],
+                 params['ct_per_half_length'], list(stiffness), list(damping), inertia,
+                 params['posture'])
+    chain = _cached(chain_key, lambda: LinkChain.uniform(
+        n, params['mass'], params['length'], params['cn_per_half_length'],
+        params['ct_per_half_length'], stiffness=stiffness, damping=damping, inertia=inertia,
+        name=f'link chain ({params["posture"]})'))
     eta = posture_from_parameters(params, n)
     nu = params['nominal_speed']
     tol = params['posture_tolerance']
@@ -124,13 +156,20 @@ def build(params):
     info['frame'] = params['frame']
     extras = {'chain': chain}
     if params['frame'] == 'body':
-        bilinear = body_bilinearize(chain, eta, actuated_joints=actuated, actuator_names=names,
-                                    name=f'{label}, body frame')
+        def make():
+            return body_bilinearize(chain, eta, actuated_joints=actuated,
+                                    actuator_names=names, name=f'{label}, body frame')
         plant = BodyFramePlant(chain, eta, actuated_joints=actuated, actuator_names=names)
         info['yaw_radius'] = plant.frame.yaw_radius
         extras['body_frame'] = plant.frame
     else:
-        bilinear = bilinearize(chain, eta, actuated_joints=actuated, actuator_names=names,
+        def make():
+            return bilinearize(chain, eta, actuated_joints=actuated, actuator_names=names,
                                name=label)
         plant = LinkChainPlant(chain, eta, actuated_joints=actuated, actuator_names=names)
+    if params['stiffness_from_posture']:   # the stiffness, hence the model, depends on nu
+        bilinear = make()
+    else:
+        bilinear = _cached(('bilinear', {k: v for k, v in params.items()
+                                         if k not in _SPEED_PARAMETERS}), make)
     return ModelBundle(bilinear=bilinear, nonlinear=plant, info=info, extras=extras)
