@@ -20,7 +20,8 @@ process pool with 1 and 2 workers and a 2-worker Dask LocalCluster (when distrib
 installed), each on the same cases and taking turns in every round.  Pools and clusters
 are started and warmed up (workers prepared, two cases per worker) before the clock
 starts, so the figures are the steady throughput of a long sweep; start-up is reported
-apart.  Prints one JSON object.
+apart.  For the leech it also reports where a case's time goes in one process (load,
+model build, search; :func:`per_case`).  Prints one JSON object.
 
     .venv/bin/python bench/bench_sweep.py [--quick]
 """
@@ -124,6 +125,43 @@ def measure(scenario, cases, warm_cases, rounds):
     return out
 
 
+def per_case(scenario, cases, repeats=3):
+    """
+    Where one case's time goes, in this process: median ms per case and stage.
+
+    ``load`` is :func:`load_scenario` (the parsed file is cached per process), ``build``
+    the model (cached per process where only the nominal speed changes), ``plan`` the
+    global search with the gait; ``case`` is :func:`run.evaluate_case` as a worker runs
+    it (the row included).  Every case is timed ``repeats`` times; the best of each
+    case's repeats, then the median over the cases.
+    """
+    import statistics
+
+    from rectifier_ros.scenarios import load_scenario
+    best = {k: [float('inf')] * len(cases) for k in ('load', 'build', 'plan', 'case')}
+    evaluations = []
+    for _ in range(repeats):
+        for i, case in enumerate(cases):
+            run._MODELS.clear()                  # every case builds its bundle
+            t0 = time.perf_counter()
+            loaded = load_scenario(scenario, case)
+            t1 = time.perf_counter()
+            loaded.bundle
+            t2 = time.perf_counter()
+            result = loaded.plan()
+            t3 = time.perf_counter()
+            run._MODELS.clear()
+            row = run.evaluate_case(scenario, {}, case, i)
+            for key, dt in (('load', t1 - t0), ('build', t2 - t1), ('plan', t3 - t2),
+                            ('case', row['solve_time'])):
+                best[key][i] = min(best[key][i], dt)
+            evaluations.append(result.n_evaluations)
+    out = {f'{k}_ms': round(1e3 * statistics.median(v), 3) for k, v in best.items()}
+    out['evaluations_median'] = statistics.median(evaluations)
+    out['cases'] = len(cases)
+    return out
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.strip().split('\n\n')[0])
     parser.add_argument('--quick', action='store_true', help='12 leech cases, one round')
@@ -135,6 +173,7 @@ def main(argv=None):
     rounds = args.rounds or rounds
     report = {'machine': machine(), 'speed_probe_ms': speed_probe(), 'quick': args.quick}
     if args.only != 'batoid':
+        report['leech_per_case'] = per_case('leech', leech_cases(n_leech), 1 if args.quick else 3)
         report['leech'] = measure('leech', leech_cases(n_leech), leech_cases(4), rounds)
     if not args.quick and args.only != 'leech':  # the smoke run: the leech only
         from planner_cases import largest_batoid

@@ -101,6 +101,10 @@ class Problem:
         self._skew = model.skew
         self._scale = 2.0 * model.a1 * speed
         self._shift = objective.definite_shift(model, speed)
+        # The speed form H(omega) = omega H1 + H0 (speed_form) and where it may be negative.
+        self._H1 = (1j / self._scale) * self._skew
+        self._H0 = (-speed / self._scale) * self._Q1
+        self._negative_below = self._negative_edge()
         self._seen = ([], [], [])       # solved (log omega, lam, lam_lo), sorted
         if basis == 'shape':
             N, Bp, BpZ1, BpZ2, ZhN1, ZhN2 = _actuation(model)
@@ -122,7 +126,32 @@ class Problem:
     def speed_form(self, omega):
         r"""Return H (K, n, n), the form of Y over all shapes: (S(omega) - nu Q_1) / (2 a_1 nu)."""
         w = np.atleast_1d(np.asarray(omega, dtype=float))[:, None, None]
-        return (1j * w * self._skew - self.speed * self._Q1) / self._scale
+        return w * self._H1 + self._H0
+
+    def _negative_edge(self):
+        r"""
+        Frequency below which H(omega) may be negative definite (0: nowhere, inf: everywhere).
+
+        -H(omega) = -H_0 - omega H_1 is affine in omega, so the frequencies where it is
+        positive definite form an interval; when -H_0 = L L^* is (well conditioned)
+        positive definite, it is [0, 1/mu) with mu the largest eigenvalue of
+        L^-1 H_1 L^-*, else no test is skipped (inf).  Only a preselection: every
+        frequency below 1.001 times the edge is still proven by its own factorization.
+        """
+        n = self._skew.shape[0]
+        c, info = lapack.zpotrf(-self._H0.astype(complex), lower=1, clean=1)
+        if info != 0:
+            return np.inf
+        d = np.abs(c.diagonal())
+        if not np.all(np.isfinite(d)) or d.min() <= 1e-6 * d.max():
+            return np.inf
+        M, info = lapack.zhegst(np.asarray(self._H1, dtype=complex), c, lower=1)
+        if info != 0:
+            return np.inf
+        w, _, _, _, info = lapack.zheevr(M, compute_v=0, range='I', lower=1, il=n, iu=n)
+        if info != 0 or not np.isfinite(w[0]):
+            return np.inf
+        return 1.0 / w[0] if w[0] > 0 else np.inf
 
     def pencils(self, omega, H=None):
         r"""
@@ -200,17 +229,21 @@ class Problem:
         = 1e-9 max|H| far above the factorization's rounding error, Y has no
         positive eigenvalue: no gait reaches the speed (status INFEASIBLE, the
         same verdict Lemma 2 reaches on X and Y).  One n-by-n factorization per
-        frequency; a frequency that fails the test is solved in full.  ``H``
-        is :meth:`speed_form` at ``omega`` when the caller has it.
+        frequency below the edge of :meth:`_negative_edge` (none above it); a
+        frequency that fails the test is solved in full.  ``H`` is
+        :meth:`speed_form` at ``omega`` when the caller has it.
         """
-        if H is None:
-            H = self.speed_form(omega)
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        out = np.zeros(omega.size, dtype=bool)
+        test = np.flatnonzero(omega < 1.001 * self._negative_below)
+        if test.size == 0:
+            return out
+        H = self.speed_form(omega[test]) if H is None else H[test]
         delta = 1e-9 * np.abs(H).max(axis=(1, 2))
         A = -H
         A[:, np.arange(self._n), np.arange(self._n)] -= delta[:, None]
-        out = np.zeros(H.shape[0], dtype=bool)
-        for k in np.flatnonzero((delta > 0) & (delta < np.inf)):
-            out[k] = lapack.zpotrf(A[k], lower=1, clean=0)[1] == 0
+        for j in np.flatnonzero((delta > 0) & (delta < np.inf)):
+            out[test[j]] = lapack.zpotrf(A[j], lower=1, clean=0)[1] == 0
         return out
 
     def _solve(self, omega, H, vectors, newton, reach):
