@@ -309,6 +309,29 @@ def executor_from_argv(args=None, default='events'):
     return executor_factory(name)
 
 
+def _ignore(signum, frame):
+    """Python-level SIGINT handler that does nothing (see :func:`ignore_sigint_in_python`)."""
+
+
+def ignore_sigint_in_python():
+    """
+    Make SIGINT shut the rclpy context down without raising KeyboardInterrupt.
+
+    Call it before ``rclpy.init``.  ``rclpy.init`` installs rclpy's own SIGINT
+    handler, which shuts every context down from rclpy's signal thread, wakes
+    the executors through their signal guard conditions and then calls the
+    handler it found installed; by default that is Python's
+    ``default_int_handler`` (KeyboardInterrupt), here a handler that does
+    nothing.  The shutdown must not be done from a Python-level handler:
+    such a handler runs between two bytecodes of the main thread, possibly
+    inside ``Context.ok()`` while that holds the context's lock (a
+    non-reentrant ``threading.Lock`` that every spin iteration takes), and
+    ``rclpy.try_shutdown()`` waits for the same lock: the process would
+    never exit.
+    """
+    signal.signal(signal.SIGINT, _ignore)
+
+
 def run_node(node_factory, args=None, executor_factory=SingleThreadedExecutor,
              sigint_shutdown=False):
     """
@@ -320,14 +343,15 @@ def run_node(node_factory, args=None, executor_factory=SingleThreadedExecutor,
     into a context shutdown), then ``destroy_node`` and ``try_shutdown``.
     A configuration error while constructing the node (a ``ValueError``
     subclass from :mod:`rectifier_ros.core.errors`) is printed without a
-    traceback and gives exit status 2.  ``sigint_shutdown``: SIGINT shuts the
-    context down instead of raising KeyboardInterrupt, which could land
-    inside a callback at any bytecode; the spin loop then ends through the
-    shutdown (the clean path; the EventsExecutor needs it).
+    traceback and gives exit status 2.  ``sigint_shutdown``: SIGINT only shuts
+    the context down (:func:`ignore_sigint_in_python`) instead of also raising
+    KeyboardInterrupt, which could land inside a callback at any bytecode; the
+    spin loop then ends through the shutdown (the clean path; the
+    EventsExecutor needs it).
     """
-    rclpy.init(args=args)
     if sigint_shutdown:
-        signal.signal(signal.SIGINT, lambda signum, frame: rclpy.try_shutdown())
+        ignore_sigint_in_python()
+    rclpy.init(args=args)
     node = None
     executor = None
     status = 0
