@@ -20,7 +20,7 @@ Run by ``scripts/colcon_check`` with the workspace's ``install/local_setup.bash`
 
 * the ament index knows the package and its prefix is the install under test;
 * ``lib/rectifier_ros`` holds the five executables (what ``ros2 run`` lists);
-* ``share/rectifier_ros`` holds ``package.xml``, every ``config/*.yaml``,
+* ``share/rectifier_ros`` holds ``package.xml``, every ``config/*.yaml`` and ``*.xml``,
   ``launch/*.launch.py`` and ``rviz/*.rviz`` of the source, and the ament index marker is
   installed;
 * ``rectifier_ros`` imports from the install, not from the source tree;
@@ -127,11 +127,11 @@ def main(argv=None):
     checks.check(os.path.isfile(os.path.join(share, 'package.xml')), 'share: package.xml')
     checks.check(os.path.isfile(marker), 'share: ament index marker')
     config_dir = os.path.join(source, 'config')
-    configs = sorted(f for f in os.listdir(config_dir) if f.endswith('.yaml')) \
+    configs = sorted(f for f in os.listdir(config_dir) if f.endswith(('.yaml', '.xml'))) \
         if os.path.isdir(config_dir) else []
     absent = [f for f in configs if not os.path.isfile(os.path.join(share, 'config', f))]
     if configs:
-        checks.check(not absent, f'share: config/*.yaml ({len(configs)} in source)',
+        checks.check(not absent, f'share: config/*.yaml, *.xml ({len(configs)} in source)',
                      'missing ' + ', '.join(absent) if absent else '')
     else:
         checks.pend('share: config/*.yaml', 'the source has no config/*.yaml yet')

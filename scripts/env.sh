@@ -13,6 +13,13 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export ROS_STATIC_PEERS=
 export ROS_DOMAIN_ID="${RECTIFIER_ROS_DOMAIN_ID:-$(( $$ % 100 + 1 ))}"
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+# Service servers wait up to 2 s (not 100 ms) for the caller's response reader to be matched
+# before answering (config/fastdds_services.xml); a profiles file of your own is kept.
+if [ -z "${FASTRTPS_DEFAULT_PROFILES_FILE:-}" ]; then
+  FASTRTPS_DEFAULT_PROFILES_FILE="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+  FASTRTPS_DEFAULT_PROFILES_FILE+=/config/fastdds_services.xml
+fi
+export FASTRTPS_DEFAULT_PROFILES_FILE
 # One BLAS/OpenMP thread: the machine has 2 cores shared by several runs.
 export OPENBLAS_NUM_THREADS=1
 export OMP_NUM_THREADS=1

@@ -140,7 +140,8 @@ def test_setup_data_files(setup_kwargs):
     assert os.path.isfile(os.path.join(ROOT, marker))
     assert 'package.xml' in data_files['share/' + PACKAGE]
     configs = sorted(
-        os.path.relpath(p, ROOT) for p in glob.glob(os.path.join(ROOT, 'config', '*.yaml')))
+        os.path.relpath(p, ROOT) for pattern in ('*.yaml', '*.xml')
+        for p in glob.glob(os.path.join(ROOT, 'config', pattern)))
     assert data_files[os.path.join('share', PACKAGE, 'config')] == configs
 
 
