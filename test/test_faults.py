@@ -244,15 +244,40 @@ def fade_in_excess(rows, fit, transition_time):
     return float(((np.abs(p - fit.offset[None, :]) - envelope) / amp.max()).max())
 
 
+def held_states(monitor, after, until, lost_before):
+    """
+    States stamped ``after``..``until`` s past the last command, or None if not all in yet.
+
+    The window moves later by the plant's ``time_lost_to_overruns`` since ``lost_before``,
+    read from a /diagnostics status received after the window's last state.
+    """
+    last, newest = monitor.commands.last(), monitor.states.last()
+    if last is None or newest is None:
+        return None
+    diag = monitor.last_diagnostics('plant_sim')
+    lost = float(diag['time_lost_to_overruns']) - lost_before
+    start, end = last[1] + after + lost, last[1] + until + lost
+    rows = list(monitor.states.rows)
+    done = [r for r in rows if r[1] > end]
+    if not done or diag['_recv'] < done[0][0]:
+        return None
+    return [r for r in rows if start <= r[1] <= end]
+
+
 def test_oscillator_killed_plant_holds_then_restart_fades_in(loop):
     m = loop.monitor
     power = start_loop(loop)
     timeout = 0.5                                   # plant_sim command_timeout (default)
+    lost_before = float(m.last_diagnostics('plant_sim')['time_lost_to_overruns'])
     t_kill = loop.kill('cpg_oscillator')
+    # Shape mode holds the shape (the servo keeps the last reference) once the stream stops:
+    # judged on the plant's own timeline, its states' stamps (the time they describe), from
+    # 0.3 s to 1 s past the timeout after the last command; integrator time lost to the
+    # process being descheduled (the pacing re-anchors) moves that window later.
+    held = loop.wait(lambda: held_states(m, timeout + 0.3, timeout + 1.0, lost_before),
+                     30.0, 'the plant holding its shape after the timeout')
     last_cmd = m.commands.last()
-    loop.settle(timeout + 1.0)
-    # Shape mode holds the shape (the servo keeps the last reference) once the stream stops.
-    held = m.states.between(t_kill + timeout + 0.3, t_kill + timeout + 1.0)
+    assert len(held) > 0.5 * RATE_HZ * 0.7, len(held)
     _, pos, vel, _ = (None, np.array([r[2] for r in held]), np.array([r[3] for r in held]),
                       None)
     hold_drift = float(np.ptp(pos, axis=0).max())
