@@ -240,12 +240,19 @@ class SoakMonitor:
         self.cmd_pub.publish(msg)
 
     def speed_since(self, stamp0):
-        """Mean velocity along x of ``odom`` since stamp ``stamp0`` (m/s), or None."""
+        """
+        Mean velocity along odom's x and mean speed (net displacement / time) since ``stamp0``.
+
+        (m/s, or Nones.)  The leech's heading is unactuated and drifts over an hour, so
+        the x velocity changes sign with it; the speed does not.
+        """
         rows = self.odom[:self.n_odom]
         rows = rows[rows[:, 0] >= stamp0]
         if len(rows) < 10 or rows[-1, 0] - rows[0, 0] <= 0:
-            return None
-        return float((rows[-1, 1] - rows[0, 1]) / (rows[-1, 0] - rows[0, 0]))
+            return None, None
+        dt = rows[-1, 0] - rows[0, 0]
+        dx, dy = rows[-1, 1] - rows[0, 1], rows[-1, 2] - rows[0, 2]
+        return float(dx / dt), float(math.hypot(dx, dy) / dt)
 
     def close(self):
         """Shut the monitor's context down."""
@@ -293,7 +300,7 @@ def _window_row(mon, procs, k, target, start, stamp0, cpu0):
         'plant_stream_frequency': _float(plant, 'stream_frequency'),
         'plant_refusal': refusal or None,
         'refusal_expected': (frequency is not None and limit is not None and frequency > limit),
-        'speed_odom': mon.speed_since(stamp0),
+        'speed_odom': None, 'speed_odom_abs': None,
         'commands_max_gap_s': round(mon.commands.take_window(), 4),
         'odom_max_gap_s': round(mon.odom_gaps.take_window(), 4),
         'plant_rtf': _float(plant, 'real_time_factor_achieved'),
@@ -304,6 +311,7 @@ def _window_row(mon, procs, k, target, start, stamp0, cpu0):
         'oscillator_watchdog': osc.get('watchdog'),
         'load_1min': round(os.getloadavg()[0], 2),
     }
+    row['speed_odom'], row['speed_odom_abs'] = mon.speed_since(stamp0)
     for name, proc in procs.items():
         row[f'rss_mb_{name}'] = proc.rss_mb()
         cpu = proc.cpu_seconds()
@@ -410,7 +418,7 @@ def run(opts):
                                f'speed {target} planned {planned}')
             if (k + 1) % opts.summary_every == 0 or stop_reason:
                 print(f'[{mon.wall():7.1f} s] window {k}: target {target:+.3f} planned '
-                      f'{planned} f={row["planned_frequency"]} odom {row["speed_odom"]} '
+                      f'{planned} f={row["planned_frequency"]} odom {row["speed_odom_abs"]} '
                       f'gaps cmd {row["commands_max_gap_s"]} odom {row["odom_max_gap_s"]} '
                       f'divergences {row["plant_divergences"]} load {row["load_1min"]} '
                       f'rss plant {row["rss_mb_plant_sim"]:.1f}', flush=True)
