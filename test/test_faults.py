@@ -43,8 +43,8 @@ import math
 import signal
 import time
 
-from faults_util import (gait_of, GAP_BOUND, harmonic_fit, max_velocity, MIN_RATE_HZ, RATE_HZ,
-                         report, ROOT, stream_figures, TRANSITION)
+from faults_util import (gait_of, GAP_BOUND, harmonic_fit, max_velocity, MIN_RATE_HZ,
+                         PLANT_PARAMS, RATE_HZ, report, ROOT, stream_figures, TRANSITION)
 import numpy as np
 import pytest
 from rectifier_ros.core.cpg import settling_rate
@@ -333,20 +333,27 @@ def test_torque_mode_releases_to_zero_input_after_the_timeout(loop_factory):
     power = start_loop(smr, plant={'input_mode': 'torque', 'command_timeout': timeout})
     assert np.abs(m.states.last()[4]).max() > 0, 'no effort applied in torque mode'
     t_kill = smr.kill('cpg_oscillator')
-    last = m.commands.last()
     smr.settle(timeout + 1.0)
+    last = m.commands.last()           # the oscillator is dead: all it sent is in
     rows = m.states.since(t_kill - 0.2)
     efforts = np.array([r[4] for r in rows])
     stamps = np.array([r[1] for r in rows])
     zero = np.flatnonzero(np.all(efforts == 0.0, axis=1))
     assert zero.size, 'the input was never released'
-    release = stamps[zero[0]] - last[1]
+    # The timeout runs on integrator time.  The states are stamped with the time they
+    # describe, one publish interval apart; a longer step between two stamps is the pacing
+    # re-anchoring after the process was not run: time that was not integrated.
+    interval = 1.0 / float(PLANT_PARAMS['publish_rate'])
+    steps = np.diff(np.concatenate(([last[1]], stamps[(stamps > last[1])
+                                                      & (stamps <= stamps[zero[0]])])))
+    lost = float(np.sum(np.where(steps > 1.5 * interval, steps - interval, 0.0)))
+    release = stamps[zero[0]] - last[1] - lost
     assert np.all(efforts[zero[0]:] == 0.0), 'the input came back without commands'
     # Held (the last command's effort) until released.
     held = efforts[(stamps > last[1] + 0.05) & (stamps < stamps[zero[0]])]
     assert held.size and np.abs(held - last[4]).max() < 1e-12
-    # Never early.  Late by the delivery delay, the plant's 10 ms publish interval and how
-    # far its integrator lags the wall clock (it re-anchors when starved of CPU).
+    # Never early.  Late by the delivery delay (the plant places a late command where it
+    # arrives) and the plant's 10 ms publish interval.
     assert timeout - 0.02 <= release <= timeout + 0.3, release
     diag = diagnostics_after(smr, 'plant_sim', t_kill + timeout,
                              lambda d: d['command_active'] == 'False')
@@ -359,7 +366,8 @@ def test_torque_mode_releases_to_zero_input_after_the_timeout(loop_factory):
     for name, sig in (('cpg_oscillator', signal.SIGINT), ('plant_sim', signal.SIGINT),
                       ('gait_planner', signal.SIGINT)):
         smr.stop(name, sig)
-    report('torque_release', release_after_last_command_s=release, omega=power.omega)
+    report('torque_release', release_after_last_command_s=release, not_integrated_s=lost,
+           omega=power.omega)
 
 
 def test_plant_engages_a_restarted_stream_over_engage_time(loop):
