@@ -153,6 +153,8 @@ class CPG:
         self._running = False
         self._amp_scale = 1.0
         self._freq_scale = 1.0
+        self._trim_freq = 1.0
+        self._bias = np.zeros(n)
         self._scale = 1.0
         self._binding = ''
         self._last_change = -math.inf
@@ -243,6 +245,44 @@ class CPG:
         if self._target is not None:
             self._update_targets()
 
+    def set_regulation(self, frequency_factor=None, offset_bias=None, at=None):
+        """
+        Trim the motion for a closed loop (smooth transition, :meth:`settled` kept).
+
+        ``frequency_factor`` (> 0) multiplies the target frequency on top of
+        ``frequency_scale``; ``offset_bias`` (l,) is added to the target
+        offsets while the CPG runs (a stopped CPG fades to the nominal
+        posture).  Both follow the CPG law like any target; being continual
+        corrections they do not restart :attr:`settled`.
+        """
+        if frequency_factor is not None:
+            frequency_factor = positive(frequency_factor, 'frequency_factor')
+        if offset_bias is not None:
+            offset_bias = vector(offset_bias, self.n_joints, 'offset_bias')
+        if self._defer(at, 'set_regulation', frequency_factor, offset_bias):
+            return
+        if frequency_factor is not None:
+            self._trim_freq = frequency_factor
+        if offset_bias is not None:
+            self._bias = offset_bias
+        if self._target is not None:
+            self._update_targets(restart=False)
+
+    @property
+    def amplitude_scale(self):
+        """Amplitude scale in force (:meth:`set_scales`)."""
+        return self._amp_scale
+
+    @property
+    def limit_margin(self):
+        """Fraction of each limit kept free for transitions."""
+        return self._margin
+
+    @property
+    def regulation(self):
+        """Trims in force: ``(frequency_factor, offset_bias)`` (see :meth:`set_regulation`)."""
+        return self._trim_freq, self._bias.copy()
+
     # -- gait, start and stop --------------------------------------------------
     @property
     def target(self):
@@ -285,7 +325,7 @@ class CPG:
                 start = target.offset
             self._z[:] = 0.0
             self._zd[:] = 0.0
-            self._z[0] = target.omega * self._freq_scale
+            self._z[0] = target.omega * self._freq_scale * self._trim_freq
             self._z[self._sl['c']] = start
             self._z[self._sl['u0']] = target.u_offset
             self._theta, self._rho, self._delta = 0.0, 0.0, base
@@ -364,11 +404,12 @@ class CPG:
             _, method, args = self._pending.pop(0)
             getattr(self, method)(*args)
 
-    def _update_targets(self):
+    def _update_targets(self, restart=True):
         tg = self._target
-        omega = tg.omega * self._freq_scale
+        omega = tg.omega * self._freq_scale * self._trim_freq
         amp = tg.amplitudes * self._amp_scale
-        s, offsets, binding = amplitude_scale_for_limits(amp, tg.offset, omega,
+        offset = tg.offset + self._bias if self._running else tg.offset
+        s, offsets, binding = amplitude_scale_for_limits(amp, offset, omega,
                                                          self._limits, self._margin)
         self._scale, self._binding = s, binding
         gain = s * self._amp_scale if self._running else 0.0
@@ -381,7 +422,8 @@ class CPG:
         zt[sl['ur']] = u.real
         zt[sl['ui']] = u.imag
         zt[sl['u0']] = tg.u_offset
-        self._last_change = self.time
+        if restart:
+            self._last_change = self.time
 
     # -- feedback ----------------------------------------------------------------
     def set_feedback(self, measured_position, mask=None):

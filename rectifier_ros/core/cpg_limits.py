@@ -154,6 +154,27 @@ def amplitude_scale_for_limits(amplitudes, offsets, omega, limits, margin=LIMIT_
     return max(s, 0.0), c, binding
 
 
+def frequency_factor_for_limits(amplitudes, omega, limits, margin=LIMIT_MARGIN):
+    r"""
+    Largest factor :math:`f` on ``omega`` that leaves the amplitude unscaled by the limits.
+
+    The velocity and acceleration conditions of :func:`amplitude_scale_for_limits`
+    with :math:`s = 1`: :math:`r_i\omega f \le (1-m)V_i` and
+    :math:`r_i\omega^2 f^2 \le (1-m)A_i` (the position condition does not
+    depend on the frequency); ``inf`` when no velocity or acceleration limit binds.
+    """
+    r = np.asarray(amplitudes, dtype=float)
+    keep = 1.0 - float(margin)
+    moving = r > 0
+    if not np.any(moving):
+        return np.inf
+    rw = r[moving] * float(omega)
+    with np.errstate(divide='ignore'):
+        by_velocity = keep * limits.velocity[moving] / rw
+        by_acceleration = np.sqrt(keep * limits.acceleration[moving] / (rw * float(omega)))
+    return float(min(np.min(by_velocity), np.min(by_acceleration)))
+
+
 class SafetyLimiter:
     """
     Last-resort, continuity-keeping enforcement of joint limits.
