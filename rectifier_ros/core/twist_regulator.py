@@ -36,7 +36,9 @@ period (second order).  Only the two ends enter, so irregular sample spacing
 and samples lost inside the window do not bias the estimate; the ends need
 samples no further apart than ``max_gap`` of a period around them (else the
 window is not used).  The mean heading of the window (for the heading hold)
-is the trapezoidal average of the samples' yaw.
+is the trapezoidal average of the samples' yaw; each sample carries the
+frequency factor and curvature the CPG played since the previous one, and
+their window averages weight each by its interval.
 
 **Correction** (once per gait period, integral action).  Speed, through the
 CPG's frequency factor :math:`f` (time scaling: the period-averaged speed of
@@ -269,7 +271,9 @@ class TwistRegulator:
         if i == 0 or i == len(times) or times[i] - times[i - 1] > gap:
             return None
         w = (t - times[i - 1]) / (times[i] - times[i - 1])
-        return (1 - w) * arr[i - 1] + w * arr[i]
+        row = (1 - w) * arr[i - 1] + w * arr[i]
+        row[4:] = arr[i, 4:]          # what was played since the previous sample
+        return row
 
     def estimate(self, time, period):
         """
@@ -294,9 +298,9 @@ class TwistRegulator:
         inside = arr[(arr[:, 0] > t0) & (arr[:, 0] < t1)]
         rows = np.vstack((a, inside, b))
         dt = np.diff(rows[:, 0])
-        mid = 0.5 * (rows[1:] + rows[:-1])
-        avg = (dt @ mid) / period
-        return speed, dpsi / period, float(avg[3]), float(avg[4]), float(avg[5])
+        mean_yaw = float(dt @ (0.5 * (rows[1:, 3] + rows[:-1, 3]))) / period
+        played = (dt @ rows[1:, 4:]) / period
+        return speed, dpsi / period, mean_yaw, float(played[0]), float(played[1])
 
     # -- the correction --------------------------------------------------------------------
     def update(self, time, period, frequency_bounds=None, curvature_range=None, steer=True):
