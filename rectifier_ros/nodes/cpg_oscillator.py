@@ -41,6 +41,9 @@ and says so on ``/diagnostics``.  While the clock stalls, the fade is played
 on the wall clock with stamps extrapolated from the last node-clock stamp.
 Malformed gaits are rejected (throttled warning, counter); the current gait
 continues.  Optional sensory feedback from ``joint_states`` (entrainment).
+The twist regulator (``regulator.*``, :mod:`~rectifier_ros.nodes.regulator_link`)
+reads ``odom`` and ``gait_target`` and trims the CPG's frequency and offsets
+(``docs/regulation.md``).
 
 The model: with ``model`` (or a ``scenario`` whose file names one) the node builds the
 model the planner builds from the same parameters (``scenario``, ``model``, ``<model>.*``,
@@ -68,13 +71,15 @@ from .messages import (check_names, joint_state_positions, JointStateWriter, MAX
 from .model_params import build_bundle, declare_default, declare_model_parameters
 from .model_params import resolve, SPEED
 from .oscillator_params import (DECLARE_OPTIONS, NODE_PARAMETERS, OPTIONAL_MODEL,
-                                parse_outputs, SCENARIO, TOPICS)
+                                parse_outputs, REGULATOR_PARAMETERS, SCENARIO, TOPICS)
+from .regulator_link import config_from, RegulatorLink
 from .ros_util import (add_validator, declare_spec, diagnostic_array, executor_from_argv,
                        LATCHED_QOS, run_node, shutdown_safe, STREAM_QOS, STREAM_SUB_QOS,
                        TickStats)
 from .window_stop import append_stop
 from ..core.cpg import CPG
 from ..core.cpg_law import settling_rate
+from ..core.cpg_regulation import curvature_direction
 from ..core.cpg_limits import JointLimits
 from ..core.cpg_target import GaitTarget
 from ..core.errors import InvalidArgumentError
@@ -128,6 +133,7 @@ class CpgOscillator(Node):
                                                   LATCHED_QOS, raw=True)
         self._feedback_sub = None
         self._configure_feedback()
+        self._regulator = RegulatorLink(self, self._direction)
         self.create_service(Trigger, '~/start', self._on_start)
         self.create_service(Trigger, '~/stop', self._on_stop)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -142,7 +148,8 @@ class CpgOscillator(Node):
     # -- parameters ------------------------------------------------------------
     def _declare_parameters(self):
         self._p = {spec.name: declare_spec(self, spec, **DECLARE_OPTIONS.get(spec.name, {}))
-                   for spec in NODE_PARAMETERS}
+                   for spec in NODE_PARAMETERS + REGULATOR_PARAMETERS}
+        self._direction = None
         self._model, self._model_names = self._declare_model()
         self._check(self._p)
 
@@ -156,11 +163,16 @@ class CpgOscillator(Node):
         values = {n: p.value for n, p in self.get_parameters_by_prefix(source.family).items()}
         values = {f'{source.family}.{n}': v for n, v in values.items()}
         bundle = build_bundle(source.family, resolve(source.family, values, speed))
+        chain = bundle.extras.get('chain') if bundle.extras else None
+        if chain is not None:  # the curvature bias steers a link chain
+            self._direction = curvature_direction(chain.half_lengths,
+                                                  bundle.info.get('actuated_joints'))
         return source.family, tuple(bundle.bilinear.actuator_names)
 
     def _check(self, values):
         """Validate a whole parameter set; raise InvalidArgumentError with the reason."""
         parse_outputs(values['output'])
+        config_from(values)
         joints = list(values['joint_names'] or [])  # an unset empty array reads as None
         if joints:
             check_names(joints, 'joint_names')
@@ -215,6 +227,8 @@ class CpgOscillator(Node):
                 self._stall_timer.timer_period_ns = int(NS / self._p['rate_hz'])
             if 'feedback_gain' in changed:
                 self._configure_feedback()
+            if any(name.startswith('regulator.') for name in changed):
+                self._regulator.configure(self._p)
             if self._cpg is not None:
                 self._configure_cpg(self._cpg, changed)
         except Exception as exc:  # noqa: B902 - never raise into the executor
@@ -347,7 +361,8 @@ class CpgOscillator(Node):
         if len(raw) > MAX_GAIT_BYTES:
             raise InvalidArgumentError(
                 f'gait message is {len(raw)} bytes (at most {MAX_GAIT_BYTES})')
-        arrays = trajectory_arrays(deserialize_message(raw, JointTrajectory))
+        msg = deserialize_message(raw, JointTrajectory)
+        arrays = trajectory_arrays(msg)
         wanted = (tuple(self._p['joint_names'] or ()) or self._model_names or self._names
                   or arrays.names)
         if set(arrays.names) != set(wanted):
@@ -396,6 +411,8 @@ class CpgOscillator(Node):
         self._gait_omega = fit.omega
         self._counters['gaits_accepted'] += 1
         self._last_gait_ns = self.get_clock().now().nanoseconds
+        stamp = msg.header.stamp
+        self._regulator.on_gait(stamp.sec * NS + stamp.nanosec, self._last_gait_ns * 1e-9)
         if self._hold.startswith('no valid gait'):
             self._hold = ''
         self._update_running()
@@ -535,6 +552,7 @@ class CpgOscillator(Node):
         if self._measured is not None and (stamp_ns - self._measured[2]) * 1e-9 > FEEDBACK_STALE:
             self._cpg.clear_feedback()
         sample = self._cpg.step(dt)
+        self._regulator.tick(stamp_ns * 1e-9)
         if self._changes:
             self._apply_changes()
         self._last_ns = stamp_ns
@@ -590,6 +608,7 @@ class CpgOscillator(Node):
             planned_speed=self._p['planned_speed'] or 'unknown',
             achievable_speed=(cpg.achievable_speed if self._p['planned_speed'] else 'unknown'),
             limiter_active=cpg.limiter_active, feedback=cpg.feedback)
+        values.update(self._regulator.values())
         values.update(self._stats.summary())
         level = DiagnosticStatus.OK
         msg = cpg.state
@@ -618,6 +637,20 @@ class CpgOscillator(Node):
                 pass
 
     # -- introspection for tests and the demo -----------------------------------------------
+    @property
+    def parameters(self):
+        """The node's parameter values in force (name -> value)."""
+        return dict(self._p)
+
+    def change_motion(self, method, *args):
+        """Make a change of the motion (a CPG method) through the window-safe path."""
+        self._change(method, *args)
+
+    @property
+    def regulator(self):
+        """The twist regulator's link (:class:`~.regulator_link.RegulatorLink`)."""
+        return self._regulator
+
     @property
     def cpg(self):
         """CPG state machine (:class:`CPG`; None before the first gait)."""

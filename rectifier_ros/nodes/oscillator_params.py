@@ -63,6 +63,30 @@ NODE_PARAMETERS = (
     ParameterSpec('planned_speed', 0.0, 'Speed (m/s) the planner predicts for the gait (the '
                   'message does not carry it); 0 = unknown', min=-100.0, max=100.0),
 )
+#: The twist regulator's parameters (:mod:`.regulator_link`).
+REGULATOR_PARAMETERS = (
+    ParameterSpec('regulator.enabled', True, 'Regulate the base_link twist from odom '
+                  '(frequency scale for the speed, curvature bias for the yaw rate)'),
+    ParameterSpec('regulator.speed_gain', 0.8, 'Fraction of the log speed error corrected '
+                  'per gait period', min=0.0, max=1.0),
+    ParameterSpec('regulator.yaw_gain', 0.7, 'Fraction of the yaw rate error corrected per '
+                  'gait period', min=0.0, max=1.0),
+    ParameterSpec('regulator.heading_gain', 0.3, 'Straight heading hold: fraction of the '
+                  'heading error turned away per gait period', min=0.0, max=1.0),
+    ParameterSpec('regulator.frequency_scale_min', 0.5, 'Lowest frequency factor',
+                  min=0.05, max=1.0),
+    ParameterSpec('regulator.frequency_scale_max', 2.0, 'Highest frequency factor (the '
+                  'joint velocity / acceleration limits may lower it)', min=1.0, max=20.0),
+    ParameterSpec('regulator.curvature_max', 10.0, 'Largest curvature bias (1/m)',
+                  min=1e-6, max=1e3),
+    ParameterSpec('regulator.yaw_sensitivity', -1.18, 'd(yaw rate)/d(curvature) per m/s of '
+                  'forward speed (measured on the nonlinear leech: -1.18)', min=-100.0,
+                  max=100.0),
+    ParameterSpec('regulator.odom_timeout', 0.5, 'Hold the trims when odom is older than '
+                  'this (s, node clock)', min=0.01, max=60.0),
+    ParameterSpec('regulator.keep_on_new_target', True, 'Keep the frequency factor and '
+                  'curvature bias for a new gait (else start again from 1 and 0)'),
+)
 #: The model parameters (read-only): see the docstring of :mod:`.cpg_oscillator`.
 SCENARIO = ParameterSpec('scenario', '', 'scenario name (config/<name>.yaml) or path of a '
                          'scenario YAML: the defaults of model and <model>.* (explicit values '
