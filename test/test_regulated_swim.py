@@ -56,7 +56,7 @@ def loop(leech, config=None, target=(SPEED, 0.0)):
 
 
 def updates(swim, reg, duration, odom=None, every=False):
-    """Run; return the regulator's status at each of its updates (``every``: each tick)."""
+    """Run the loop; return the regulator's status at each update (``every``: each tick)."""
     seen = []
 
     def on_tick(s):

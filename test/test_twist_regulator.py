@@ -81,7 +81,7 @@ def test_estimate_of_a_steady_arc_is_exact_with_irregular_spacing():
 
 @pytest.mark.parametrize('gain_k', [0.5, 0.8, 1.0])
 def test_speed_converges_geometrically_on_a_proportional_plant(gain_k):
-    """v = G f: log f_k - log(v*/G) = (1 - k_v)^k (log f_0 - log(v*/G)) at each update."""
+    """Plant v = G f: log f_k - log(v*/G) = (1 - k_v)^k (log f_0 - log(v*/G)) at each update."""
     reg = TwistRegulator(RegulatorConfig(speed_gain=gain_k))
     reg.set_target(0.157, 0.0, 0.0)
     plant = Plant(0.12)
@@ -97,7 +97,7 @@ def test_speed_converges_geometrically_on_a_proportional_plant(gain_k):
 
 
 def test_yaw_rate_converges_through_the_curvature():
-    """Yaw target 0.5 rad/s: kappa -> w* / (sigma v*); with the exact sigma, one update per gain."""
+    """Yaw target 0.5 rad/s: kappa -> w* / (sigma v*) in one update with the exact sigma."""
     reg = TwistRegulator(RegulatorConfig(yaw_sensitivity=-1.2, speed_gain=1.0, yaw_gain=1.0))
     reg.set_target(0.157, 0.5, 0.0)
     plant = Plant(0.12, sigma=-1.2)

@@ -86,7 +86,7 @@ class CPGRegulation:
 
     def on_gait(self, cpg, time, target_twist=None):
         """
-        A new gait begins at ``time``: no window before it has settled; new target if given.
+        Begin a new gait at ``time``: no window before it has settled; new target if given.
 
         ``target_twist`` is ``(speed, yaw_rate)`` of the gait (base_link, REP 103).
         """
@@ -125,5 +125,5 @@ class CPGRegulation:
         return want[0], bias
 
     def status(self):
-        """The regulator's :class:`~rectifier_ros.core.twist_regulator.RegulatorStatus`."""
+        """Return the regulator's :class:`~rectifier_ros.core.twist_regulator.RegulatorStatus`."""
         return self.regulator.status()

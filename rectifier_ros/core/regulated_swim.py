@@ -94,7 +94,9 @@ class RegulatedSwim:
 
     def run(self, duration, odom=None, on_tick=None):
         """
-        Advance by ``duration`` (s); ``odom(t)`` False drops that pose; ``on_tick(self)`` each tick.
+        Advance by ``duration`` (s); ``odom(t)`` False drops that pose.
+
+        ``on_tick(self)`` is called after each tick.
 
         Appends ``(t, x, y, yaw, forward speed, yaw rate, factor, curvature)``
         per odometry interval to :attr:`log`.

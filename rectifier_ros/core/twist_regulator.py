@@ -159,6 +159,22 @@ class RegulatorStatus:
                 'heading_error': self.heading_error}
 
 
+def chord_twist(start, end):
+    r"""
+    Mean forward speed and yaw rate between two poses ``(t, x, y, yaw)`` (module docstring).
+
+    :math:`\bar v = (R(-\psi_m)\Delta p)_x / (\Delta t\,\mathrm{sinc}(\Delta\psi/2))`,
+    :math:`\bar\omega_z = \Delta\psi/\Delta t`, ``yaw`` unwrapped; exact for a
+    constant body twist.
+    """
+    dt = float(end[0] - start[0])
+    dpsi = float(end[3] - start[3])
+    psi_m = 0.5 * float(end[3] + start[3])
+    dx, dy = float(end[1] - start[1]), float(end[2] - start[2])
+    sinc = math.sin(dpsi / 2) / (dpsi / 2) if abs(dpsi) > 1e-9 else 1.0
+    return (math.cos(psi_m) * dx + math.sin(psi_m) * dy) / (dt * sinc), dpsi / dt
+
+
 def curvature_bounds(offsets, amplitudes, direction, position_limits, margin):
     r"""
     Range of :math:`\kappa` with :math:`|c_i + \kappa g_i| + r_i \le (1-m)P_i` for every joint.
@@ -290,17 +306,13 @@ class TwistRegulator:
         a, b = self._interpolate(arr, t0, gap), self._interpolate(arr, t1, gap)
         if a is None or b is None:
             return None
-        dpsi = b[3] - a[3]
-        psi_m = 0.5 * (a[3] + b[3])
-        dx, dy = b[1] - a[1], b[2] - a[2]
-        sinc = math.sin(dpsi / 2) / (dpsi / 2) if abs(dpsi) > 1e-9 else 1.0
-        speed = (math.cos(psi_m) * dx + math.sin(psi_m) * dy) / (period * sinc)
+        speed, yaw_rate = chord_twist(a[:4], b[:4])
         inside = arr[(arr[:, 0] > t0) & (arr[:, 0] < t1)]
         rows = np.vstack((a, inside, b))
         dt = np.diff(rows[:, 0])
         mean_yaw = float(dt @ (0.5 * (rows[1:, 3] + rows[:-1, 3]))) / period
         played = (dt @ rows[1:, 4:]) / period
-        return speed, dpsi / period, mean_yaw, float(played[0]), float(played[1])
+        return speed, yaw_rate, mean_yaw, float(played[0]), float(played[1])
 
     # -- the correction --------------------------------------------------------------------
     def update(self, time, period, frequency_bounds=None, curvature_range=None, steer=True):
@@ -308,7 +320,8 @@ class TwistRegulator:
         Correct once per ``period`` (s) and return the :class:`RegulatorStatus` in force.
 
         ``frequency_bounds`` ``(lo, hi)`` narrows the configured factor bounds
-        (e.g. the CPG's velocity limits, :func:`~rectifier_ros.core.cpg_limits.frequency_factor_for_limits`),
+        (e.g. the CPG's velocity limits,
+        :func:`~rectifier_ros.core.cpg_limits.frequency_factor_for_limits`),
         ``curvature_range`` ``(lo, hi)`` the curvature bound (:func:`curvature_bounds`);
         ``steer`` False leaves the curvature at 0 (no bias to steer with).
         """

@@ -79,8 +79,8 @@ from .ros_util import (add_validator, declare_spec, diagnostic_array, executor_f
 from .window_stop import append_stop
 from ..core.cpg import CPG
 from ..core.cpg_law import settling_rate
-from ..core.cpg_regulation import curvature_direction
 from ..core.cpg_limits import JointLimits
+from ..core.cpg_regulation import curvature_direction
 from ..core.cpg_target import GaitTarget
 from ..core.errors import InvalidArgumentError
 from ..core.harmonic import fit_trajectory

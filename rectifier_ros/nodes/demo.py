@@ -50,6 +50,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
+from .demo_steps import (max_joint_step, parse_speed_steps, parse_twist_steps, path_figure,
+                         regulator_values, run_steps, settle_periods, SPEED_RTOL, step_driver,
+                         step_report, steps_out, to_model_speed)
 from .ros_util import LATCHED_QOS, STREAM_SUB_QOS
 from ..core.errors import RectifierValueError
 from ..core.threads import limit_blas_threads
@@ -73,6 +76,11 @@ class Monitor(Node):
         from nav_msgs.msg import Odometry
         from sensor_msgs.msg import JointState
         self.samples = []
+        #: (stamp, first joint's commanded velocity) and (stamp, positions) of each command.
+        self.rhythm = []
+        self.positions = []
+        #: The oscillator's last /diagnostics values (strings, as sent).
+        self.oscillator_status = {}
         #: (stamp, arrival) of every command and odometry message, node-clock seconds.
         self.command_times = []
         self.odom_times = []
@@ -94,8 +102,9 @@ class Monitor(Node):
 
     def _on_odom(self, msg):
         t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        p, v = msg.pose.pose.position, msg.twist.twist.linear
-        self.samples.append((t, p.x, p.y, v.x, v.y))
+        p, v, q = msg.pose.pose.position, msg.twist.twist.linear, msg.pose.pose.orientation
+        yaw = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+        self.samples.append((t, p.x, p.y, v.x, v.y, yaw))
         self.odom_times.append((t, self._arrival()))
 
     def _on_command(self, msg):
@@ -103,6 +112,9 @@ class Monitor(Node):
         if self.first_command is None:
             self.first_command = t
         self.command_times.append((t, self._arrival()))
+        if len(msg.velocity):
+            self.rhythm.append((t, msg.velocity[0]))
+        self.positions.append((t, np.array(msg.position)))
 
     def _on_gait(self, msg):
         self.gait_msgs += 1
@@ -112,6 +124,8 @@ class Monitor(Node):
             if status.name.endswith('plant_sim'):
                 self.plant_status = {kv.key: kv.value for kv in status.values}
                 self.plant_statuses += 1
+            elif status.name.endswith('cpg_oscillator'):
+                self.oscillator_status = {kv.key: kv.value for kv in status.values}
 
     @property
     def sim_time(self):
@@ -193,7 +207,8 @@ def node_parameters(args, scenario_path):
     sim_time = not args.wall_clock
     planner = {'use_sim_time': sim_time}
     oscillator = {'use_sim_time': sim_time, 'rate_hz': float(args.rate),
-                  'transition_time': float(args.transition_time)}
+                  'transition_time': float(args.transition_time),
+                  'regulator.enabled': not args.no_regulate}
     if sim_time:
         # A process that pauses stops the lockstep clock; the oscillator's watchdog on a
         # stalled clock (wall time) waits as long as the plant waits for a command, longer
@@ -205,6 +220,8 @@ def node_parameters(args, scenario_path):
              'publish_rate': float(args.rate)}
     if args.objective:
         planner['objective'] = args.objective
+    if args.refine != 'none':
+        planner['refine'] = args.refine
     return {'gait_planner': planner, 'cpg_oscillator': oscillator, 'plant_sim': plant}
 
 
@@ -319,6 +336,25 @@ def run(args):
         clean = undisturbed_speed(monitor.samples, settle, period, args.periods, gaps)
         plant_status = dict(monitor.plant_status)
         before = _number((at_start or {}).get('lockstep_timeouts'))
+        regulator = regulator_values(nodes, monitor, executor)
+        to_model = to_model_speed(scenario)
+        start = step_report(monitor.samples, monitor.rhythm, monitor.positions,
+                            monitor.first_command + args.transition_time, t_end, to_model)
+        steady_step = max_joint_step(monitor.positions, settle, t_end)
+
+        def check():
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'the steps reached only t = {monitor.sim_time:.2f} s '
+                                   f'simulated in {args.timeout:g} s')
+            if group is not None and any(not p.alive for p in group.procs):
+                raise RuntimeError('a node process exited during the steps')
+
+        steps = []
+        if args.speed_steps or args.twist_steps:
+            steps = run_steps(monitor, lambda: executor.spin_once(timeout_sec=0.05),
+                              step_driver(args, monitor, executor),
+                              args.speed_steps or args.twist_steps, args.step_periods,
+                              to_model if args.speed_steps else None, check)
     except BaseException:
         if group is not None:
             print(f'rectifier_demo: node logs kept in {group.defaults["log_dir"]}',
@@ -369,10 +405,27 @@ def run(args):
         'lockstep_timeouts_in_window': (None if before is None or not plant_status else
                                         _number(plant_status['lockstep_timeouts']) - before),
         'plan': summary, 'figures': [],
+        'regulated': not args.no_regulate, 'refine': summary.get('refine', 'none'),
+        'frequency_scale': regulator.get('frequency_scale'),
+        'curvature_bias': regulator.get('curvature_bias'),
+        'regulator_state': regulator.get('regulator_state'),
+        'regulator_saturated': regulator.get('regulator_saturated'),
+        # Whole played periods from the end of the fade-in: speed (the speed parameter's
+        # sign) per period and the periods until within 2 % of the target for good.
+        'speed_per_period': [float(v) for v in start['speeds']],
+        'settle_periods': settle_periods((start['speeds'], summary['speed_target'],
+                                          SPEED_RTOL, 0.0)),
+        'max_joint_step_steady': steady_step,
+        'steps': steps_out(args, args.speed_steps or args.twist_steps or [], steps),
     }
+    if args.plot and steps:
+        Path(args.plot).mkdir(parents=True, exist_ok=True)
+        out['figures'].append(path_figure(
+            monitor.samples, out['steps'], Path(args.plot) / f'{scenario.name}_path_odom.png',
+            f'{scenario.name}: base_link path in odom'))
     if args.out:
-        out['figures'] = figures(scenario, gait, monitor.samples, settle, t_end, bilinear,
-                                 args.out, summary)
+        out['figures'] += figures(scenario, gait, monitor.samples, settle, t_end, bilinear,
+                                  args.out, summary)
     return out
 
 
@@ -399,8 +452,18 @@ def build_parser():
     p.add_argument('--objective', help="objective (default: the scenario's)")
     p.add_argument('--dynamics', choices=('nonlinear', 'bilinear'), default='nonlinear')
     p.add_argument('--periods', type=int, default=10, help='periods averaged')
-    p.add_argument('--transient-periods', type=int, default=4,
-                   help='periods skipped after the fade-in')
+    p.add_argument('--transient-periods', type=int, default=None,
+                   help='periods skipped after the fade-in (default 10 regulated, else 4)')
+    p.add_argument('--no-regulate', action='store_true',
+                   help='open loop: the oscillator does not regulate the twist from odom')
+    p.add_argument('--refine', choices=('none', 'nonlinear'), default='none',
+                   help="the planner's refine parameter")
+    p.add_argument('--speed-steps', type=parse_speed_steps, default=None,
+                   help="V1,V2,...: targets in the speed parameter's sign, one per step")
+    p.add_argument('--twist-steps', type=parse_twist_steps, default=None,
+                   help='"VX:WZ,...": cmd_vel twists (REP 103), one per step')
+    p.add_argument('--step-periods', type=int, default=12, help='played periods per step')
+    p.add_argument('--plot', default='', help='directory of the path figure of the steps')
     p.add_argument('--transition-time', type=float, default=1.0,
                    help='oscillator fade-in time (s)')
     p.add_argument('--rate', type=float, default=200.0, help='command rate (Hz)')
@@ -418,8 +481,16 @@ def main(argv=None):
     limit_blas_threads(1)
     dds.keep_local(os.environ)
     args = build_parser().parse_args(argv)
-    if args.periods < 1 or args.rate <= 0 or args.transition_time <= 0:
-        print('rectifier_demo: error: --periods, --rate and --transition-time must be positive',
+    if args.transient_periods is None:
+        args.transient_periods = 4 if args.no_regulate else 10
+    if args.speed_steps and args.twist_steps:
+        print('rectifier_demo: error: --speed-steps and --twist-steps exclude each other',
+              file=sys.stderr)
+        return 2
+    if args.periods < 1 or args.rate <= 0 or args.transition_time <= 0 or \
+            args.step_periods < 2:
+        print('rectifier_demo: error: --periods, --rate and --transition-time must be positive'
+              ' and --step-periods at least 2',
               file=sys.stderr)
         return 2
     try:

@@ -60,7 +60,7 @@ class RegulatorLink:
     """Subscriptions and state of the regulator inside the oscillator node."""
 
     def __init__(self, node, direction):
-        """Subscribe ``odom`` and ``gait_target`` on ``node``; ``direction`` as in CPGRegulation."""
+        """Subscribe ``odom`` and ``gait_target``; ``direction`` as in CPGRegulation."""
         self._node = node
         self.regulation = CPGRegulation(TwistRegulator(config_from(node.parameters)), direction)
         self._targets = {}
@@ -74,7 +74,7 @@ class RegulatorLink:
         self.regulation.regulator.configure(config_from(values))
 
     def on_gait(self, stamp_ns, now_s):
-        """The oscillator accepted the gait stamped ``stamp_ns`` at node time ``now_s``."""
+        """Take the gait stamped ``stamp_ns``, accepted at node time ``now_s``."""
         self._gait_stamp = int(stamp_ns)
         target = self._targets.get(self._gait_stamp)
         self.regulation.on_gait(self._node.cpg, now_s, target)
@@ -123,7 +123,7 @@ class RegulatorLink:
             node.change_motion('set_regulation', *trims)
 
     def values(self):
-        """The /diagnostics values of the regulator."""
+        """Return the /diagnostics values of the regulator."""
         out = self.regulation.status().values()
         out.update(self._counters)
         reg = self.regulation.regulator
