@@ -86,14 +86,18 @@ class CPGRegulation:
 
     def on_gait(self, cpg, time, target_twist=None):
         """
-        Begin a new gait at ``time``: no window before it has settled; new target if given.
+        Begin a new gait at ``time``; regulate to ``target_twist`` if given.
+
+        No window may start within ``transition_hold`` of the CPG's transition
+        time after it (the stroke is still changing).
 
         ``target_twist`` is ``(speed, yaw_rate)`` of the gait (base_link, REP 103).
         """
         if target_twist is not None:
             self.regulator.set_target(*target_twist, time)
         if cpg is not None:
-            self.regulator.hold_until(time + cpg.transition_time)
+            hold = self.regulator.config.transition_hold * cpg.transition_time
+            self.regulator.hold_until(time + hold)
 
     def update(self, cpg, time):
         """

@@ -115,6 +115,7 @@ class RegulatorConfig:
     odom_timeout: float = 0.5
     max_gap: float = 0.25
     keep_on_new_target: bool = True
+    transition_hold: float = 1.0
 
     def __post_init__(self):
         for name in ('speed_gain', 'yaw_gain'):
@@ -127,6 +128,9 @@ class RegulatorConfig:
                 'frequency scale bounds must satisfy 0 < frequency_scale_min <= 1 <= '
                 f'frequency_scale_max (got {self.frequency_scale_min}, '
                 f'{self.frequency_scale_max})')
+        if not 0.0 <= self.transition_hold <= 1.0:
+            raise InvalidArgumentError(
+                f'transition_hold must be in [0, 1], got {self.transition_hold}')
         for name in ('curvature_max', 'odom_timeout', 'max_gap'):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):

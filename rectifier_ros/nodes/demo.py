@@ -50,7 +50,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from .demo_steps import (max_joint_step, parse_speed_steps, parse_twist_steps, path_figure,
+from .demo_steps import (in_model_axes, max_joint_step, parse_speed_steps, parse_twist_steps, path_figure,
                          regulator_values, run_steps, settle_periods, SPEED_RTOL, step_driver,
                          step_report, steps_out, to_model_speed)
 from .ros_util import LATCHED_QOS, STREAM_SUB_QOS
@@ -322,7 +322,10 @@ def run(args):
         seen, wait_until = monitor.plant_statuses, time.monotonic() + 3.0
         while monitor.plant_statuses == seen and time.monotonic() < wait_until:
             executor.spin_once(timeout_sec=0.05)
-        vx, vy = average_speed(monitor.samples, settle, t_end)
+        # odom is base_link's start pose (REP 103/105); the report is in the model's axes
+        # and sign (those of the speed parameter), through models/base_link.py.
+        model_samples = in_model_axes(monitor.samples, scenario.bundle)
+        vx, vy = average_speed(model_samples, settle, t_end)
         duration = t_end - monitor.samples[0][0]
         interval = 1.0 / args.rate
         streams = (('commands', monitor.command_times), ('odom', monitor.odom_times))
@@ -333,7 +336,7 @@ def run(args):
         stalls = {name: stalled_time(times, settle, t_end, interval) for name, times in streams}
         gaps = np.concatenate([stream_gaps(times, settle, t_end, interval)
                                for _, times in streams])
-        clean = undisturbed_speed(monitor.samples, settle, period, args.periods, gaps)
+        clean = undisturbed_speed(model_samples, settle, period, args.periods, gaps)
         plant_status = dict(monitor.plant_status)
         before = _number((at_start or {}).get('lockstep_timeouts'))
         regulator = regulator_values(nodes, monitor, executor)
@@ -424,7 +427,7 @@ def run(args):
             monitor.samples, out['steps'], Path(args.plot) / f'{scenario.name}_path_odom.png',
             f'{scenario.name}: base_link path in odom'))
     if args.out:
-        out['figures'] += figures(scenario, gait, monitor.samples, settle, t_end, bilinear,
+        out['figures'] += figures(scenario, gait, model_samples, settle, t_end, bilinear,
                                   args.out, summary)
     return out
 

@@ -176,6 +176,22 @@ def regulator_values(nodes, monitor, executor, timeout=3.0):
     return {k: _number(v) for k, v in monitor.oscillator_status.items()}
 
 
+def in_model_axes(samples, bundle):
+    """
+    Odometry samples ``(t, x, y, vx, vy, yaw)`` with position and twist in the model's axes.
+
+    The position in odom turned back into the model's axes (odom is base_link's start
+    pose, :mod:`~rectifier_ros.models.base_link`) and the base_link twist as model
+    components, as the speed parameter and the bilinear simulation have them.
+    """
+    from ..models.base_link import base_link_axes
+    m = base_link_axes(bundle).matrix[:2, :2].T
+    arr = np.array(samples, dtype=float).reshape(-1, 6)
+    arr[:, 1:3] = arr[:, 1:3] @ m.T
+    arr[:, 3:5] = arr[:, 3:5] @ m.T
+    return arr
+
+
 def to_model_speed(scenario):
     """base_link forward speed -> the ``speed`` parameter's sign (models/base_link.py)."""
     from ..models.base_link import base_link_axes

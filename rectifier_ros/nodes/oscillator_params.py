@@ -86,6 +86,9 @@ REGULATOR_PARAMETERS = (
                   'this (s, node clock)', min=0.01, max=60.0),
     ParameterSpec('regulator.keep_on_new_target', True, 'Keep the frequency factor and '
                   'curvature bias for a new gait (else start again from 1 and 0)'),
+    ParameterSpec('regulator.transition_hold', 1.0, 'After a new gait, no correction from '
+                  'a window that starts within this fraction of transition_time',
+                  min=0.0, max=1.0),
 )
 #: The model parameters (read-only): see the docstring of :mod:`.cpg_oscillator`.
 SCENARIO = ParameterSpec('scenario', '', 'scenario name (config/<name>.yaml) or path of a '
