@@ -115,7 +115,7 @@ class RegulatorConfig:
     odom_timeout: float = 0.5
     max_gap: float = 0.25
     keep_on_new_target: bool = True
-    transition_hold: float = 1.0
+    transition_hold: float = 0.5
 
     def __post_init__(self):
         for name in ('speed_gain', 'yaw_gain'):
@@ -236,18 +236,25 @@ class TwistRegulator:
         """
         Regulate to a new twist (base_link forward speed m/s, yaw rate rad/s) from ``time``.
 
-        With ``keep_on_new_target`` the factor and bias carry over (the model's
-        miss is much the same for the next gait); otherwise they reset to 1
-        and 0.  The heading reference is captured anew for a straight target.
+        With ``keep_on_new_target`` the factor carries over (the model's miss
+        is much the same ratio for the next gait) and the bias is kept in
+        proportion to the yaw rate (kept as is after a straight target, whose
+        bias only cancels a drift; 0 for a straight target after a turn);
+        otherwise they reset to 1 and 0.  The heading reference is captured
+        anew for a straight target.
         """
         speed, yaw_rate = float(speed), float(yaw_rate)
         if not (math.isfinite(speed) and math.isfinite(yaw_rate)):
             raise InvalidArgumentError('target speed and yaw rate must be finite')
+        old = self._target
         self._target = (speed, yaw_rate)
         self._heading_ref = None
         self._last_update = float(time)
         if not self.config.keep_on_new_target:
             self._f, self._kappa = 1.0, 0.0
+        elif old is not None and old[1] != 0.0:
+            # The bias is the turn's share of the model's miss: in proportion to the yaw rate.
+            self._kappa *= yaw_rate / old[1]
         self._saturated = ''
 
     @property

@@ -50,9 +50,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from .demo_steps import (in_model_axes, max_joint_step, parse_speed_steps, parse_twist_steps, path_figure,
-                         regulator_values, run_steps, settle_periods, SPEED_RTOL, step_driver,
-                         step_report, steps_out, to_model_speed)
+from .demo_steps import (in_model_axes, max_joint_step, parse_speed_steps, parse_twist_steps,
+                         path_figure, regulator_values, run_steps, settle_periods, SPEED_RTOL,
+                         step_driver, step_report, steps_out, to_model_speed)
 from .ros_util import LATCHED_QOS, STREAM_SUB_QOS
 from ..core.errors import RectifierValueError
 from ..core.threads import limit_blas_threads
@@ -76,7 +76,8 @@ class Monitor(Node):
         from nav_msgs.msg import Odometry
         from sensor_msgs.msg import JointState
         self.samples = []
-        #: (stamp, first joint's commanded velocity) and (stamp, positions) of each command.
+        #: (stamp, first joint's commanded velocity), (stamp, positions, velocities) of each
+        #: command.
         self.rhythm = []
         self.positions = []
         #: The oscillator's last /diagnostics values (strings, as sent).
@@ -114,7 +115,7 @@ class Monitor(Node):
         self.command_times.append((t, self._arrival()))
         if len(msg.velocity):
             self.rhythm.append((t, msg.velocity[0]))
-        self.positions.append((t, np.array(msg.position)))
+        self.positions.append((t, np.array(msg.position), np.array(msg.velocity)))
 
     def _on_gait(self, msg):
         self.gait_msgs += 1
@@ -343,7 +344,7 @@ def run(args):
         to_model = to_model_speed(scenario)
         start = step_report(monitor.samples, monitor.rhythm, monitor.positions,
                             monitor.first_command + args.transition_time, t_end, to_model)
-        steady_step = max_joint_step(monitor.positions, settle, t_end)
+        steady_step = max_joint_step(monitor.positions, settle, t_end, bound=True)
 
         def check():
             if time.monotonic() > deadline:
@@ -418,7 +419,7 @@ def run(args):
         'speed_per_period': [float(v) for v in start['speeds']],
         'settle_periods': settle_periods((start['speeds'], summary['speed_target'],
                                           SPEED_RTOL, 0.0)),
-        'max_joint_step_steady': steady_step,
+        'max_joint_step_steady': steady_step[0], 'joint_step_bound_steady': steady_step[1],
         'steps': steps_out(args, args.speed_steps or args.twist_steps or [], steps),
     }
     if args.plot and steps:

@@ -111,12 +111,23 @@ def settle_periods(*criteria):
     return None
 
 
-def max_joint_step(positions, t0, t1):
-    """Largest change of any joint between consecutive commands stamped in ``[t0, t1]``."""
-    rows = [p for t, p in positions if t0 <= t <= t1]
+def max_joint_step(positions, t0, t1, bound=False):
+    """
+    Largest change of any joint between consecutive commands stamped in ``[t0, t1]``.
+
+    ``bound``: return ``(step, speed bound)`` with the speed bound the largest step the
+    commanded velocities explain, ``max |phi_dot| * max interval``.
+    """
+    rows = [(t, p, v) for t, p, v in positions if t0 <= t <= t1]
     if len(rows) < 2:
-        return float('nan')
-    return float(np.max(np.abs(np.diff(np.asarray(rows), axis=0))))
+        return (float('nan'), float('nan')) if bound else float('nan')
+    t = np.array([r[0] for r in rows])
+    step = float(np.max(np.abs(np.diff(np.asarray([r[1] for r in rows]), axis=0))))
+    if not bound:
+        return step
+    speed = float(np.max(np.abs(np.asarray([r[2] for r in rows])))) if len(rows[0][2]) else \
+        float('nan')
+    return step, speed * float(np.max(np.diff(t)))
 
 
 def step_report(samples, commands, positions, t0, t1, to_model=None):
@@ -135,7 +146,7 @@ def step_report(samples, commands, positions, t0, t1, to_model=None):
             'yaw_rate_achieved': float(np.mean(twists[-half:, 1])) if len(twists) else
             float('nan'),
             'speeds': speeds, 'yaw_rates': twists[:, 1], 'edges': edges,
-            'max_joint_step': max_joint_step(positions, t0, t1)}
+            'max_joint_step': max_joint_step(positions, t0, t1, bound=True)}
 
 
 def run_steps(monitor, spin, apply, steps, step_periods, to_model, check):
@@ -230,7 +241,9 @@ def steps_out(args, steps, raw):
     for step, rep in zip(steps, raw):
         item = {'window': rep['window'], 'periods': rep['periods'],
                 'played_period': rep['played_period'],
-                'speed_achieved': rep['speed_achieved'], 'max_joint_step': rep['max_joint_step'],
+                'speed_achieved': rep['speed_achieved'],
+                'max_joint_step': rep['max_joint_step'][0],
+                'joint_step_bound': rep['max_joint_step'][1],
                 'speeds': [float(v) for v in rep['speeds']]}
         if args.speed_steps:
             item['speed_target'] = step

@@ -85,8 +85,9 @@ REGULATOR_PARAMETERS = (
     ParameterSpec('regulator.odom_timeout', 0.5, 'Hold the trims when odom is older than '
                   'this (s, node clock)', min=0.01, max=60.0),
     ParameterSpec('regulator.keep_on_new_target', True, 'Keep the frequency factor and '
-                  'curvature bias for a new gait (else start again from 1 and 0)'),
-    ParameterSpec('regulator.transition_hold', 1.0, 'After a new gait, no correction from '
+                  'the curvature bias in proportion to the yaw rate for a new gait (else '
+                  'start again from 1 and 0)'),
+    ParameterSpec('regulator.transition_hold', 0.5, 'After a new gait, no correction from '
                   'a window that starts within this fraction of transition_time',
                   min=0.0, max=1.0),
 )
