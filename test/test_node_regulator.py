@@ -99,7 +99,7 @@ def rig(ros_context):
 
 
 def test_target_matched_by_stamp_regulates_and_dropout_holds(rig, gait):
-    r = rig()
+    r = rig([('regulator.transition_hold', 1.0)])
     stamp = time_msg(GAIT_STAMP[0] * NS + GAIT_STAMP[1])
     r.publish_target((9, 0), 0.5, 0.0)                 # another gait's target: not used
     r.gait_pub.publish(gait_to_trajectory(gait, 64, stamp))
@@ -111,6 +111,7 @@ def test_target_matched_by_stamp_regulates_and_dropout_holds(rig, gait):
     r.advance(0.5 + 0.35)                               # the fade-in, then one period
     values = r.osc.diagnostics()[2]
     assert values['regulator_state'] == 'regulating', values
+    assert values['regulator_updates'] == 1, values
     assert values['speed_measured'] == pytest.approx(SPEED, rel=1e-3)
     first = (0.157 / SPEED) ** 0.8
     assert values['frequency_scale'] == pytest.approx(first, rel=1e-6)

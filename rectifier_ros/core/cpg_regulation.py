@@ -25,7 +25,9 @@ state over the target's (:math:`\omega / (\omega_{\mathrm{gait}}\,s_{\mathrm{use
 the curvature it plays the projection of its offset state's deviation from
 the gait's offsets on :math:`g`.  The bounds passed to the regulator are the
 CPG's: the largest factor that its joint velocity and acceleration limits
-leave unscaled, and the curvature range its position limits leave.
+leave unscaled, and the curvature range its position limits leave.  While the
+CPG fades in or out (stroke below :data:`FADED_IN` of its target) no window is
+used.
 """
 
 import math
@@ -34,6 +36,10 @@ import numpy as np
 
 from .cpg_limits import frequency_factor_for_limits
 from .twist_regulator import curvature_bounds, TwistRegulator
+
+
+#: The stroke counts as faded in at this fraction of its target (sum over the joints).
+FADED_IN = 0.95
 
 
 def curvature_direction(half_lengths, actuated_joints=None):
@@ -109,6 +115,8 @@ class CPGRegulation:
         if cpg is None or cpg.target is None:
             return None
         tg = cpg.target
+        if not cpg.running or np.sum(cpg.amplitudes) < FADED_IN * np.sum(cpg.target_amplitudes):
+            self.regulator.hold_until(time)      # fading in or out: no window before now
         base = tg.omega * self.user_scale
         ceiling = self.frequency_ceiling / base
         limit = frequency_factor_for_limits(tg.amplitudes * cpg.amplitude_scale,
