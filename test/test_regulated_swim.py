@@ -72,7 +72,9 @@ def test_speed_converges_within_2_percent_in_10_periods_and_heading_holds(leech)
     gait = leech[0]
     swim, reg = loop(leech)
     period = gait.period
-    updates(swim, reg, TRANSITION + 16 * period)
+    seen = updates(swim, reg, TRANSITION + 16 * period)
+    first = next(s for _, s in seen if s.updates == 1)
+    assert first.speed_measured / SPEED - 1 < -0.1    # the open loop's miss on this plant
     # Whole periods of the rhythm actually played: the log's factor gives their length.
     arr = np.asarray(swim.log)
     t, k = TRANSITION, 0
@@ -86,7 +88,6 @@ def test_speed_converges_within_2_percent_in_10_periods_and_heading_holds(leech)
     errors = np.array(errors)
     within = np.abs(errors) < 0.02
     settle = next(i for i in range(len(within)) if within[i:].all())
-    assert errors[0] < -0.1                  # the open loop's miss on this plant
     assert settle <= 10, errors
     assert np.max(np.abs(errors[-4:])) < 0.005, errors
     f = reg.status().frequency_scale
