@@ -129,12 +129,12 @@ def test_a_gap_disturbs_its_period_and_the_re_engage_after_it():
 
 def test_nonlinear_closed_loop_in_expected_band(tmp_path):
     """
-    The full nonlinear chain swims slower than the bilinear prediction (section 3.2.2).
+    The full nonlinear chain, open loop, swims slower than the bilinear prediction (3.2.2).
 
     The band is the offline prescribed-shape nonlinear simulation (-0.121 m/s,
     77 % of the target) +- 5 %: the nonlinearity, not the ROS loop, sets it.
     """
-    out = run_demo('--periods', '8', '--out', '')
+    out = run_demo('--periods', '8', '--out', '', '--no-regulate')
     assert out['dynamics'] == 'nonlinear'
     ratio = out['speed_achieved'] / out['speed_target']
     assert 0.72 < ratio < 0.82, out
