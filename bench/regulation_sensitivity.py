@@ -45,7 +45,7 @@ PERIODS = 8
 
 
 def joint_gait(gait, factor=1.0, offsets=None):
-    """The gait's joint motion as a gait of the joints (B = I), time-scaled, offset."""
+    """Return the gait's joint motion as a gait of the joints (B = I), scaled and offset."""
     phi_hat = gait.B.T @ gait.theta_hat
     n = phi_hat.size
     eta = np.zeros(n) if offsets is None else np.asarray(offsets, dtype=float)

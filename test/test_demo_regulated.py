@@ -38,24 +38,26 @@ def test_regulated_speed_within_2_percent_after_at_most_10_periods():
     assert out['regulator_saturated'] == 'no'
 
 
-@pytest.mark.timeout(450)
+@pytest.mark.timeout(900)
 def test_speed_steps_each_settle_within_2_percent_without_a_jump():
-    out = run_demo('--periods', '2', '--out', '', '--speed-steps=-0.157,-0.10,-0.20',
-                   '--step-periods', '12', '--timeout', '380', timeout=400)
+    out = run_demo('--periods', '2', '--transient-periods', '2', '--out', '',
+                   '--speed-steps=-0.157,-0.10,-0.20', '--step-periods', '12', '--timeout',
+                   '850', timeout=880)
     assert [s['speed_target'] for s in out['steps']] == [-0.157, -0.10, -0.20]
     for step in out['steps']:
         assert step['periods'] == 12, step
         assert step['speed_achieved'] == pytest.approx(step['speed_target'], rel=0.02), step
         assert step['settle_periods'] is not None and step['settle_periods'] <= 10, step
-        # No command step beyond what the commanded velocities explain (the CPG's bound).
-        assert step['max_joint_step'] <= step['joint_step_bound'] * (1 + 1e-6), step
+        # No jump: every command step is what the commanded velocities explain, to the
+        # trapezoidal rule's O(dt^3) (2e-4 rad at 27 rad/s and 5 ms).
+        assert step['max_joint_jump'] < 0.01 * step['max_joint_step'], step
 
 
-@pytest.mark.timeout(450)
+@pytest.mark.timeout(900)
 def test_twist_steps_straight_left_right(tmp_path):
-    out = run_demo('--periods', '2', '--out', '', '--twist-steps',
+    out = run_demo('--periods', '2', '--transient-periods', '2', '--out', '', '--twist-steps',
                    '0.157:0,0.157:0.5,0.157:-0.5,0.157:0', '--step-periods', '12',
-                   '--plot', str(tmp_path), '--timeout', '380', timeout=400)
+                   '--plot', str(tmp_path), '--timeout', '850', timeout=880)
     for step in out['steps']:
         assert step['speed_achieved'] == pytest.approx(step['speed_target'], rel=0.03), step
         if step['yaw_rate_target']:
@@ -64,7 +66,7 @@ def test_twist_steps_straight_left_right(tmp_path):
         else:
             assert step['heading_drift_per_10_periods'] < 0.05, step
         assert step['settle_periods'] is not None and step['settle_periods'] <= 10, step
-        assert step['max_joint_step'] <= step['joint_step_bound'] * (1 + 1e-6), step
+        assert step['max_joint_jump'] < 0.01 * step['max_joint_step'], step
     # Counter-clockwise is a positive yaw rate (REP 103).
     assert out['steps'][1]['yaw_rate_achieved'] > 0 > out['steps'][2]['yaw_rate_achieved']
     figure = Path(out['figures'][0])

@@ -219,3 +219,29 @@ def test_cpg_regulation_trims_are_smooth_and_do_not_restart_settled():
     cpg.stop()
     cpg.step(1.0)
     assert cpg.offsets == pytest.approx([0.0, 0.0], abs=1e-3)
+
+
+def test_cpg_velocity_limit_bounds_the_factor_and_is_reported():
+    """Joint velocity limits: f stops where the CPG's stroke would start to shrink."""
+    from rectifier_ros.core.cpg_regulation import CPGRegulation
+    amps = np.array([0.5, 0.5])
+    limits = JointLimits(np.full(2, np.inf), np.full(2, 6.0), np.full(2, np.inf))
+    cpg = CPG(2, transition_time=0.2, limits=limits)
+    cpg.set_gait(GaitTarget(omega=10.0, offset=[0.0, 0.0], phi_hat=amps * [1, 1j]))
+    cpg.start()
+    reg = CPGRegulation(TwistRegulator(RegulatorConfig(transition_hold=0.0)))
+    reg.on_gait(cpg, 0.0, (0.3, 0.0))
+    f_limit = 0.9 * 6.0 / (0.5 * 10.0)                     # 1.08
+    t, x = 0.0, 0.0
+    while t < 5.0:
+        out = reg.update(cpg, t)
+        if out is not None:
+            cpg.set_regulation(*out)
+        cpg.step(0.005)
+        t += 0.005
+        x += 0.1 * (cpg.omega / 10.0) * 0.005             # speed 0.1 at f = 1: needs f = 3
+        reg.on_odometry(cpg, t, x, 0.0, 0.0)
+    status = reg.status()
+    assert status.frequency_scale == pytest.approx(f_limit, rel=1e-9)
+    assert status.saturated == f'frequency_scale at max {f_limit:.4g}'
+    assert cpg.limit_scale == pytest.approx(1.0)

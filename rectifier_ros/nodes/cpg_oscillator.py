@@ -639,7 +639,7 @@ class CpgOscillator(Node):
     # -- introspection for tests and the demo -----------------------------------------------
     @property
     def parameters(self):
-        """The node's parameter values in force (name -> value)."""
+        """Return the node's parameter values in force (name -> value)."""
         return dict(self._p)
 
     def change_motion(self, method, *args):
@@ -648,7 +648,7 @@ class CpgOscillator(Node):
 
     @property
     def regulator(self):
-        """The twist regulator's link (:class:`~.regulator_link.RegulatorLink`)."""
+        """Return the twist regulator's link (:class:`~.regulator_link.RegulatorLink`)."""
         return self._regulator
 
     @property

@@ -344,7 +344,7 @@ def run(args):
         to_model = to_model_speed(scenario)
         start = step_report(monitor.samples, monitor.rhythm, monitor.positions,
                             monitor.first_command + args.transition_time, t_end, to_model)
-        steady_step = max_joint_step(monitor.positions, settle, t_end, bound=True)
+        steady_step = max_joint_step(monitor.positions, settle, t_end, jump=True)
 
         def check():
             if time.monotonic() > deadline:
@@ -419,7 +419,7 @@ def run(args):
         'speed_per_period': [float(v) for v in start['speeds']],
         'settle_periods': settle_periods((start['speeds'], summary['speed_target'],
                                           SPEED_RTOL, 0.0)),
-        'max_joint_step_steady': steady_step[0], 'joint_step_bound_steady': steady_step[1],
+        'max_joint_step_steady': steady_step[0], 'max_joint_jump_steady': steady_step[1],
         'steps': steps_out(args, args.speed_steps or args.twist_steps or [], steps),
     }
     if args.plot and steps:

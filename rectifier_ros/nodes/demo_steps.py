@@ -111,23 +111,28 @@ def settle_periods(*criteria):
     return None
 
 
-def max_joint_step(positions, t0, t1, bound=False):
+def max_joint_step(positions, t0, t1, jump=False):
     """
     Largest change of any joint between consecutive commands stamped in ``[t0, t1]``.
 
-    ``bound``: return ``(step, speed bound)`` with the speed bound the largest step the
-    commanded velocities explain, ``max |phi_dot| * max interval``.
+    ``jump``: return ``(step, jump)``, the jump the largest part of a step that the
+    commanded velocities do not explain, ``max |dp - (v_k + v_k+1) dt / 2|`` (the
+    trapezoidal rule's error, O(dt^3) for a smooth motion; a jump of the command shows
+    in full).
     """
     rows = [(t, p, v) for t, p, v in positions if t0 <= t <= t1]
     if len(rows) < 2:
-        return (float('nan'), float('nan')) if bound else float('nan')
+        return (float('nan'), float('nan')) if jump else float('nan')
     t = np.array([r[0] for r in rows])
-    step = float(np.max(np.abs(np.diff(np.asarray([r[1] for r in rows]), axis=0))))
-    if not bound:
+    dp = np.diff(np.asarray([r[1] for r in rows]), axis=0)
+    step = float(np.max(np.abs(dp)))
+    if not jump:
         return step
-    speed = float(np.max(np.abs(np.asarray([r[2] for r in rows])))) if len(rows[0][2]) else \
-        float('nan')
-    return step, speed * float(np.max(np.diff(t)))
+    if not len(rows[0][2]):
+        return step, float('nan')
+    v = np.asarray([r[2] for r in rows])
+    explained = 0.5 * (v[1:] + v[:-1]) * np.diff(t)[:, None]
+    return step, float(np.max(np.abs(dp - explained)))
 
 
 def step_report(samples, commands, positions, t0, t1, to_model=None):
@@ -146,7 +151,7 @@ def step_report(samples, commands, positions, t0, t1, to_model=None):
             'yaw_rate_achieved': float(np.mean(twists[-half:, 1])) if len(twists) else
             float('nan'),
             'speeds': speeds, 'yaw_rates': twists[:, 1], 'edges': edges,
-            'max_joint_step': max_joint_step(positions, t0, t1, bound=True)}
+            'max_joint_step': max_joint_step(positions, t0, t1, jump=True)}
 
 
 def run_steps(monitor, spin, apply, steps, step_periods, to_model, check):
@@ -243,7 +248,7 @@ def steps_out(args, steps, raw):
                 'played_period': rep['played_period'],
                 'speed_achieved': rep['speed_achieved'],
                 'max_joint_step': rep['max_joint_step'][0],
-                'joint_step_bound': rep['max_joint_step'][1],
+                'max_joint_jump': rep['max_joint_step'][1],
                 'speeds': [float(v) for v in rep['speeds']]}
         if args.speed_steps:
             item['speed_target'] = step
