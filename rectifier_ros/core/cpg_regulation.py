@@ -97,10 +97,13 @@ class CPGRegulation:
         No window may start within ``transition_hold`` of the CPG's transition
         time after it (the stroke is still changing).
 
-        ``target_twist`` is ``(speed, yaw_rate)`` of the gait (base_link, REP 103).
+        ``target_twist`` is ``(speed, yaw_rate)`` of the gait (base_link, REP 103);
+        None: the gait's target is not known (yet), nothing is regulated.
         """
         if target_twist is not None:
             self.regulator.set_target(*target_twist, time)
+        else:
+            self.regulator.clear_target()
         if cpg is not None:
             hold = self.regulator.config.transition_hold * cpg.transition_time
             self.regulator.hold_until(time + hold)

@@ -257,6 +257,10 @@ class TwistRegulator:
             self._kappa *= yaw_rate / old[1]
         self._saturated = ''
 
+    def clear_target(self):
+        """Regulate to nothing (a gait without a target): the trims in force are held."""
+        self._target = None
+
     @property
     def target(self):
         """``(speed, yaw_rate)`` regulated to, or None."""
