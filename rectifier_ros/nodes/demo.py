@@ -50,9 +50,10 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from .demo_steps import (in_model_axes, max_joint_step, parse_speed_steps, parse_twist_steps,
-                         path_figure, regulator_values, run_steps, settle_periods, SPEED_RTOL,
-                         step_driver, step_report, steps_out, to_model_speed)
+from .demo_steps import (in_model_axes, initial_target, max_joint_step, parse_speed_steps,
+                         parse_twist_steps, path_figure, regulator_values, run_steps,
+                         settle_periods, SPEED_RTOL, step_driver, step_report, steps_out,
+                         to_model_speed)
 from .ros_util import LATCHED_QOS, STREAM_SUB_QOS
 from ..core.errors import RectifierValueError
 from ..core.threads import limit_blas_threads
@@ -86,6 +87,8 @@ class Monitor(Node):
         self.command_times = []
         self.odom_times = []
         self.gait_msgs = 0
+        #: Simulated time (latest odom stamp) at which each gait message arrived.
+        self.gait_times = []
         self.first_command = None
         #: The plant's last /diagnostics values (strings, as sent) and how many came in.
         self.plant_status = {}
@@ -119,6 +122,7 @@ class Monitor(Node):
 
     def _on_gait(self, msg):
         self.gait_msgs += 1
+        self.gait_times.append(self.sim_time)
 
     def _on_diagnostics(self, msg):
         for status in msg.status:
@@ -358,7 +362,8 @@ def run(args):
             steps = run_steps(monitor, lambda: executor.spin_once(timeout_sec=0.05),
                               step_driver(args, monitor, executor),
                               args.speed_steps or args.twist_steps, args.step_periods,
-                              to_model if args.speed_steps else None, check)
+                              to_model if args.speed_steps else None, check,
+                              initial=initial_target(args, scenario, summary))
     except BaseException:
         if group is not None:
             print(f'rectifier_demo: node logs kept in {group.defaults["log_dir"]}',

@@ -154,17 +154,40 @@ def step_report(samples, commands, positions, t0, t1, to_model=None):
             'max_joint_step': max_joint_step(positions, t0, t1, jump=True)}
 
 
-def run_steps(monitor, spin, apply, steps, step_periods, to_model, check):
-    """
-    Command each step with ``apply(step)``, run ``step_periods`` played periods, measure.
+def initial_target(args, scenario, summary):
+    """Return the target in force before the steps, as a step gives it."""
+    if args.speed_steps:
+        return summary['speed_target']
+    from ..models.base_link import base_link_axes
+    yaw = summary.get('yaw_rate_target', 0.0)
+    vx, _, wz = base_link_axes(scenario.bundle).twist_from_model(summary['speed_target'], 0.0,
+                                                                 yaw)
+    return (vx, wz)
 
-    ``spin()`` runs the nodes a little, ``check()`` raises when the run must stop
-    (deadline, a process gone).  Returns one dict per step (windows in simulated time).
+
+def run_steps(monitor, spin, apply, steps, step_periods, to_model, check, initial=None):
+    """
+    Command each step with ``apply(step)``; from its new gait on, run ``step_periods``.
+
+    The planner plans in a worker thread while the plant runs on, so the new gait
+    arrives some simulated time after the command (``plan_latency``, which depends on
+    the machine's load); the step's periods count from the gait's arrival (from the
+    command when the step repeats the target in force, ``initial`` for the first step,
+    which the planner does not plan again).  ``spin()``
+    runs the nodes a little, ``check()`` raises when the run must stop (deadline, a
+    process gone).  Returns one dict per step (windows in simulated time).
     """
     out = []
+    previous = initial
     for step in steps:
-        t0 = monitor.sim_time
+        t_cmd, gaits = monitor.sim_time, len(monitor.gait_times)
         apply(step)
+        same = previous is not None and np.allclose(step, previous, rtol=1e-9, atol=0.0)
+        previous = step
+        while not same and len(monitor.gait_times) == gaits:
+            check()
+            spin()
+        t0 = t_cmd if same else monitor.gait_times[-1]
         while True:
             edges = rhythm_edges(monitor.rhythm, t0, monitor.sim_time)
             if len(edges) > step_periods:
@@ -175,6 +198,7 @@ def run_steps(monitor, spin, apply, steps, step_periods, to_model, check):
         report = step_report(monitor.samples, monitor.rhythm, monitor.positions, t0, t1,
                              to_model)
         report['window'] = [t0, t1]
+        report['plan_latency'] = t0 - t_cmd
         report['played_period'] = float(np.mean(np.diff(report['edges'][-4:])))
         out.append(report)
     return out
@@ -245,6 +269,7 @@ def steps_out(args, steps, raw):
     out = []
     for step, rep in zip(steps, raw):
         item = {'window': rep['window'], 'periods': rep['periods'],
+                'plan_latency': rep['plan_latency'],
                 'played_period': rep['played_period'],
                 'speed_achieved': rep['speed_achieved'],
                 'max_joint_step': rep['max_joint_step'][0],
