@@ -54,6 +54,7 @@ from .demo_steps import (in_model_axes, initial_target, max_joint_step, parse_sp
                          parse_twist_steps, path_figure, regulator_values, run_steps,
                          settle_periods, SPEED_RTOL, step_driver, step_report, steps_out,
                          to_model_speed)
+from .demo_streams import average_speed, stalled_time, stream_gaps, undisturbed_speed
 from .ros_util import LATCHED_QOS, STREAM_SUB_QOS
 from ..core.errors import RectifierValueError
 from ..core.threads import limit_blas_threads
@@ -136,71 +137,6 @@ class Monitor(Node):
     def sim_time(self):
         """Latest simulated time seen on odom."""
         return self.samples[-1][0] if self.samples else 0.0
-
-
-def average_speed(samples, t_start, t_end):
-    """Average velocity (x, y) between two times from the recorded positions."""
-    arr = np.asarray(samples)
-    t = arr[:, 0]
-    x = np.interp([t_start, t_end], t, arr[:, 1])
-    y = np.interp([t_start, t_end], t, arr[:, 2])
-    dt = t_end - t_start
-    return (x[1] - x[0]) / dt, (y[1] - y[0]) / dt
-
-
-def stream_gaps(times, t_start, t_end, interval, slack=3.0):
-    """
-    Return the gaps of a stream between two stamps: (stamp before the gap, length), (k, 2).
-
-    ``times`` are (stamp, arrival) pairs in arrival order.  Over the messages
-    stamped in ``[t_start, t_end]``, a gap is a pause between two arrivals
-    longer than ``slack`` times the nominal ``interval``.  On the wall clock a
-    stalled node (oscillator or plant descheduled, or DDS delivery held up)
-    shows as such a gap whichever clock its stamps follow: a plant catching up
-    publishes late.  On simulated time pass (stamp, stamp) pairs: a gap is then
-    simulated time the plant stepped without a command (or did not publish).
-    No message in the window is one gap over all of it.
-    """
-    arr = np.asarray(times, dtype=float).reshape(-1, 2)
-    inside = arr[(arr[:, 0] >= t_start) & (arr[:, 0] <= t_end)]
-    if inside.shape[0] < 2:
-        return np.array([[t_start, t_end - t_start]])
-    pause = np.diff(inside[:, 1])
-    long_ = pause > slack * interval
-    return np.column_stack((inside[:-1, 0][long_], pause[long_]))
-
-
-def stalled_time(times, t_start, t_end, interval, slack=3.0):
-    """Return the time a stream stood still in a window (gap excess) and its longest pause."""
-    arr = np.asarray(times, dtype=float).reshape(-1, 2)
-    inside = arr[(arr[:, 0] >= t_start) & (arr[:, 0] <= t_end), 1]
-    if inside.size < 2:
-        return float(t_end - t_start), float(t_end - t_start)
-    gaps = stream_gaps(times, t_start, t_end, interval, slack)
-    return (float(np.sum(gaps[:, 1] - slack * interval)),
-            float(np.max(np.diff(inside), initial=0.0)))
-
-
-def undisturbed_speed(samples, t_start, period, periods, gaps):
-    """
-    Average x speed over the whole periods of a window that no stream gap disturbed.
-
-    A gap of length g stamped at s disturbs [s, s + 2 g + period]: the plant holds
-    its shape through the pause, then engages the resumed stream over as long again
-    (a stalled oscillator costs about twice its stall in travel, measured).  Returns
-    (speed, number of undisturbed periods, indices of the disturbed ones); the
-    speed is nan when every period was disturbed.
-    """
-    arr = np.asarray(samples)
-    edges = t_start + period * np.arange(periods + 1)
-    x = np.interp(edges, arr[:, 0], arr[:, 1])
-    gaps = np.asarray(gaps, dtype=float).reshape(-1, 2)
-    lo, hi = gaps[:, 0], gaps[:, 0] + 2.0 * gaps[:, 1] + period
-    hit = [bool(np.any((lo < edges[k + 1]) & (hi > edges[k]))) for k in range(periods)]
-    keep = ~np.array(hit, dtype=bool)
-    n = int(np.sum(keep))
-    speed = float(np.sum(np.diff(x)[keep]) / (n * period)) if n else float('nan')
-    return speed, n, [k for k in range(periods) if hit[k]]
 
 
 def node_parameters(args, scenario_path):
@@ -528,6 +464,14 @@ def main(argv=None):
                   '(a stalled process; the plant holds its shape meanwhile); over the '
                   f"{out['periods_undisturbed']} undisturbed periods "
                   f"{out['speed_undisturbed']:+.4f} m/s")
+        if out['regulated']:
+            print(f"  regulator: {out['regulator_state']}, frequency_scale "
+                  f"{out['frequency_scale']}, within 2 % after {out['settle_periods']} periods")
+        for step in out['steps']:
+            yaw = (f", yaw rate {step['yaw_rate_achieved']:+.4f} of "
+                   f"{step['yaw_rate_target']:+.4f} rad/s" if 'yaw_rate_target' in step else '')
+            print(f"  step: {step['speed_achieved']:+.4f} of {step['speed_target']:+.4f} m/s"
+                  f"{yaw}, settled after {step['settle_periods']} periods")
         for path in out['figures']:
             print(f'  figure: {path}')
     return 0
