@@ -106,7 +106,7 @@ class CPGRegulation:
             self.regulator.clear_target()
         if cpg is not None:
             hold = self.regulator.config.transition_hold * cpg.transition_time
-            self.regulator.hold_until(time + hold)
+            self.regulator.hold_until(time + hold, heading_from=time + cpg.transition_time)
 
     def update(self, cpg, time):
         """

@@ -69,7 +69,8 @@ swimming forward yaws in proportion to its speed; :math:`\sigma` measured):
 
 (the straight heading hold: proportional on the heading error, the
 integrator keeping the bias that cancels any yaw drift; :math:`\psi_{\mathrm{ref}}`
-is the first mean heading measured after the straight target arrived).
+is the mean heading of the first window after the gait transition, once a
+previous turn has faded out; until then the yaw rate is regulated to 0).
 
 **Bounds.**  :math:`f \in [f_{\min}, f_{\max}]` with :math:`f_{\max}` also the
 largest factor at which the CPG's joint velocity and acceleration limits
@@ -217,6 +218,7 @@ class TwistRegulator:
         self._samples = []
         self._last_update = -math.inf
         self._hold_until = -math.inf
+        self._heading_from = -math.inf
         self._heading_ref = None
         self._dropouts, self._updates = 0, 0
         self._in_dropout = False
@@ -266,9 +268,18 @@ class TwistRegulator:
         """``(speed, yaw_rate)`` regulated to, or None."""
         return self._target
 
-    def hold_until(self, time):
-        """Use no window that starts before ``time`` (a gait transition ends then)."""
+    def hold_until(self, time, heading_from=None):
+        """
+        Use no window that starts before ``time``.
+
+        ``heading_from``: the heading reference of a straight target is taken
+        from the first window that starts at or after it (the end of a gait
+        transition, when a previous turn has faded out); until then the yaw
+        rate is regulated to 0.
+        """
         self._hold_until = max(self._hold_until, float(time))
+        if heading_from is not None:
+            self._heading_from = float(heading_from)
 
     def add_sample(self, time, x, y, yaw, frequency_factor=None, curvature=None):
         """
@@ -367,12 +378,12 @@ class TwistRegulator:
             self._state = 'waiting'
             return self.status()
         self._last_update = t
-        self._correct(est, period, frequency_bounds, curvature_range, steer)
+        self._correct(est, period, frequency_bounds, curvature_range, steer, t - period)
         self._updates += 1
         self._state = 'regulating'
         return self.status()
 
-    def _correct(self, est, period, frequency_bounds, curvature_range, steer):
+    def _correct(self, est, period, frequency_bounds, curvature_range, steer, start):
         cfg = self.config
         speed, yaw_rate, mean_yaw, f_played, k_played = est
         self._measured = (speed, yaw_rate)
@@ -394,10 +405,11 @@ class TwistRegulator:
         w_ref = w_star
         self._heading_error = math.nan
         if w_star == 0.0:
-            if self._heading_ref is None:
+            if self._heading_ref is None and start >= self._heading_from - 1e-12:
                 self._heading_ref = mean_yaw
-            self._heading_error = math.remainder(mean_yaw - self._heading_ref, 2 * math.pi)
-            w_ref = -cfg.heading_gain * self._heading_error / period
+            if self._heading_ref is not None:
+                self._heading_error = math.remainder(mean_yaw - self._heading_ref, 2 * math.pi)
+                w_ref = -cfg.heading_gain * self._heading_error / period
         k_lo, k_hi = -cfg.curvature_max, cfg.curvature_max
         if curvature_range is not None:
             k_lo, k_hi = max(k_lo, curvature_range[0]), min(k_hi, curvature_range[1])
