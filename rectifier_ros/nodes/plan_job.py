@@ -36,12 +36,14 @@ The result is a :class:`PlanProduct`: status, message, the gait to publish (None
 """
 
 from dataclasses import dataclass, replace
+import time
 
 import numpy as np
 
 from ..commands import refine as refinement
 from ..commands.refine import refine_scenario
 from ..commands.turning import turn_plan
+from ..core.amplitude import gait_amplitudes
 from ..core.errors import InvalidArgumentError, RectifierValueError
 
 #: Values of the node's ``refine`` parameter.
@@ -56,11 +58,10 @@ class PlanProduct:
     """
     What one plan produced.
 
-    ``status`` is the solver's (``ok``, ``infeasible``, ...), ``invalid`` or ``failed``
-    (an exception of the numerics) or ``refine_failed``; ``gait`` is the gait to publish
-    (None unless ``ok``), ``display_gait`` the same motion as link angles of the whole
-    chain (for markers; the body-frame gait's shape is the joint angles), ``summary`` the
-    JSON-able fields of the plan.  ``speed_target`` and ``yaw_rate_target`` are what the
+    ``status`` is the solver's (``ok``, ``infeasible``, ...) or ``refine_failed``;
+    ``gait`` is the gait to publish (None unless ``ok``; a link chain's shape is its link
+    angles, also for a gait planned in the body frame), ``summary`` the JSON-able fields
+    of the plan.  ``speed_target`` and ``yaw_rate_target`` are what the
     gait was planned for, in the model's axes and sign.
     """
 
@@ -68,7 +69,6 @@ class PlanProduct:
     message: str
     summary: dict
     gait: object = None
-    display_gait: object = None
     speed_target: float = float('nan')
     yaw_rate_target: float = 0.0
 
@@ -109,7 +109,6 @@ def run_plan(scenario, yaw_rate=0.0, refine='none'):
     result = scenario.plan()
     summary = {**result.summary(), 'refine': 'none'}
     return PlanProduct(result.status, result.message, summary, gait=_ok_gait(result),
-                       display_gait=_ok_gait(result),
                        speed_target=float(scenario.planning['speed']))
 
 
@@ -118,6 +117,7 @@ def _ok_gait(result):
 
 
 def _turning(scenario, yaw_rate):
+    start = time.perf_counter()
     try:
         tp = turn_plan(scenario, yaw_rate)
     except InvalidArgumentError as exc:
@@ -131,19 +131,21 @@ def _turning(scenario, yaw_rate):
                            summary, speed_target=float(scenario.planning['speed']))
     result = tp.result
     summary = {**result.summary(), **tp.summary(), 'frame': 'body', 'refine': 'none',
-               'speed_target': tp.speed_target, 'speed_predicted': tp.speed_predicted}
-    gait = _ok_gait(result)
+               'speed_target': tp.speed_target, 'speed_predicted': tp.speed_predicted,
+               'solve_time': time.perf_counter() - start}     # every solve of the root finds
+    gait = None if result.status != 'ok' else _link_angle_gait(scenario, tp)
     return PlanProduct(result.status, result.message, summary, gait=gait,
-                       display_gait=None if gait is None else _link_angle_gait(scenario, tp),
                        speed_target=tp.speed_target, yaw_rate_target=tp.yaw_rate_target)
 
 
 def _link_angle_gait(scenario, tp):
     """
-    The turning gait as link angles at a fixed heading, for display.
+    Return the turning gait with the chain's link angles as its shape.
 
-    theta = eta + T phi (``BodyFrame``, models/link_chain/body_frame.py); the actuators'
-    matrix becomes ``chain.B @ B``, since B^T T = I.
+    theta = eta + T phi at a fixed heading (``BodyFrame``, models/link_chain/body_frame.py),
+    the actuators' matrix ``chain.B @ B``: since chain.B^T T = I the actuator motion, the
+    torques and hence the ``gait`` message are the body-frame gait's, and shapes, markers
+    and the shape amplitude measures mean link angles as for every other link-chain gait.
     """
     from ..models.link_chain.body_frame import BodyFrame
     chain = scenario.bundle.extras['chain']
@@ -170,13 +172,12 @@ def _refined(scenario):
     ok = summary['status'] == 'ok'
     return PlanProduct(summary['status'], summary['message'], summary,
                        gait=refined.gait if ok else None,
-                       display_gait=refined.gait if ok else None,
                        speed_target=float(refined.speed_target))
 
 
 def check_turn(scenario, yaw_rate, refine, min_turn_radius):
     """
-    Raise :class:`~rectifier_ros.core.errors.InvalidArgumentError` unless ``yaw_rate`` can be planned.
+    Raise :class:`~rectifier_ros.core.errors.InvalidArgumentError` unless the yaw rate plans.
 
     A nonzero yaw rate needs a model that turns (:func:`turn_refusal`), no refinement
     (straight gaits only) and a turn radius ``|speed| / |yaw_rate|`` of at least
@@ -200,3 +201,28 @@ def check_turn(scenario, yaw_rate, refine, min_turn_radius):
             f'yaw_rate {yaw_rate:g} rad/s at speed {speed:g} m/s is a turn of radius '
             f'{radius:.4g} m, below min_turn_radius = {min_turn_radius:g} body lengths '
             f'({floor:.4g} m); turn slower or swim faster')
+
+
+def amplitude_check(gait, values):
+    """
+    Check a gait against the node's small-oscillation bound.
+
+    ``values`` holds ``max_shape_amplitude``, ``max_shape_amplitude_measure`` and
+    ``allow_large_amplitude``.  Returns ``(fields, refusal)``: the answer's
+    ``amplitude_check`` and ``max_actuator_amplitude``, and why the gait is refused
+    (None if it is not).
+    """
+    measures = gait_amplitudes(gait)
+    measure, bound = values['max_shape_amplitude_measure'], values['max_shape_amplitude']
+    value = measures[measure]
+    fields = {'amplitude_check': {'measure': measure, 'value': value, 'bound': bound,
+                                  'allow_large_amplitude': values['allow_large_amplitude']},
+              'max_actuator_amplitude': measures['actuator_max']}
+    if value <= bound or values['allow_large_amplitude']:
+        return fields, None
+    return fields, (f'refused: {measure} amplitude {value:.6g} exceeds max_shape_amplitude = '
+                    f'{bound:g}. The bilinear model (2.6) linearizes the dynamics about the '
+                    'nominal posture and holds for small oscillations only, so the predicted '
+                    'speed and cost of this gait cannot be trusted. Lower |speed|, bound the '
+                    'optimization with max_amplitude (beta blend, 3.2), or set '
+                    'allow_large_amplitude: true to accept it.')
