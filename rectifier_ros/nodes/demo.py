@@ -50,6 +50,11 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
+from .demo_steps import (in_model_axes, initial_target, max_joint_step, parse_speed_steps,
+                         parse_twist_steps, path_figure, regulator_values, run_steps,
+                         settle_periods, SPEED_RTOL, step_driver, step_report, steps_out,
+                         to_model_speed)
+from .demo_streams import average_speed, stalled_time, stream_gaps, undisturbed_speed
 from .ros_util import LATCHED_QOS, STREAM_SUB_QOS
 from ..core.errors import RectifierValueError
 from ..core.threads import limit_blas_threads
@@ -73,10 +78,18 @@ class Monitor(Node):
         from nav_msgs.msg import Odometry
         from sensor_msgs.msg import JointState
         self.samples = []
+        #: (stamp, first joint's commanded velocity), (stamp, positions, velocities) of each
+        #: command.
+        self.rhythm = []
+        self.positions = []
+        #: The oscillator's last /diagnostics values (strings, as sent).
+        self.oscillator_status = {}
         #: (stamp, arrival) of every command and odometry message, node-clock seconds.
         self.command_times = []
         self.odom_times = []
         self.gait_msgs = 0
+        #: Simulated time (latest odom stamp) at which each gait message arrived.
+        self.gait_times = []
         self.first_command = None
         #: The plant's last /diagnostics values (strings, as sent) and how many came in.
         self.plant_status = {}
@@ -94,8 +107,9 @@ class Monitor(Node):
 
     def _on_odom(self, msg):
         t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        p, v = msg.pose.pose.position, msg.twist.twist.linear
-        self.samples.append((t, p.x, p.y, v.x, v.y))
+        p, v, q = msg.pose.pose.position, msg.twist.twist.linear, msg.pose.pose.orientation
+        yaw = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+        self.samples.append((t, p.x, p.y, v.x, v.y, yaw))
         self.odom_times.append((t, self._arrival()))
 
     def _on_command(self, msg):
@@ -103,85 +117,26 @@ class Monitor(Node):
         if self.first_command is None:
             self.first_command = t
         self.command_times.append((t, self._arrival()))
+        if len(msg.velocity):
+            self.rhythm.append((t, msg.velocity[0]))
+        self.positions.append((t, np.array(msg.position), np.array(msg.velocity)))
 
     def _on_gait(self, msg):
         self.gait_msgs += 1
+        self.gait_times.append(self.sim_time)
 
     def _on_diagnostics(self, msg):
         for status in msg.status:
             if status.name.endswith('plant_sim'):
                 self.plant_status = {kv.key: kv.value for kv in status.values}
                 self.plant_statuses += 1
+            elif status.name.endswith('cpg_oscillator'):
+                self.oscillator_status = {kv.key: kv.value for kv in status.values}
 
     @property
     def sim_time(self):
         """Latest simulated time seen on odom."""
         return self.samples[-1][0] if self.samples else 0.0
-
-
-def average_speed(samples, t_start, t_end):
-    """Average velocity (x, y) between two times from the recorded positions."""
-    arr = np.asarray(samples)
-    t = arr[:, 0]
-    x = np.interp([t_start, t_end], t, arr[:, 1])
-    y = np.interp([t_start, t_end], t, arr[:, 2])
-    dt = t_end - t_start
-    return (x[1] - x[0]) / dt, (y[1] - y[0]) / dt
-
-
-def stream_gaps(times, t_start, t_end, interval, slack=3.0):
-    """
-    Return the gaps of a stream between two stamps: (stamp before the gap, length), (k, 2).
-
-    ``times`` are (stamp, arrival) pairs in arrival order.  Over the messages
-    stamped in ``[t_start, t_end]``, a gap is a pause between two arrivals
-    longer than ``slack`` times the nominal ``interval``.  On the wall clock a
-    stalled node (oscillator or plant descheduled, or DDS delivery held up)
-    shows as such a gap whichever clock its stamps follow: a plant catching up
-    publishes late.  On simulated time pass (stamp, stamp) pairs: a gap is then
-    simulated time the plant stepped without a command (or did not publish).
-    No message in the window is one gap over all of it.
-    """
-    arr = np.asarray(times, dtype=float).reshape(-1, 2)
-    inside = arr[(arr[:, 0] >= t_start) & (arr[:, 0] <= t_end)]
-    if inside.shape[0] < 2:
-        return np.array([[t_start, t_end - t_start]])
-    pause = np.diff(inside[:, 1])
-    long_ = pause > slack * interval
-    return np.column_stack((inside[:-1, 0][long_], pause[long_]))
-
-
-def stalled_time(times, t_start, t_end, interval, slack=3.0):
-    """Return the time a stream stood still in a window (gap excess) and its longest pause."""
-    arr = np.asarray(times, dtype=float).reshape(-1, 2)
-    inside = arr[(arr[:, 0] >= t_start) & (arr[:, 0] <= t_end), 1]
-    if inside.size < 2:
-        return float(t_end - t_start), float(t_end - t_start)
-    gaps = stream_gaps(times, t_start, t_end, interval, slack)
-    return (float(np.sum(gaps[:, 1] - slack * interval)),
-            float(np.max(np.diff(inside), initial=0.0)))
-
-
-def undisturbed_speed(samples, t_start, period, periods, gaps):
-    """
-    Average x speed over the whole periods of a window that no stream gap disturbed.
-
-    A gap of length g stamped at s disturbs [s, s + 2 g + period]: the plant holds
-    its shape through the pause, then engages the resumed stream over as long again
-    (a stalled oscillator costs about twice its stall in travel, measured).  Returns
-    (speed, number of undisturbed periods, indices of the disturbed ones); the
-    speed is nan when every period was disturbed.
-    """
-    arr = np.asarray(samples)
-    edges = t_start + period * np.arange(periods + 1)
-    x = np.interp(edges, arr[:, 0], arr[:, 1])
-    gaps = np.asarray(gaps, dtype=float).reshape(-1, 2)
-    lo, hi = gaps[:, 0], gaps[:, 0] + 2.0 * gaps[:, 1] + period
-    hit = [bool(np.any((lo < edges[k + 1]) & (hi > edges[k]))) for k in range(periods)]
-    keep = ~np.array(hit, dtype=bool)
-    n = int(np.sum(keep))
-    speed = float(np.sum(np.diff(x)[keep]) / (n * period)) if n else float('nan')
-    return speed, n, [k for k in range(periods) if hit[k]]
 
 
 def node_parameters(args, scenario_path):
@@ -193,7 +148,8 @@ def node_parameters(args, scenario_path):
     sim_time = not args.wall_clock
     planner = {'use_sim_time': sim_time}
     oscillator = {'use_sim_time': sim_time, 'rate_hz': float(args.rate),
-                  'transition_time': float(args.transition_time)}
+                  'transition_time': float(args.transition_time),
+                  'regulator.enabled': not args.no_regulate}
     if sim_time:
         # A process that pauses stops the lockstep clock; the oscillator's watchdog on a
         # stalled clock (wall time) waits as long as the plant waits for a command, longer
@@ -205,6 +161,8 @@ def node_parameters(args, scenario_path):
              'publish_rate': float(args.rate)}
     if args.objective:
         planner['objective'] = args.objective
+    if args.refine != 'none':
+        planner['refine'] = args.refine
     return {'gait_planner': planner, 'cpg_oscillator': oscillator, 'plant_sim': plant}
 
 
@@ -305,7 +263,10 @@ def run(args):
         seen, wait_until = monitor.plant_statuses, time.monotonic() + 3.0
         while monitor.plant_statuses == seen and time.monotonic() < wait_until:
             executor.spin_once(timeout_sec=0.05)
-        vx, vy = average_speed(monitor.samples, settle, t_end)
+        # odom is base_link's start pose (REP 103/105); the report is in the model's axes
+        # and sign (those of the speed parameter), through models/base_link.py.
+        model_samples = in_model_axes(monitor.samples, scenario.bundle)
+        vx, vy = average_speed(model_samples, settle, t_end)
         duration = t_end - monitor.samples[0][0]
         interval = 1.0 / args.rate
         streams = (('commands', monitor.command_times), ('odom', monitor.odom_times))
@@ -316,9 +277,29 @@ def run(args):
         stalls = {name: stalled_time(times, settle, t_end, interval) for name, times in streams}
         gaps = np.concatenate([stream_gaps(times, settle, t_end, interval)
                                for _, times in streams])
-        clean = undisturbed_speed(monitor.samples, settle, period, args.periods, gaps)
+        clean = undisturbed_speed(model_samples, settle, period, args.periods, gaps)
         plant_status = dict(monitor.plant_status)
         before = _number((at_start or {}).get('lockstep_timeouts'))
+        regulator = regulator_values(nodes, monitor, executor)
+        to_model = to_model_speed(scenario)
+        start = step_report(monitor.samples, monitor.rhythm, monitor.positions,
+                            monitor.first_command + args.transition_time, t_end, to_model)
+        steady_step = max_joint_step(monitor.positions, settle, t_end, jump=True)
+
+        def check():
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'the steps reached only t = {monitor.sim_time:.2f} s '
+                                   f'simulated in {args.timeout:g} s')
+            if group is not None and any(not p.alive for p in group.procs):
+                raise RuntimeError('a node process exited during the steps')
+
+        steps = []
+        if args.speed_steps or args.twist_steps:
+            steps = run_steps(monitor, lambda: executor.spin_once(timeout_sec=0.05),
+                              step_driver(args, monitor, executor),
+                              args.speed_steps or args.twist_steps, args.step_periods,
+                              to_model if args.speed_steps else None, check,
+                              initial=initial_target(args, scenario, summary))
     except BaseException:
         if group is not None:
             print(f'rectifier_demo: node logs kept in {group.defaults["log_dir"]}',
@@ -369,10 +350,27 @@ def run(args):
         'lockstep_timeouts_in_window': (None if before is None or not plant_status else
                                         _number(plant_status['lockstep_timeouts']) - before),
         'plan': summary, 'figures': [],
+        'regulated': not args.no_regulate, 'refine': summary.get('refine', 'none'),
+        'frequency_scale': regulator.get('frequency_scale'),
+        'curvature_bias': regulator.get('curvature_bias'),
+        'regulator_state': regulator.get('regulator_state'),
+        'regulator_saturated': regulator.get('regulator_saturated'),
+        # Whole played periods from the end of the fade-in: speed (the speed parameter's
+        # sign) per period and the periods until within 2 % of the target for good.
+        'speed_per_period': [float(v) for v in start['speeds']],
+        'settle_periods': settle_periods((start['speeds'], summary['speed_target'],
+                                          SPEED_RTOL, 0.0)),
+        'max_joint_step_steady': steady_step[0], 'max_joint_jump_steady': steady_step[1],
+        'steps': steps_out(args, args.speed_steps or args.twist_steps or [], steps),
     }
+    if args.plot and steps:
+        Path(args.plot).mkdir(parents=True, exist_ok=True)
+        out['figures'].append(path_figure(
+            monitor.samples, out['steps'], Path(args.plot) / f'{scenario.name}_path_odom.png',
+            f'{scenario.name}: base_link path in odom'))
     if args.out:
-        out['figures'] = figures(scenario, gait, monitor.samples, settle, t_end, bilinear,
-                                 args.out, summary)
+        out['figures'] += figures(scenario, gait, model_samples, settle, t_end, bilinear,
+                                  args.out, summary)
     return out
 
 
@@ -399,8 +397,18 @@ def build_parser():
     p.add_argument('--objective', help="objective (default: the scenario's)")
     p.add_argument('--dynamics', choices=('nonlinear', 'bilinear'), default='nonlinear')
     p.add_argument('--periods', type=int, default=10, help='periods averaged')
-    p.add_argument('--transient-periods', type=int, default=4,
-                   help='periods skipped after the fade-in')
+    p.add_argument('--transient-periods', type=int, default=None,
+                   help='periods skipped after the fade-in (default 10 regulated, else 4)')
+    p.add_argument('--no-regulate', action='store_true',
+                   help='open loop: the oscillator does not regulate the twist from odom')
+    p.add_argument('--refine', choices=('none', 'nonlinear'), default='none',
+                   help="the planner's refine parameter")
+    p.add_argument('--speed-steps', type=parse_speed_steps, default=None,
+                   help="V1,V2,...: targets in the speed parameter's sign, one per step")
+    p.add_argument('--twist-steps', type=parse_twist_steps, default=None,
+                   help='"VX:WZ,...": cmd_vel twists (REP 103), one per step')
+    p.add_argument('--step-periods', type=int, default=12, help='played periods per step')
+    p.add_argument('--plot', default='', help='directory of the path figure of the steps')
     p.add_argument('--transition-time', type=float, default=1.0,
                    help='oscillator fade-in time (s)')
     p.add_argument('--rate', type=float, default=200.0, help='command rate (Hz)')
@@ -418,8 +426,16 @@ def main(argv=None):
     limit_blas_threads(1)
     dds.keep_local(os.environ)
     args = build_parser().parse_args(argv)
-    if args.periods < 1 or args.rate <= 0 or args.transition_time <= 0:
-        print('rectifier_demo: error: --periods, --rate and --transition-time must be positive',
+    if args.transient_periods is None:
+        args.transient_periods = 4 if args.no_regulate else 10
+    if args.speed_steps and args.twist_steps:
+        print('rectifier_demo: error: --speed-steps and --twist-steps exclude each other',
+              file=sys.stderr)
+        return 2
+    if args.periods < 1 or args.rate <= 0 or args.transition_time <= 0 or \
+            args.step_periods < 2:
+        print('rectifier_demo: error: --periods, --rate and --transition-time must be positive'
+              ' and --step-periods at least 2',
               file=sys.stderr)
         return 2
     try:
@@ -448,6 +464,14 @@ def main(argv=None):
                   '(a stalled process; the plant holds its shape meanwhile); over the '
                   f"{out['periods_undisturbed']} undisturbed periods "
                   f"{out['speed_undisturbed']:+.4f} m/s")
+        if out['regulated']:
+            print(f"  regulator: {out['regulator_state']}, frequency_scale "
+                  f"{out['frequency_scale']}, within 2 % after {out['settle_periods']} periods")
+        for step in out['steps']:
+            yaw = (f", yaw rate {step['yaw_rate_achieved']:+.4f} of "
+                   f"{step['yaw_rate_target']:+.4f} rad/s" if 'yaw_rate_target' in step else '')
+            print(f"  step: {step['speed_achieved']:+.4f} of {step['speed_target']:+.4f} m/s"
+                  f"{yaw}, settled after {step['settle_periods']} periods")
         for path in out['figures']:
             print(f'  figure: {path}')
     return 0
