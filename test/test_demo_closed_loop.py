@@ -74,7 +74,7 @@ def test_bilinear_closed_loop_reaches_planned_speed(processes, one_executor):
         out = one_executor
     assert out['processes'] is processes
     assert out['scenario'] == 'leech' and out['objective'] == 'power'
-    assert out['frequency'] == pytest.approx(22.0, abs=0.05)
+    assert out['frequency'] == pytest.approx(20.51, abs=0.05)     # body form (docs/ros.md)
     assert out['window'][1] - out['window'][0] == pytest.approx(PERIODS * out['period'])
     report = {k: out[k] for k in ('speed_achieved', 'speed_target', 'lateral_speed_achieved',
                                   'periods_disturbed', 'stalled_time', 'stream_gap_max',

@@ -18,7 +18,7 @@ Faults of the closed loop, the three nodes as separate processes.
 Each test starts ``plant_sim``, ``cpg_oscillator`` and ``gait_planner`` with
 ``python -m rectifier_ros.nodes.<name> --ros-args --params-file config/leech.yaml`` in a
 namespace of its own (harness: ``faults_util.py``): the 18-link leech, power gait at
-22.0 rad/s, the bilinear plant in shape mode on *real time* (``publish_clock: false``,
+20.5 rad/s, the bilinear plant in shape mode on *real time* (``publish_clock: false``,
 ``real_time_factor: 1``), the oscillator at 100 Hz with ``transition_time: 1``.  A monitor
 in the test process records ``joint_commands``, ``joint_states``, ``odom``, ``gait`` and
 ``/diagnostics``.  Then one node is killed with SIGKILL (no cleanup runs in it) and
@@ -50,8 +50,10 @@ import pytest
 from rectifier_ros.core.cpg import settling_rate
 from rectifier_ros.testing.processes import START_TIMEOUT
 
-#: Leech gaits of the reference (section 3.2.2): power 22.0 rad/s, shape_rate 16.0 rad/s.
-POWER_OMEGA, SHAPE_RATE_OMEGA = 22.018, 16.006
+#: The planner's leech gaits: power 20.51 rad/s, shape_rate 27.20 rad/s (a straight link
+#: chain is planned in the body form at yaw rate 0, docs/ros.md; the reference's world-form
+#: optima, 22.0 and 16.0 rad/s, are test_link_chain_gaits').
+POWER_OMEGA, SHAPE_RATE_OMEGA = 20.510, 27.198
 
 
 def cpg_speed_bound(fits, transition_time):

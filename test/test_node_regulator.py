@@ -137,3 +137,20 @@ def test_disabled_by_parameter(rig, gait):
     assert r.osc.cpg.regulation[0] == 1.0
     result = r.set_params({'regulator.speed_gain': 2.0})
     assert not result.successful
+
+
+def test_frequency_max_caps_the_streamed_frequency(rig, gait):
+    # The hand-made odometry is 24 % slow: the first correction, (0.157 / 0.12) ** 0.8 =
+    # 1.24, would stream 27.3 rad/s; regulator.frequency_max 24 rad/s holds it there.
+    r = rig([('regulator.transition_hold', 1.0), ('regulator.frequency_max', 24.0)])
+    stamp = time_msg(GAIT_STAMP[0] * NS + GAIT_STAMP[1])
+    r.publish_target(GAIT_STAMP, 0.157, 0.0)
+    r.gait_pub.publish(gait_to_trajectory(gait, 64, stamp))
+    assert r.spin_until(lambda: r.osc.cpg is not None, 5)
+    r.advance(0.5 + 0.35)
+    values = r.osc.diagnostics()[2]
+    assert values['regulator_updates'] == 1, values
+    assert (0.157 / SPEED) ** 0.8 * gait.omega > 27.0
+    assert r.osc.cpg.regulation[0] * gait.omega == pytest.approx(24.0, rel=1e-9)
+    assert r.set_params({'regulator.frequency_max': -1.0}).successful is False
+    assert r.osc.get_parameter('regulator.frequency_max').value == 24.0

@@ -80,10 +80,9 @@ def test_one_params_file_gives_every_node_the_same_model(ros_context, leech36):
             node.destroy_node()
 
 
-def nonlinear_shape_speed(path, periods=10):
-    """Average x-speed of the scenario's gait imposed on its nonlinear plant (offline)."""
+def nonlinear_shape_speed(path, gait, periods=10):
+    """Average x-speed of ``gait`` imposed on the scenario's nonlinear plant (offline)."""
     scenario = load_scenario(path)
-    gait = scenario.plan().gait
     run = simulate.simulate(scenario.bundle.nonlinear, gait, periods=periods, mode='shape')
     return float(run.average_velocity()[0])
 
@@ -91,7 +90,8 @@ def nonlinear_shape_speed(path, periods=10):
 def test_the_36_link_closed_loop_swims_with_35_joints(ros_context, leech36):
     rate = 200.0
     nodes = _nodes(ros_context, leech36, planner={'use_sim_time': True},
-                   oscillator={'use_sim_time': True, 'transition_time': 0.5, 'rate_hz': rate},
+                   oscillator={'use_sim_time': True, 'transition_time': 0.5, 'rate_hz': rate,
+                               'regulator.enabled': False},     # open loop: the model's speed
                    plant={'dynamics': 'nonlinear', 'input_mode': 'shape', 'publish_rate': rate,
                           'publish_clock': True, 'real_time_factor': 0.0})
     h = NodeHarness(ros_context, nodes)
@@ -126,7 +126,7 @@ def test_the_36_link_closed_loop_swims_with_35_joints(ros_context, leech36):
         forward = (np.interp(t1, ts, xs) - np.interp(t0, ts, xs)) / (t1 - t0)
         left = (np.interp(t1, ts, ys) - np.interp(t0, ts, ys)) / (t1 - t0)
         speed, lateral, _ = base_link_axes(plant._cfg.bundle).model_from_twist(forward, left)
-        reference = nonlinear_shape_speed(leech36)
+        reference = nonlinear_shape_speed(leech36, planner.gait)
         assert reference < -0.1
         assert speed == pytest.approx(reference, rel=0.02), (speed, reference)
         assert abs(lateral) < 0.05 * abs(speed), lateral

@@ -77,6 +77,11 @@ REGULATOR_PARAMETERS = (
                   min=0.05, max=1.0),
     ParameterSpec('regulator.frequency_scale_max', 2.0, 'Highest frequency factor (the '
                   'joint velocity / acceleration limits may lower it)', min=1.0, max=20.0),
+    ParameterSpec('regulator.frequency_max', 90.0, 'Highest stream frequency (rad/s) the '
+                  'frequency factor may reach: what the plant follows (plant_sim refuses a '
+                  'stream above half its servo_bandwidth, 100 rad/s by default, and takes it '
+                  'again below 90 % of that); 0 = only the command rate bounds it',
+                  min=0.0, max=1e4),
     ParameterSpec('regulator.curvature_max', 10.0, 'Largest curvature bias (1/m)',
                   min=1e-6, max=1e3),
     ParameterSpec('regulator.yaw_sensitivity', -1.18, 'd(yaw rate)/d(curvature) per m/s of '

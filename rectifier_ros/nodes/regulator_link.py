@@ -39,7 +39,9 @@ from ..core.twist_regulator import RegulatorConfig, TwistRegulator
 
 #: Gait targets remembered while their gait has not arrived.
 MAX_PENDING_TARGETS = 16
-NAMES = tuple(spec.name for spec in REGULATOR_PARAMETERS)
+#: The stream's frequency bound is the link's (:meth:`RegulatorLink.tick`), not the regulator's.
+NAMES = tuple(spec.name for spec in REGULATOR_PARAMETERS
+              if spec.name != 'regulator.frequency_max')
 
 
 def config_from(values):
@@ -117,7 +119,10 @@ class RegulatorLink:
             return
         params = node.parameters
         self.regulation.user_scale = params['frequency_scale']
-        self.regulation.frequency_ceiling = 2 * math.pi * params['rate_hz'] / 4
+        ceiling = 2 * math.pi * params['rate_hz'] / 4          # four commands per period
+        if params['regulator.frequency_max'] > 0:
+            ceiling = min(ceiling, params['regulator.frequency_max'])
+        self.regulation.frequency_ceiling = ceiling
         trims = self.regulation.update(node.cpg, now_s)
         if trims is not None:
             node.change_motion('set_regulation', *trims)
