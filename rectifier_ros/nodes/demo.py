@@ -465,8 +465,11 @@ def main(argv=None):
                   f"{out['periods_undisturbed']} undisturbed periods "
                   f"{out['speed_undisturbed']:+.4f} m/s")
         if out['regulated']:
-            print(f"  regulator: {out['regulator_state']}, frequency_scale "
-                  f"{out['frequency_scale']}, within 2 % after {out['settle_periods']} periods")
+            scale, settle = out['frequency_scale'], out['settle_periods']
+            scale = f'{scale:.4f}' if isinstance(scale, float) else scale
+            settle = (f"within 2 % after {settle} period{'s' if settle != 1 else ''}"
+                      if settle is not None else 'not within 2 % by the end')
+            print(f"  regulator: {out['regulator_state']}, frequency_scale {scale}, {settle}")
         for step in out['steps']:
             yaw = (f", yaw rate {step['yaw_rate_achieved']:+.4f} of "
                    f"{step['yaw_rate_target']:+.4f} rad/s" if 'yaw_rate_target' in step else '')
