@@ -36,6 +36,28 @@ dds.run_environment(os.environ)
 ROOT = Path(__file__).resolve().parent.parent
 _COUNTER = itertools.count()
 
+#: Test modules that need no ROS graph and assert no wall-clock bound: ``scripts/test`` runs
+#: them on every core (``-m parallel_safe -n N``) before the others, which run one at a time
+#: on a quiet machine.  test_parallel_safe_modules checks that none of them uses ROS.
+PARALLEL_SAFE = frozenset({
+    'test_architecture_doc', 'test_batoid_analyses', 'test_batoid_figures',
+    'test_batoid_frequency', 'test_batoid_model', 'test_bench_baselines', 'test_cli_dispatch',
+    'test_command_stream', 'test_core_fuzz', 'test_core_solver', 'test_cpg', 'test_flake8',
+    'test_frames_base_link', 'test_harmonic', 'test_launch_files', 'test_link_chain_bilinear',
+    'test_link_chain_body_frame', 'test_link_chain_gaits', 'test_link_chain_model',
+    'test_link_chain_posture', 'test_link_chain_turning', 'test_model_families',
+    'test_parallel_safe_modules', 'test_pep257', 'test_refine', 'test_regulated_swim',
+    'test_scenario_files', 'test_search_validation', 'test_simulate', 'test_streamed_plant',
+    'test_twist_regulator',
+})
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark the tests of the :data:`PARALLEL_SAFE` modules ``parallel_safe``."""
+    for item in items:
+        if Path(str(item.fspath)).stem in PARALLEL_SAFE:
+            item.add_marker(pytest.mark.parallel_safe)
+
 
 @pytest.fixture(autouse=True, scope='session')
 def dds_stays_local():
