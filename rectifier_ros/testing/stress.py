@@ -38,7 +38,7 @@ ROOT = Path(__file__).resolve().parents[2]
 MULTI_PROCESS_TESTS = ('test/test_faults.py', 'test/test_demo_closed_loop.py',
                        'test/test_node_gait_planner_process.py', 'test/test_load_params.py',
                        'test/test_plant_fast_gait_process.py', 'test/test_sigint_shutdown.py',
-                       'test/test_fastdds_profile.py')
+                       'test/test_fastdds_profile.py', 'test/test_one_model_process.py')
 
 
 def run_once(pytest_args, timeout, log):
