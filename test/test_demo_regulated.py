@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-rectifier_demo with the twist regulator on the nonlinear leech (issue 14 / 16 targets).
+rectifier_demo with the twist regulator on the nonlinear leech: speed and twist targets.
 
 One executor on the plant's simulated clock in lockstep with the commands; the planner
 plans in a worker thread, so the first periods of a step may still play the previous gait.

@@ -50,8 +50,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from .demo_steps import (in_model_axes, initial_target, max_joint_step, parse_speed_steps,
-                         parse_twist_steps, path_figure, regulator_values, run_steps,
+from .demo_steps import (diagnostic_number, in_model_axes, initial_target, max_joint_step,
+                         parse_speed_steps, parse_twist_steps, path_figure, regulator_values,
+                         run_steps,
                          settle_periods, SPEED_RTOL, step_driver, step_report, steps_out,
                          to_model_speed)
 from .demo_streams import average_speed, stalled_time, stream_gaps, undisturbed_speed
@@ -166,16 +167,6 @@ def node_parameters(args, scenario_path):
     return {'gait_planner': planner, 'cpg_oscillator': oscillator, 'plant_sim': plant}
 
 
-def _number(text):
-    """Return a diagnostics value as a number where it is one (None when absent)."""
-    for kind in (int, float):
-        try:
-            return kind(text)
-        except (TypeError, ValueError):
-            pass
-    return text
-
-
 def _to_parameters(values):
     return [Parameter(k, value=v) for k, v in values.items()]
 
@@ -279,7 +270,7 @@ def run(args):
                                for _, times in streams])
         clean = undisturbed_speed(model_samples, settle, period, args.periods, gaps)
         plant_status = dict(monitor.plant_status)
-        before = _number((at_start or {}).get('lockstep_timeouts'))
+        before = diagnostic_number((at_start or {}).get('lockstep_timeouts'))
         regulator = regulator_values(nodes, monitor, executor)
         to_model = to_model_speed(scenario)
         start = step_report(monitor.samples, monitor.rhythm, monitor.positions,
@@ -343,12 +334,13 @@ def run(args):
         'clock': 'wall' if args.wall_clock else 'simulated (plant /clock)',
         # The plant's lockstep counters (its last /diagnostics): waits for a command, and
         # waits that ran out (then the plant stepped on without commands).
-        'lockstep': {k: _number(plant_status.get(k)) for k in (
+        'lockstep': {k: diagnostic_number(plant_status.get(k)) for k in (
             'lockstep_state', 'lockstep_waits', 'lockstep_timeouts', 'lockstep_wall_waited',
             'lockstep_longest_wait', 'lockstep_interval')},
         # Waits that ran out from the window's start (its first /diagnostics after it) on.
-        'lockstep_timeouts_in_window': (None if before is None or not plant_status else
-                                        _number(plant_status['lockstep_timeouts']) - before),
+        'lockstep_timeouts_in_window': (
+            None if before is None or not plant_status
+            else diagnostic_number(plant_status['lockstep_timeouts']) - before),
         'plan': summary, 'figures': [],
         'regulated': not args.no_regulate, 'refine': summary.get('refine', 'none'),
         'frequency_scale': regulator.get('frequency_scale'),

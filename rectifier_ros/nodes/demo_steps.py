@@ -30,14 +30,14 @@ from rclpy.parameter import Parameter
 
 from ..core.twist_regulator import chord_twist
 
-#: Speed within this fraction of its target counts as settled (issue 14).
+#: Speed within this fraction of its target counts as settled.
 SPEED_RTOL = 0.02
-#: Twist steps: speed and yaw-rate tolerances (issue 16), the yaw's absolute floor (rad/s).
+#: Twist steps: speed and yaw-rate tolerances, the yaw's absolute floor (rad/s).
 TWIST_SPEED_RTOL, YAW_RTOL, YAW_ATOL = 0.03, 0.05, 0.01
 
 
-def _number(text):
-    """Return a diagnostics value as a number where it is one."""
+def diagnostic_number(text):
+    """Return a /diagnostics value as a number where it is one (None stays None)."""
     for kind in (int, float):
         try:
             return kind(text)
@@ -213,7 +213,7 @@ def regulator_values(nodes, monitor, executor, timeout=3.0):
     wait_until = time.monotonic() + timeout
     while not monitor.oscillator_status and time.monotonic() < wait_until:
         executor.spin_once(timeout_sec=0.05)
-    return {k: _number(v) for k, v in monitor.oscillator_status.items()}
+    return {k: diagnostic_number(v) for k, v in monitor.oscillator_status.items()}
 
 
 def in_model_axes(samples, bundle):
