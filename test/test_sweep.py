@@ -30,7 +30,7 @@ import pytest
 from rectifier_ros import cli
 from rectifier_ros.commands import progress, sweep as command
 from rectifier_ros.core.errors import RectifierValueError
-from rectifier_ros.sweep import grid, results, run
+from rectifier_ros.sweep import batches, grid, results, run
 
 CASES = [{'n_links': n, 'speed': s} for n in (4, 6) for s in (-0.1, -0.157)] + [
     {'n_links': 1, 'speed': -0.1},  # too few links: an invalid case, a row like the others
@@ -87,8 +87,41 @@ def test_failed_cases_are_rows_with_status_and_message():
     assert unknown['status'] == 'invalid' and 'no_such_parameter' in unknown['message']
 
 
-def test_local_pool_and_dask_give_the_rows_of_the_plain_loop():
+class _BatchesOfThree(batches.BatchSizer):
+    """Batches of three cases (the last one shorter) whatever the timings."""
+
+    def size(self, remaining):
+        return min(3, remaining)
+
+
+def test_batch_size_follows_the_cases_solve_time_and_leaves_a_tail_for_every_worker():
+    sizer = batches.BatchSizer(2, target=0.2, limit=32)
+    assert sizer.size(100) == 1                     # nothing timed yet
+    sizer.observe([{'solve_time': 0.01}, {'solve_time': 0.03}, {'solve_time': None}])
+    assert sizer.size(100) == 10                    # 0.2 s / 0.02 s per case
+    assert sizer.size(12) == 3                      # ceil(12 / (2 workers x 2))
+    assert sizer.size(1) == 1 and sizer.size(0) == 0
+    sizer.observe([{'solve_time': 0.0001}] * 1000)  # fast cases: capped
+    assert sizer.size(10000) == 32
+    slow = batches.BatchSizer(1)
+    slow.observe([{'solve_time': 1.5}])             # a batoid search: one case per task
+    assert slow.size(50) == 1
+
+
+def test_batches_cover_every_job_once_in_order():
+    sizer = batches.BatchSizer(1)
+    jobs = list(enumerate('abcdefghij'))
+    drawn = []
+    for batch in batches.batched(jobs, sizer):
+        drawn.extend(batch)
+        sizer.observe([{'solve_time': 0.05}] * len(batch))
+    assert drawn == jobs
+
+
+def test_local_pool_and_dask_give_the_rows_of_the_plain_loop(monkeypatch):
+    monkeypatch.setattr(run, 'BatchSizer', _BatchesOfThree)   # 8 cases: batches 3, 3, 2
     inline = comparable(run.run_inline('leech', {}, enumerate(CASES)))
+    assert comparable(run.evaluate_batch('leech', {}, list(enumerate(CASES)))) == inline
     local = comparable(run.run_local('leech', {}, enumerate(CASES), 2))
     assert local == inline
     pytest.importorskip('distributed')

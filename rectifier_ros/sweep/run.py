@@ -34,6 +34,7 @@ import time
 import numpy as np
 
 from ..core.errors import RectifierValueError
+from .batches import BatchSizer, batched
 
 #: Output columns of a row, after the case's inputs.
 OUTPUT_COLUMNS = ('case', 'status', 'message', 'objective', 'frequency', 'period', 'cost',
@@ -163,6 +164,11 @@ def run_inline(scenario, base_overrides, jobs):
         yield evaluate_case(scenario, base_overrides, case, index)
 
 
+def evaluate_batch(scenario, base_overrides, jobs):
+    """Rows of ``jobs`` ((index, case) pairs) in order: one executor task (see batches)."""
+    return [evaluate_case(scenario, base_overrides, case, index) for index, case in jobs]
+
+
 class LocalPool:
     """A pool of ``workers`` spawned processes (BLAS pinned), reusable across sweeps."""
 
@@ -173,26 +179,28 @@ class LocalPool:
             initializer=prepare_worker)
 
     def rows(self, scenario, base_overrides, jobs):
-        """Evaluate ``jobs`` ((index, case) pairs); yield rows as they finish."""
-        queue = iter(jobs)
+        """Evaluate ``jobs`` ((index, case) pairs) in batches; yield rows as they finish."""
+        sizer = BatchSizer(self.workers)
+        queue = batched(list(jobs), sizer)
         pending = set()
 
         def submit():
-            job = next(queue, None)
-            if job is not None:
-                pending.add(self._pool.submit(evaluate_case, scenario, base_overrides,
-                                              job[1], job[0]))
-            return job is not None
+            batch = next(queue, None)
+            if batch is not None:
+                pending.add(self._pool.submit(evaluate_batch, scenario, base_overrides, batch))
+            return batch is not None
 
         with workers_ignore_sigint():  # the first submissions start the processes
-            while len(pending) < 4 * self.workers and submit():
+            while len(pending) < 2 * self.workers and submit():
                 pass
         try:
             while pending:
                 done, pending = concurrent.futures.wait(
                     pending, return_when=concurrent.futures.FIRST_COMPLETED)
                 for future in done:
-                    yield future.result()
+                    rows = future.result()
+                    sizer.observe(rows)
+                    yield from rows
                     submit()
         finally:
             for future in pending:
@@ -239,15 +247,34 @@ def dask_client(address=None, workers=2):
 
 
 def run_dask(scenario, base_overrides, jobs, client):
-    """Evaluate on a Dask ``client``; yield rows as they finish."""
+    """Evaluate on a Dask ``client`` in batches; yield rows as they finish."""
     from distributed import as_completed
     jobs = list(jobs)
     if not jobs:
         return
-    futures = [client.submit(evaluate_case, scenario, base_overrides, case, index, pure=False)
-               for index, case in jobs]
+    workers = max(1, sum(client.nthreads().values()))
+    sizer = BatchSizer(workers)
+    queue = batched(jobs, sizer)
+    live = set()
+
+    def submit():
+        batch = next(queue, None)
+        if batch is None:
+            return None
+        future = client.submit(evaluate_batch, scenario, base_overrides, batch, pure=False)
+        live.add(future)
+        return future
+
+    first = [f for f in (submit() for _ in range(2 * workers)) if f is not None]
+    finished = as_completed(first)
     try:
-        for future in as_completed(futures):
-            yield future.result()
+        for future in finished:
+            live.discard(future)
+            rows = future.result()
+            sizer.observe(rows)
+            yield from rows
+            more = submit()
+            if more is not None:
+                finished.add(more)
     finally:
-        client.cancel([f for f in futures if not f.done()])
+        client.cancel([f for f in live if not f.done()])
