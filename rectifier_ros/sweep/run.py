@@ -33,8 +33,8 @@ import time
 
 import numpy as np
 
+from .batches import batched, BatchSizer
 from ..core.errors import RectifierValueError
-from .batches import BatchSizer, batched
 
 #: Output columns of a row, after the case's inputs.
 OUTPUT_COLUMNS = ('case', 'status', 'message', 'objective', 'frequency', 'period', 'cost',
