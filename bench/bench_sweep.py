@@ -164,7 +164,8 @@ def per_case(scenario, cases, repeats=3):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.strip().split('\n\n')[0])
-    parser.add_argument('--quick', action='store_true', help='12 leech cases, one round')
+    parser.add_argument('--quick', action='store_true',
+                        help='12 leech cases per stage (48 swept), one round')
     parser.add_argument('--only', choices=('leech', 'batoid'), help='one scenario only')
     parser.add_argument('--rounds', type=int, help='rounds (default 3, quick 1)')
     args = parser.parse_args(argv)
@@ -174,7 +175,8 @@ def main(argv=None):
     report = {'machine': machine(), 'speed_probe_ms': speed_probe(), 'quick': args.quick}
     if args.only != 'batoid':
         report['leech_per_case'] = per_case('leech', leech_cases(n_leech), 1 if args.quick else 3)
-        report['leech'] = measure('leech', leech_cases(n_leech), leech_cases(4), rounds)
+        # A sweep of a few seconds per executor: batches of cases reach their steady size.
+        report['leech'] = measure('leech', leech_cases(4 * n_leech), leech_cases(4), rounds)
     if not args.quick and args.only != 'leech':  # the smoke run: the leech only
         from planner_cases import largest_batoid
         batoid, _ = largest_batoid()
