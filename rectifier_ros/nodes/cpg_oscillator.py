@@ -62,21 +62,19 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from .messages import (check_names, joint_state_positions, JointStateWriter, MAX_GAIT_BYTES,
-                       MultiArrayWriter, trajectory_arrays, window_to_trajectory)
+from .messages import check_names, joint_state_positions, MAX_GAIT_BYTES, trajectory_arrays
 from .model_params import build_bundle, declare_default, declare_model_parameters
 from .model_params import resolve, SPEED
+from .oscillator_outputs import OscillatorOutputs, window_spacing
 from .oscillator_params import (DECLARE_OPTIONS, NODE_PARAMETERS, OPTIONAL_MODEL,
-                                parse_outputs, REGULATOR_PARAMETERS, SCENARIO, TOPICS)
+                                parse_outputs, REGULATOR_PARAMETERS, SCENARIO)
 from .regulator_link import config_from, RegulatorLink
 from .ros_util import (add_validator, declare_spec, diagnostic_array, executor_from_argv,
-                       LATCHED_QOS, run_node, shutdown_safe, STREAM_QOS, STREAM_SUB_QOS,
+                       LATCHED_QOS, run_node, shutdown_safe, STREAM_SUB_QOS,
                        TickStats)
-from .window_stop import append_stop
 from ..core.cpg import CPG
 from ..core.cpg_law import settling_rate
 from ..core.cpg_limits import JointLimits
@@ -85,8 +83,6 @@ from ..core.cpg_target import GaitTarget
 from ..core.errors import InvalidArgumentError
 from ..core.harmonic import fit_trajectory
 
-#: Most points in one trajectory window.
-MAX_WINDOW_POINTS = 500
 #: Measured joint states older than this (s, node clock) no longer feed back.
 FEEDBACK_STALE = 0.5
 #: Largest magnitude accepted in any field of a gait (rad, m, N, N m, per s^k).
@@ -107,28 +103,24 @@ class CpgOscillator(Node):
         self._cpg = None
         self._names = None
         self._index = {}
-        self._has_effort = False
         self._user_running = bool(self._p['autostart'])
         self._hold = ''
         self._counters = dict.fromkeys(
             ('gaits_received', 'gaits_accepted', 'gaits_rejected', 'gaits_model_mismatch',
              'feedback_rejected',
-             'ticks', 'clock_jumps', 'windows'), 0)
+             'ticks', 'clock_jumps'), 0)
         self._last_rejection = ''
         self._last_ns = None
         self._last_tick_wall = None
         self._born = None
         self._last_gait_ns = None
         self._stall_anchor = None
-        self._next_window_ns = None
-        self._window_end_ns = None
         self._changes = []
         self._gait_omega = None
         self._measured = None
         self._stats = TickStats()
-        self._writers = {}
-        self._outs = {}
-        self._configure_outputs(parse_outputs(self._p['output']))
+        self._outputs = OscillatorOutputs(self)
+        self._outputs.configure(parse_outputs(self._p['output']))
         self._gait_sub = self.create_subscription(JointTrajectory, 'gait', self._on_gait,
                                                   LATCHED_QOS, raw=True)
         self._feedback_sub = None
@@ -221,7 +213,7 @@ class CpgOscillator(Node):
         try:
             self._p.update(changed)
             if 'output' in changed:
-                self._configure_outputs(parse_outputs(self._p['output']))
+                self._outputs.configure(parse_outputs(self._p['output']))
             if 'rate_hz' in changed:
                 self._tick_timer.timer_period_ns = int(NS / self._p['rate_hz'])
                 self._stall_timer.timer_period_ns = int(NS / self._p['rate_hz'])
@@ -269,8 +261,7 @@ class CpgOscillator(Node):
         follows it until the next window arrives, so the change waits for
         the next tick (:meth:`_apply_changes`).
         """
-        if (self._window_end_ns is not None and self._last_ns is not None
-                and self._window_end_ns > self._last_ns and 'joint_trajectory' in self._outs):
+        if self._outputs.window_running(self._last_ns):
             self._changes.append((method, args))
         else:
             getattr(self._cpg, method)(*args)
@@ -285,60 +276,11 @@ class CpgOscillator(Node):
         controller switches to it without a step if it takes it within
         that time of its stamp.
         """
-        at = self._cpg.time + self._window_spacing()
+        at = self._cpg.time + window_spacing(self._p['rate_hz'], self._p['window_duration'])
         changes, self._changes = self._changes, []
         for method, args in changes:
             getattr(self._cpg, method)(*args, at=at)
-        self._next_window_ns = None
-
-    # -- outputs -----------------------------------------------------------------
-    def _configure_outputs(self, outputs):
-        types = {'joint_state': JointState, 'float64_multi_array': Float64MultiArray,
-                 'joint_trajectory': JointTrajectory}
-        for key in list(self._outs):
-            if key not in outputs:
-                self.destroy_publisher(self._outs.pop(key))
-        for key in outputs:
-            if key not in self._outs:
-                self._outs[key] = self.create_publisher(types[key], TOPICS[key], STREAM_QOS)
-        self._outputs = outputs
-        self._next_window_ns = None
-        self._window_end_ns = None
-        self._make_writers()
-
-    def _make_writers(self):
-        if self._names is None:
-            self._writers = {}
-            return
-        self._writers = {'joint_state': JointStateWriter(self._names, self._has_effort),
-                         'float64_multi_array': MultiArrayWriter(self._names)}
-
-    def _window_spacing(self):
-        """Time (s) between the points of a window: one tick, or more for long windows."""
-        return max(1.0 / self._p['rate_hz'], self._p['window_duration'] / MAX_WINDOW_POINTS)
-
-    def _publish(self, stamp_ns, sample):
-        pubs = self._outs
-        if 'joint_state' in pubs:
-            pubs['joint_state'].publish(self._writers['joint_state'].write(
-                stamp_ns, sample.position, sample.velocity, sample.effort))
-        if 'float64_multi_array' in pubs:
-            pubs['float64_multi_array'].publish(
-                self._writers['float64_multi_array'].write(sample.position))
-        if 'joint_trajectory' in pubs and (self._next_window_ns is None
-                                           or stamp_ns >= self._next_window_ns):
-            duration = self._p['window_duration']
-            offsets = np.arange(int(math.floor(duration / self._window_spacing() + 1e-9))
-                                + 1) * self._window_spacing()
-            win = self._cpg.preview(offsets)
-            msg = window_to_trajectory(self._names, stamp_ns, offsets, win.position,
-                                       win.velocity)
-            if self._p['window_stop_deceleration'] > 0:
-                append_stop(msg, self._p['window_stop_deceleration'])
-            pubs['joint_trajectory'].publish(msg)
-            self._next_window_ns = stamp_ns + int(duration * NS / 2)
-            self._window_end_ns = stamp_ns + int(round(offsets[-1] * NS))
-            self._counters['windows'] += 1
+        self._outputs.next_window_ns = None
 
     # -- gait ----------------------------------------------------------------------
     @shutdown_safe
@@ -401,13 +343,9 @@ class CpgOscillator(Node):
             self._cpg, self._names = cpg, wanted
             self._born = self._steady.now().nanoseconds
             self._index = {nm: k for k, nm in enumerate(wanted)}
-            self._has_effort = arrays.efforts is not None
-            self._make_writers()
         else:
             self._change('set_gait', target)
-            if self._has_effort != (arrays.efforts is not None):
-                self._has_effort = arrays.efforts is not None
-                self._make_writers()
+        self._outputs.set_joints(wanted, arrays.efforts is not None)
         self._gait_omega = fit.omega
         self._counters['gaits_accepted'] += 1
         self._last_gait_ns = self.get_clock().now().nanoseconds
@@ -537,7 +475,7 @@ class CpgOscillator(Node):
                 if now_ns < self._last_ns:  # clock jumped back (sim time reset)
                     self._counters['clock_jumps'] += 1
                     self._last_ns = now_ns
-                    self._next_window_ns = None
+                    self._outputs.next_window_ns = None
                 return
             dt = 0.0 if self._last_ns is None else (now_ns - self._last_ns) * 1e-9
             timeout = self._p['gait_timeout']
@@ -558,7 +496,8 @@ class CpgOscillator(Node):
         self._last_ns = stamp_ns
         self._counters['ticks'] += 1
         self._stats.tick(time.monotonic())
-        self._publish(stamp_ns, sample)
+        self._outputs.publish(stamp_ns, sample, self._cpg, self._p['rate_hz'],
+                              self._p['window_duration'], self._p['window_stop_deceleration'])
 
     # -- feedback --------------------------------------------------------------------------
     def _configure_feedback(self):
@@ -590,9 +529,9 @@ class CpgOscillator(Node):
     def diagnostics(self):
         """Return the diagnostic ``(level, message, values)`` of the oscillator."""
         cpg = self._cpg
-        values = dict(self._counters)
+        values = dict(self._counters, windows=self._outputs.windows)
         values.update(last_rejection=self._last_rejection, watchdog=self._hold or 'ok',
-                      user_running=self._user_running, outputs=','.join(self._outputs),
+                      user_running=self._user_running, outputs=','.join(self._outputs.kinds),
                       model=self._model or 'none', model_joints=len(self._model_names))
         if cpg is None:
             clock_ns = self.get_clock().now().nanoseconds
@@ -659,7 +598,7 @@ class CpgOscillator(Node):
     @property
     def counters(self):
         """Counters: gaits received / accepted / rejected, ticks, windows, ..."""
-        return dict(self._counters)
+        return dict(self._counters, windows=self._outputs.windows)
 
     @property
     def last_rejection(self):
