@@ -38,9 +38,10 @@ from rclpy.parameter_client import AsyncParameterClient
 from rectifier_ros.core.errors import RectifierValueError
 from rectifier_ros.core.plan_worker import PlanOutcome, PlanWorker
 from rectifier_ros.models import registry, smr
-from rectifier_ros.nodes.gait_planner import GaitPlanner, NODE_PARAMETERS, STATUSES
+from rectifier_ros.nodes.gait_planner import GaitPlanner
 from rectifier_ros.nodes.messages import gait_to_trajectory
 from rectifier_ros.nodes.messages import MAX_JOINTS, MAX_POINTS
+from rectifier_ros.nodes.planner_params import NODE_PARAMETERS, STATUSES
 from rectifier_ros.nodes.ros_util import parameter_values
 from rectifier_ros.scenarios import PLANNING_PARAMETERS, read_parameters
 

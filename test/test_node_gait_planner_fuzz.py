@@ -34,7 +34,7 @@ import pytest
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rectifier_ros.core.objectives import OBJECTIVES
-from rectifier_ros.nodes.gait_planner import STATUSES
+from rectifier_ros.nodes.planner_params import STATUSES
 from rectifier_ros.nodes.ros_util import parameter_values
 from std_srvs.srv import Trigger
 

@@ -28,7 +28,7 @@ Parameters and their precedence (highest first):
 2. the shipped scenario named by ``scenario`` (a name such as ``leech`` or a
    path to a YAML file): its values become the declared defaults;
 3. the schema defaults (:data:`~rectifier_ros.scenarios.PLANNING_PARAMETERS`,
-   the family's ``PARAMETERS``, :data:`NODE_PARAMETERS`).
+   the family's ``PARAMETERS``, :data:`~.planner_params.NODE_PARAMETERS`).
 
 ``scenario`` (default ``''`` = none) and ``model`` (the family) are read-only.
 ``<family>.nominal_speed = 0`` follows ``speed``, as in the scenario loader.
@@ -98,68 +98,21 @@ from .messages import MAX_JOINTS, MAX_POINTS, twist_stamped
 from .model_params import build_bundle, bundle_key, declare_default, declare_model_parameters
 from .model_params import freeze, resolve
 from .plan_answer import answer_text
-from .plan_job import amplitude_check, check_turn, REFINE_MODES, run_plan
+from .plan_job import amplitude_check, check_turn, run_plan
 from .plan_requests import PlanRequests
 from .planner_diagnostics import diagnostic_status, latched_fields
+from .planner_params import NODE_PARAMETERS, READ_ONLY, REPLAN_NAMES
 from .ros_util import add_validator, diagnostic_array, LATCHED_QOS, parameter_values
 from .ros_util import run_node, STREAM_SUB_QOS
 from .twist_command import gait_twist, model_command, NONFINITE, OK, REJECTED
-from ..core.amplitude import AMPLITUDE_MEASURES
 from ..core.errors import InvalidArgumentError, RectifierValueError
 from ..core.plan_worker import PlanOutcome, PlanWorker
 from ..core.threads import limit_blas_threads
 from ..core.validation import check_frequency_range
 from ..models.base_link import base_link_axes
 from ..models.body_points import gait_shapes
-from ..models.registry import ParameterSpec
 from ..scenarios import check_planning, PLANNING_PARAMETERS, Scenario
 
-NODE_PARAMETERS = (
-    ParameterSpec('joint_names', [], "actuator names in model order ([] = the model's)",
-                  kind='string_array'),
-    ParameterSpec('plan_on_start', True, 'plan once when the node starts spinning'),
-    ParameterSpec('replan_on_change', True,
-                  're-plan after an accepted change of a planning or model parameter'),
-    ParameterSpec('cmd_vel_min_interval', 0.2,
-                  'minimum wall time between automatic re-plans (cmd_vel and parameter '
-                  'changes), s; bursts are coalesced and the latest value wins',
-                  min=0.0, max=3600.0),
-    ParameterSpec('cmd_vel_deadband', 1e-3,
-                  'cmd_vel linear.x with a smaller magnitude is ignored, and a speed '
-                  'parameter with a smaller magnitude refused (m/s)',
-                  min=0.0, max=100.0),
-    ParameterSpec('cmd_vel_stamped', True,
-                  'cmd_vel type: true = geometry_msgs/TwistStamped (the Jazzy '
-                  'ros2_controllers convention), false = geometry_msgs/Twist'),
-    ParameterSpec('max_shape_amplitude', 1.0,
-                  'small-oscillation bound: refuse gaits whose amplitude (see '
-                  'max_shape_amplitude_measure; rad for a link chain) exceeds it',
-                  min=1e-9, max=1e6),
-    ParameterSpec('max_shape_amplitude_measure', 'actuator_max',
-                  'amplitude checked against max_shape_amplitude: shape_norm = ||theta_hat||, '
-                  'shape_max = max |theta_hat_i|, actuator_max = max |phi_hat_i|, '
-                  'actuator_norm = ||phi_hat||', choices=AMPLITUDE_MEASURES),
-    ParameterSpec('allow_large_amplitude', False,
-                  'publish gaits beyond max_shape_amplitude anyway'),
-    ParameterSpec('yaw_rate', 0.0,
-                  'target average yaw rate, rad/s, counter-clockwise positive (REP 103 and the '
-                  "model's sign); nonzero needs a model that turns (a straight link chain)",
-                  min=-100.0, max=100.0),
-    ParameterSpec('min_turn_radius', 2.0,
-                  'smallest turn radius |speed| / |yaw_rate| accepted, in body lengths '
-                  '(0 = no bound)', min=0.0, max=1e6),
-    ParameterSpec('refine', 'none',
-                  'nonlinear = refine the bilinear optimum on the nonlinear link chain '
-                  '(rectifier-gait plan --refine nonlinear); straight gaits only',
-                  choices=REFINE_MODES),
-)
-READ_ONLY = ('scenario', 'model')
-#: Changes of these (and of every ``<family>.*``) re-plan when replan_on_change.
-REPLAN_NAMES = frozenset(s.name for s in PLANNING_PARAMETERS) | {
-    'joint_names', 'max_shape_amplitude', 'max_shape_amplitude_measure',
-    'allow_large_amplitude', 'yaw_rate', 'min_turn_radius', 'refine'}
-STATUSES = ('ok', 'invalid', 'infeasible', 'unbounded', 'boundary', 'amplitude', 'failed',
-            'refine_failed', 'error')
 #: ``header.frame_id`` of ``gait_target`` (REP 105 ``base_link``).
 BASE_FRAME = 'base_link'
 DIAGNOSTICS_PERIOD = 1.0
