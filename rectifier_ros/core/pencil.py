@@ -76,6 +76,16 @@ def _quad(z, M):
     return np.einsum('ki,kij,kj->k', z.conj(), M, z).real
 
 
+def _per_pencil(value, K):
+    """Return a scalar or a (K,) array as a list of K Python floats."""
+    if np.ndim(value) == 0:
+        return [float(value)] * K
+    out = np.asarray(value, dtype=float).tolist()
+    if len(out) != K:
+        raise ValueError(f'a shift has {len(out)} entries for {K} pencils')
+    return out
+
+
 def _cholesky_estimate(Xk, Yk, shift, vectors):
     """
     Cholesky path for one pencil: lambda = shift + 1/mu_max(L^-1 Y L^-*), X - shift Y = L L^*.
@@ -222,12 +232,14 @@ def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True, fallbac
 
     lower = np.full(K, np.nan)
     est = np.full(K, np.nan)            # Cholesky estimates (normalized) that need Newton
-    shifts = [np.zeros(K) if shift is None else
-              np.broadcast_to(np.asarray(shift, dtype=float), (K,)) * to_n]
     fallbacks = [] if fallback_shift is None else (
         list(fallback_shift) if isinstance(fallback_shift, (list, tuple)) else [fallback_shift])
-    shifts += [np.broadcast_to(np.asarray(f, dtype=float), (K,)) * to_n for f in fallbacks]
-    shifts = np.array(shifts).T.tolist()        # (K, tries) as Python floats
+    # (K, tries) normalized shifts as Python floats: a few per pencil, where numpy's cost
+    # per call would exceed the arithmetic.
+    scale = to_n.tolist()
+    tries = [_per_pencil(0.0 if shift is None else shift, K)]
+    tries += [_per_pencil(f, K) for f in fallbacks]
+    shifts = [[t[k] * scale[k] for t in tries] for k in range(K)]
     infeasible_tol = 1e2 * _EPS * m
     rest = []
     for k in range(K):
