@@ -47,8 +47,8 @@ PARALLEL_SAFE = frozenset({
     'test_link_chain_body_frame', 'test_link_chain_gaits', 'test_link_chain_model',
     'test_link_chain_posture', 'test_link_chain_turning', 'test_model_families',
     'test_parallel_safe_modules', 'test_pep257', 'test_refine', 'test_regulated_swim',
-    'test_scenario_files', 'test_search_validation', 'test_simulate', 'test_streamed_plant',
-    'test_twist_regulator',
+    'test_scenario_files', 'test_search_validation', 'test_simulate', 'test_stream_frequency',
+    'test_streamed_plant', 'test_twist_regulator',
 })
 
 

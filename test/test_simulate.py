@@ -24,6 +24,7 @@ from rectifier_ros.core.gait import Gait
 from rectifier_ros.core.model import BilinearRectifier
 from rectifier_ros.core.plant import BilinearPlant, Plant
 from rectifier_ros.core.reference import BlendedReference, CrossFade, HeldReference
+from rectifier_ros.core.reference import sample_feedforward, SplicedReference
 from rectifier_ros.core.servo import JointServo, servo_gains
 from rectifier_ros.core.simulate import simulate
 from rectifier_ros.core.stability import rk4_step_limit
@@ -456,6 +457,40 @@ def test_cross_fade_is_continuous_convex_and_consistent():
     pos, vel = ref.sample(times)
     np.testing.assert_allclose(pos, [ref.position(t) for t in times], atol=1e-14)
     np.testing.assert_allclose(vel, [ref.velocity(t) for t in times], atol=1e-12)
+
+
+def test_spliced_reference_joins_commands_at_their_own_times():
+    # Commands of a 85 rad/s harmonic 10 ms apart, spliced ahead of now = 0: the reference
+    # passes through each command (position and velocity, rounding 1e-12), between them it
+    # is the stream to (w d)^4 A / 384 = 7e-4 rad, its velocity the derivative of its
+    # position (central differences, h = 1e-6: ~1e-7, and |jump of the acceleration| h / 4
+    # ~3e-5 across a command), and the
+    # feedforward of each command applies from its own time.  History before now is dropped.
+    w, amp = 85.0, 0.5
+
+    def command(t, hold=0.02):
+        return HeldReference([amp * math.cos(w * t)], [-amp * w * math.sin(w * t)], t, hold,
+                             [t], [-amp * w * w * math.cos(w * t)], w)
+    ref = command(0.0)
+    for k in range(1, 6):
+        ref = SplicedReference(command(0.01 * k), ref, 0.01 * (k - 1), 0.0)
+    for k in range(6):
+        t = 0.01 * k
+        assert ref.position(t)[0] == pytest.approx(amp * math.cos(w * t), abs=1e-12)
+        assert ref.velocity(t)[0] == pytest.approx(-amp * w * math.sin(w * t), abs=1e-10)
+    times = np.linspace(0.0, 0.05, 51)
+    pos, vel = ref.sample(times)
+    assert np.abs(pos[:, 0] - amp * np.cos(w * times)).max() < 7e-4
+    for t in times[1:-1]:
+        num = (ref.position(t + 1e-6) - ref.position(t - 1e-6)) / 2e-6
+        np.testing.assert_allclose(ref.velocity(t), num, atol=1e-4)
+    np.testing.assert_allclose(pos, [ref.position(t) for t in times], atol=1e-15)
+    np.testing.assert_allclose(vel, [ref.velocity(t) for t in times], atol=1e-12)
+    ff = sample_feedforward(ref, np.array([0.005, 0.015, 0.0499, 0.06]))
+    np.testing.assert_allclose(ff[:, 0], [0.0, 0.01, 0.04, 0.05], atol=1e-15)
+    later = ref.since(0.045)
+    assert later.old is None
+    np.testing.assert_allclose(later.sample(times[45:])[0], pos[45:], atol=1e-15)
 
 
 def test_servo_gains_place_the_closed_loop_poles():

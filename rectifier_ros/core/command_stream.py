@@ -35,15 +35,24 @@ Placing a command (``time_base``):
 and at ``t`` whenever the stamp is zero or more than :data:`MAX_STAMP_SKEW`
 off.  In shape mode each command becomes a :class:`HeldReference`
 (second order when velocities are sent: the acceleration is differenced
-from successive velocities) over the delivery delay plus two command
-intervals, and is blended into the reference over one command interval
-(:class:`BlendedReference`).  A stream that starts (after start-up, a reset
-or a timeout) is joined over ``engage_time``, one that resumes after the
-plant held its shape (a pause longer than the extrapolation) over the
-pause, at most ``engage_time``: a :class:`CrossFade` from the reference
-held then into the stream, which moves on beneath it (an engage under way
-is kept unless the new one lasts longer).  The reference stays between the
-held shape and the stream, and its velocity within the two velocities plus
+from successive velocities, the harmonic's frequency that of the latest
+commands, :func:`~rectifier_ros.core.stream_frequency.harmonic_frequency`)
+over the delivery delay plus two command intervals.  A command valid after
+the integrator's time and after the previous one (the integrator lags its
+pacing: commands queued while it stood still, or during its catch-up) is
+followed at its own time, joined by a Hermite segment
+(:class:`SplicedReference`); any other is blended into the reference over
+one command interval (:class:`BlendedReference`).  A stream that starts
+(after start-up, a reset or a timeout) is joined over ``engage_time``, one
+that resumes after the plant held its shape (a pause longer than the
+extrapolation, an integrator that ran past the extrapolation before the
+next command came in, or an overrun) over the pause, at most
+``engage_time``: a :class:`CrossFade` from the reference held then into the
+stream, which moves on beneath it (an engage under way is kept unless the
+new one lasts longer; inside a newer one it goes on joining the stream;
+after an overrun the last command's harmonic goes on beneath the fade
+instead of stopping).  The reference stays between the held shape and the
+stream, and its velocity within the two velocities plus
 ``1.5 gap / engage_time``.  In torque mode the effort is the input, held
 until ``timeout`` after the last command.
 """
@@ -54,7 +63,8 @@ import math
 import numpy as np
 
 from .errors import InvalidArgumentError
-from .reference import BlendedReference, CrossFade, HeldReference
+from .reference import BlendedReference, CrossFade, HeldReference, SplicedReference
+from .stream_frequency import harmonic_frequency
 
 MODES = ('torque', 'shape')
 TIME_BASES = ('integrator', 'paced', 'arrival')
@@ -63,12 +73,15 @@ MAX_LAG = 0.25
 #: A command stamp further than this (s of integrator time) from the integrator's time is
 #: taken as valid at its arrival (another clock, or a stale stamp).
 MAX_STAMP_SKEW = 1.0
-#: A command is placed at most this far (s) ahead of the integrator (when it waits for its
-#: next tick, or lags); it is extrapolated back to the integrator's time from there.
+#: A command that starts or resumes the stream (or is out of order) is placed at most this
+#: far (s) ahead of the integrator; it is extrapolated back to the integrator's time from
+#: there.  One of a continuous run is followed at its own time (a SplicedReference).
 MAX_AHEAD = 0.03
 #: A command queued during a stall is extrapolated across at most this much of its
 #: delay (s) behind the integrator, plus two command intervals, and held from there.
 MAX_EXTRAPOLATION = 0.03
+#: Commands (the last pairs) the frequency of the extrapolation is taken from.
+LOCAL_COMMANDS = 3
 #: Window (s) over which the stream's frequency estimate takes its peaks.
 FREQUENCY_MEMORY = 0.5
 #: A refused stream is accepted again once its frequency is below this fraction of the bound.
@@ -208,11 +221,15 @@ class CommandStream:
         self.t_cmd = None               # time of the last command (None: no stream)
         self._last = None               # (phi, t_c, phi_dot sent, hold) of the last command
         self._epoch = None if self.pacing is None else self.pacing.epoch
+        self._time_lost = 0.0 if self.pacing is None else self.pacing.time_lost
         self._last_late = None          # delay of the last command behind the integrator
         self._draining = False          # taking in commands queued during a stall
         self._stream = None
         self._engage = None
+        self._engages = []              # the engage and those under way inside it
+        self._command = None            # the last command's HeldReference
         self._peaks = deque()           # (t_c, |phi_ddot|, |phi_dot|) of the recent commands
+        self._recent = deque(maxlen=LOCAL_COMMANDS)   # (t_c, phi, phi_dot) of a continuous run
         self.frequency = 0.0            # the stream's frequency estimate (rad/s)
         self.refusal = ''               # why the stream is refused ('' = it is not)
         self.reference = HeldReference(self.rest)
@@ -252,6 +269,7 @@ class CommandStream:
         self.reference = self.reference.stopped(t)
         self._stream = None
         self._engage = None
+        self._engages = []
         self._last = None
 
     def command_time(self, stamp_ns, t, wall=None, now_ns=None):
@@ -323,6 +341,7 @@ class CommandStream:
             if not self.refusal:
                 self.refused += 1
                 self._stream = self._engage = None
+                self._engages = []
                 self.reference = self.reference.stopped(t)
             self.refusal = (f'refusing the command stream: its frequency ~'
                             f'{self.frequency:.4g} rad/s exceeds {bound:.4g} rad/s, what '
@@ -332,26 +351,61 @@ class CommandStream:
         self.refusal = ''
         return False
 
+    def _extrapolation_frequency(self):
+        """
+        Return the frequency a command is extrapolated with (rad/s).
+
+        That of the harmonic through the latest commands
+        (:func:`~rectifier_ros.core.stream_frequency.harmonic_frequency`,
+        exact for a harmonic stream, a command interval behind a stream whose
+        frequency changes); the peak estimate :attr:`frequency` when they do
+        not determine it.  The peaks lag a falling frequency by up to
+        FREQUENCY_MEMORY: with them, a regulated gait trimmed from 85 to 72 rad/s
+        is extrapolated at 85 rad/s, 0.05 rad off a 0.5 rad stream 10 ms out.
+        """
+        recent = self._recent
+        if len(recent) < 2:
+            return self.frequency
+        local = harmonic_frequency([r[0] for r in recent], [r[1] for r in recent],
+                                   [r[2] for r in recent])
+        return self.frequency if local is None else local
+
     def _place(self, t, t_c, phi, velocity, effort):
         """Make the command ``phi`` valid at ``t_c`` the reference from ``t`` on."""
         dt, timeout, tick = self.dt, self.timeout, self.tick
         epoch = None if self.pacing is None else self.pacing.epoch
-        if epoch != self._epoch:          # the pacing was re-anchored since the last one
+        lost = 0.0 if self.pacing is None else self.pacing.time_lost
+        rebased = epoch != self._epoch    # the pacing was re-anchored since the last one
+        if rebased:
             self._last = self._last_late = None
             self._epoch = epoch
+        skipped, self._time_lost = lost - self._time_lost, lost
         last = self._last
         interval = None
         if last is not None and t_c > last[1]:
             interval = t_c - last[1]
-        # A stream that starts, or resumes after the plant held its shape (this command
-        # comes after the previous one's extrapolation ran out), is engaged; nothing is
-        # differenced across the pause.
+        # A stream that starts is engaged, and so is one that resumes after the plant held
+        # its shape, over that pause: this command comes after the previous one's
+        # extrapolation ran out or the pacing skipped the time the plant stood still (an
+        # overrun): a gap in the stream, across which nothing is differenced; or the
+        # integrator ran past the previous command's extrapolation before this one came
+        # in (it caught up on the held shape after a stall; the stream itself goes on).
+        # Blended in over one command interval, the stream's motion meanwhile would be a
+        # jump of up to 2 A (a velocity of 3 A / interval).
         starting = self.t_cmd is None or self._stream is None
-        resumed = not starting and interval is not None and interval > last[3]
+        pause = None
+        if not starting and rebased:
+            pause = max(skipped, self.tick)
+        elif not starting and interval is not None and interval > last[3]:
+            pause = interval
+        gap = pause is not None
+        if not (starting or gap) and last is not None and t > last[1] + last[3] + 0.5 * dt:
+            pause = t - last[1]
+        resumed = pause is not None
         # Differences only over at least one integrator step: two commands whose times
         # nearly coincide (an overrun re-anchored the pacing between them) would give
         # velocities and accelerations of noise / 1e-6 s.
-        recent = (interval is not None and not resumed
+        recent = (interval is not None and not gap
                   and dt <= interval <= max(timeout, dt))
         phi_ddot = None
         if velocity is not None:
@@ -366,11 +420,18 @@ class CommandStream:
             self._last = (phi, t_c, velocity, math.inf)
             self.t_cmd = min(t_c, t)
             return
+        # The latest commands of a continuous run give the frequency of the extrapolation.
+        if recent and velocity is not None and last[2] is not None:
+            self._recent.append((t_c, phi, velocity))
+        else:
+            self._recent.clear()
+            if velocity is not None:
+                self._recent.append((t_c, phi, velocity))
         # A stream with a frequency is extrapolated as a harmonic of it, its acceleration
         # at the command taken from the two velocities: for a harmonic of frequency w,
         # v(t - d) = cos(w d) v(t) - sin(w d) a(t) / w (the difference quotient is the
         # acceleration half an interval earlier: w d / 2 of phase late).
-        omega = self.frequency if phi_ddot is not None else 0.0
+        omega = self._extrapolation_frequency() if phi_ddot is not None else 0.0
         if omega > 0.0 and omega * interval < 0.5 * math.pi:
             wd = omega * interval
             phi_ddot = omega * (math.cos(wd) * phi_dot - last[2]) / math.sin(wd)
@@ -397,28 +458,58 @@ class CommandStream:
         u_ff = effort if self.feedforward else None
         self._last = (phi, t_c, velocity, hold)
         self.t_cmd = min(t_c, t)
-        fresh = held_at(t, phi, phi_dot, min(t_c, t + MAX_AHEAD), hold, u_ff, phi_ddot, omega)
-        # Successive commands blend into each other over one command interval; a stream
-        # that starts is joined over engage_time (one that resumes: over its pause, at
-        # most engage_time) by a fade from the reference held now into the stream, which
-        # moves on beneath it.  Position and velocity stay continuous and the velocity
-        # is the rate of the path followed.
-        if starting or resumed:
-            blend = self.engage_time if starting else min(self.engage_time, interval)
-            blend = max(blend, dt)
-            engage = self._engage
-            if engage is None or t >= engage.end or engage.end < t + blend:
-                # A new fade from the reference now (an engage under way is kept when it
-                # lasts at least as long: it then joins the new stream on its own schedule).
-                self._engage = CrossFade(fresh, self.reference, t, blend)
-            self._stream = fresh
+        # A command of a continuous run valid after the integrator's time and after the
+        # previous command (the integrator lags its pacing: commands that came in
+        # while it was descheduled, or during its catch-up) is followed at its own
+        # time, joined from the reference at the later of the two by a Hermite segment,
+        # so that the integrator steps through the commands as they were sent.  Moved
+        # to the integrator's time instead (at most MAX_AHEAD ahead), each of them would
+        # shift the stream by its lead, a jump of up to 2 A blended over one interval:
+        # 3.5 times the stream's speed at 85 rad/s.
+        joined = t if last is None else max(t, last[1])
+        if not (starting or resumed) and interval is not None and t_c - joined >= dt:
+            command = HeldReference(phi, phi_dot, t_c, hold, u_ff, phi_ddot, omega)
+            self._stream = SplicedReference(command, self._stream, joined, t)
         else:
-            self._stream = BlendedReference(fresh, self._stream, t, max(spacing, dt))
+            fresh = command = held_at(t, phi, phi_dot, min(t_c, t + MAX_AHEAD), hold, u_ff,
+                                      phi_ddot, omega)
+            # Successive commands blend into each other over one command interval; a
+            # stream that starts is joined over engage_time (one that resumes: over its
+            # pause, at most engage_time) by a fade from the reference held now into the
+            # stream, which moves on beneath it.  Position and velocity stay continuous
+            # and the velocity is the rate of the path followed.
+            if starting or resumed:
+                blend = self.engage_time if starting else min(self.engage_time, pause)
+                blend = max(blend, dt)
+                engage = self._engage
+                if engage is None or t >= engage.end or engage.end < t + blend:
+                    # A new fade from the reference now (an engage under way is kept when
+                    # it lasts at least as long: it then joins the new stream on its own
+                    # schedule).  One under way inside the new fade goes on joining the
+                    # stream too, not the reference the stream had now.
+                    under_way = engage is not None and t < engage.end
+                    self._engages = self._engages if under_way else []
+                    old = self.reference
+                    if rebased and self._command is not None and self._command.omega > 0.0:
+                        # The plant stood still mid-extrapolation: the last command's
+                        # harmonic goes on through the fade (bounded, within its range)
+                        # instead of stopping at the end of its window, a velocity step of
+                        # up to A omega.
+                        old = BlendedReference(self._command.extended_to(t + blend), old, t,
+                                               max(tick, dt))
+                    self._engage = CrossFade(fresh, old, t, blend)
+                    self._engages.append(self._engage)
+                self._stream = fresh
+            else:
+                self._stream = BlendedReference(fresh, self._stream, t, max(spacing, dt))
+        self._command = command
         self.reference = self._stream
         if self._engage is not None:
             if t < self._engage.end:
-                self._engage.new = self._stream
-                self._engage.u_ff = self._stream.u_ff
+                for engage in self._engages:
+                    engage.new = self._stream
+                    engage.u_ff = self._stream.u_ff
                 self.reference = self._engage
             else:
                 self._engage = None
+                self._engages = []

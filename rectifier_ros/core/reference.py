@@ -18,16 +18,21 @@ Actuator references of the plant node: what a joint servo or a prescribed shape 
 
 A reference has ``position(t)``, ``velocity(t)`` (its exact derivative),
 ``stopped(t)`` (held where it is at ``t``), an optional feedforward input
-``u_ff`` and, where it can, a vectorized ``sample(times)``:
+``u_ff`` (:func:`sample_feedforward` at given times: the splice's changes at
+its commands' times) and, where it can, a vectorized ``sample(times)``:
 
 * :class:`HeldReference`: one command extrapolated (Taylor, to second
   order) over a hold window, then held;
 * :class:`BlendedReference`: a switch between two references, their
   difference faded out by the cubic Hermite basis;
-* :class:`CrossFade`: a convex blend from one reference into another.
+* :class:`CrossFade`: a convex blend from one reference into another;
+* :class:`SplicedReference`: a reference followed up to a time, then a
+  cubic Hermite segment into a command at its own (later) time.
 
 :func:`sample_reference` samples any of them at many times.
 """
+
+import copy
 
 import numpy as np
 
@@ -111,6 +116,12 @@ class HeldReference:
         """Return the reference held at its position at ``t``, with no feedforward."""
         return HeldReference(self.position(t), None, t, 0.0, None)
 
+    def extended_to(self, t):
+        """Return the same extrapolation held from ``t`` on (no earlier than now)."""
+        out = copy.copy(self)
+        out.hold = max(self.hold, float(t) - self.t_c)
+        return out
+
     def sample(self, times):
         """Return ``(positions, velocities)``, (T, l) each, at the times ``times`` (T,)."""
         d = np.asarray(times, dtype=float)[:, None] - self.t_c
@@ -170,6 +181,10 @@ class BlendedReference:
     def stopped(self, t):
         """Return a reference held at the position at ``t``, with no feedforward."""
         return HeldReference(self.position(t), None, t, 0.0, None)
+
+    def feedforward(self, times):
+        """Return the feedforward at ``times``: the new reference's."""
+        return sample_feedforward(self.new, times)
 
     def sample(self, times):
         """Return ``(positions, velocities)``, (T, l) each, at the times ``times`` (T,)."""
@@ -253,6 +268,10 @@ class CrossFade:
         """Return a reference held at the position at ``t``, with no feedforward."""
         return HeldReference(self.position(t), None, t, 0.0, None)
 
+    def feedforward(self, times):
+        """Return the feedforward at ``times``: the new reference's."""
+        return sample_feedforward(self.new, times)
+
     def sample(self, times):
         """Return ``(positions, velocities)``, (T, l) each, at the times ``times`` (T,)."""
         times = np.asarray(times, dtype=float)
@@ -264,6 +283,126 @@ class CrossFade:
         a, da = a[:, None], da[:, None]
         gap = pos - p_old
         return p_old + a * gap, v_old + a * (vel - v_old) + da * gap
+
+
+class SplicedReference:
+    r"""
+    Follow ``old`` until :math:`t_a`, then join the command ``new`` at its own time :math:`t_c`.
+
+    On :math:`[t_a, t_c]` the reference is the cubic Hermite segment
+    (:math:`\sigma = (t - t_a)/T`, :math:`T = t_c - t_a`)
+
+    .. math::
+
+        r(t) = h_{00}(\sigma) p_a + T h_{10}(\sigma) v_a + h_{01}(\sigma) \phi_c
+        + T h_{11}(\sigma) \dot\phi_c,
+
+    :math:`h_{01} = 3\sigma^2 - 2\sigma^3`, :math:`h_{11} = \sigma^3 - \sigma^2`,
+    from the position and velocity :math:`p_a, v_a` of ``old`` at :math:`t_a`
+    to those of the command, ``new`` (a :class:`HeldReference` valid from its
+    ``t_c``) from :math:`t_c` on: position and velocity continuous, the
+    velocity the exact derivative.  Between two commands of a harmonic stream
+    (:math:`\omega T \le \pi/2`) the segment is the stream up to
+    :math:`(\omega T)^4 A/384`, so a command placed ahead of the integrator
+    (which lags its pacing and steps through the command times later) is
+    followed at its own time instead of being moved, with a jump, to the
+    integrator's time.  ``old`` is evaluated only before :math:`t_a`; it is
+    dropped when :math:`t_a` is not after ``now`` (no reference is evaluated
+    before the integrator's time), so a chain of splices stays as long as the
+    commands ahead of the integrator.
+    """
+
+    def __init__(self, new, old, t_a, now):
+        self.new = new
+        self.t_a = float(t_a)
+        self.t_c = float(new.t_c)
+        self.span = max(self.t_c - self.t_a, 1e-12)
+        self.p_a = np.array(old.position(self.t_a), dtype=float)
+        self.v_a = np.array(old.velocity(self.t_a), dtype=float)
+        self.old = None
+        if self.t_a > now:
+            self.old = old.since(now) if isinstance(old, SplicedReference) else old
+        self.u_ff = new.u_ff
+        u_a = sample_feedforward(old, np.array([self.t_a]))
+        self.u_a = self.u_ff if u_a is None or self.u_ff is None else np.reshape(
+            u_a, (-1, self.u_ff.size))[-1]
+
+    def since(self, now):
+        """Return this reference for times from ``now`` on (its history dropped)."""
+        if self.old is None or now < self.t_a:
+            return self
+        out = copy.copy(self)
+        out.old = None
+        return out
+
+    def _segment(self, s):
+        """Positions and velocities of the Hermite segment at ``s`` (column, in [0, 1])."""
+        T = self.span
+        s2, s3 = s * s, s * s * s
+        pos = ((2 * s3 - 3 * s2 + 1) * self.p_a + (T * (s3 - 2 * s2 + s)) * self.v_a
+               + (3 * s2 - 2 * s3) * self.new.phi + (T * (s3 - s2)) * self.new.phi_dot)
+        vel = ((6 * s2 - 6 * s) / T * (self.p_a - self.new.phi)
+               + (3 * s2 - 4 * s + 1) * self.v_a + (3 * s2 - 2 * s) * self.new.phi_dot)
+        return pos, vel
+
+    def position(self, t):
+        """Return the reference position at ``t``."""
+        return self.sample(np.array([float(t)]))[0][0]
+
+    def velocity(self, t):
+        """Return the reference velocity at ``t`` (the derivative of :meth:`position`)."""
+        return self.sample(np.array([float(t)]))[1][0]
+
+    def stopped(self, t):
+        """Return a reference held at the position at ``t``, with no feedforward."""
+        return HeldReference(self.position(t), None, t, 0.0, None)
+
+    def feedforward(self, times):
+        """
+        Return each command's feedforward from its own time on, (T, l) at ``times``, or None.
+
+        The command's ``u_ff`` from :math:`t_c` on, the one in force at
+        :math:`t_a` across the segment, ``old``'s before :math:`t_a`.
+        """
+        if self.u_ff is None:
+            return None
+        times = np.asarray(times, dtype=float)
+        out = np.empty((times.size, self.u_ff.size))
+        out[:] = self.u_ff
+        out[times < self.t_c] = self.u_a
+        before = times < self.t_a
+        if self.old is not None and np.any(before):
+            ff = sample_feedforward(self.old, times[before])
+            if ff is not None:
+                out[before] = ff
+        return out
+
+    def sample(self, times):
+        """Return ``(positions, velocities)``, (T, l) each, at the times ``times`` (T,)."""
+        times = np.asarray(times, dtype=float)
+        pos, vel = sample_reference(self.new, times)
+        on = times < self.t_c
+        if not np.any(on):
+            return pos, vel
+        s = np.clip((times[on] - self.t_a) / self.span, 0.0, 1.0)[:, None]
+        pos[on], vel[on] = self._segment(s)
+        before = times < self.t_a
+        if self.old is not None and np.any(before):
+            pos[before], vel[before] = sample_reference(self.old, times[before])
+        return pos, vel
+
+
+def sample_feedforward(reference, times):
+    """
+    Return the feedforward input of any reference at ``times``: None, (l,) or (T, l).
+
+    ``reference.feedforward(times)`` where it has one (it may change with
+    time), else its constant ``u_ff``.
+    """
+    feedforward = getattr(reference, 'feedforward', None)
+    if callable(feedforward):
+        return feedforward(np.asarray(times, dtype=float))
+    return reference.u_ff
 
 
 def sample_reference(reference, times):

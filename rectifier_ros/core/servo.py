@@ -27,7 +27,7 @@ import math
 import numpy as np
 
 from .errors import InvalidArgumentError
-from .reference import sample_reference
+from .reference import sample_feedforward, sample_reference
 from .stepper import _check_step
 
 
@@ -70,7 +70,9 @@ class JointServo:
     State feedback ``u = Kp (phi_r - B^T theta) + Kd (phi_dot_r - B^T theta_dot) + u_ff``.
 
     Callable as ``control(t, x)`` for :meth:`PlantStepper.step`; the
-    reference is a :class:`HeldReference` (set :attr:`reference`).
+    reference is any of :mod:`~rectifier_ros.core.reference` (set
+    :attr:`reference`), ``u_ff`` its feedforward at the time
+    (:func:`~rectifier_ros.core.reference.sample_feedforward`).
     """
 
     def __init__(self, B, kp, kd, n, reference):
@@ -92,8 +94,9 @@ class JointServo:
         pos, vel = sample_reference(ref, times)
         U = pos @ self.kp.T
         U += vel @ self.kd.T
-        if ref.u_ff is not None:
-            U += ref.u_ff
+        u_ff = sample_feedforward(ref, times)
+        if u_ff is not None:
+            U += u_ff
         key = (self.kp, self.kd, self.Bt, size)
         cached = getattr(self, '_gain', None)
         if cached is None or any(a is not b for a, b in zip(cached[0], key)):
@@ -110,4 +113,5 @@ class JointServo:
         ref, n, bt = self.reference, self._n, self.Bt
         u = (self.kp @ (ref.position(t) - bt @ x[:n])
              + self.kd @ (ref.velocity(t) - bt @ x[n:2 * n]))
-        return u if ref.u_ff is None else u + ref.u_ff
+        u_ff = sample_feedforward(ref, np.array([t]))
+        return u if u_ff is None else u + np.reshape(u_ff, (-1, u.size))[-1]
