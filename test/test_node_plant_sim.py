@@ -514,6 +514,54 @@ def test_node_follows_the_core_command_stream_exactly(ros_context):
         node.destroy_node()
 
 
+def test_a_tick_behind_takes_the_queued_commands_in_before_the_catch_up(ros_context):
+    """
+    After a deschedule the plant takes the queued commands in first, then catches up.
+
+    The process stands still for 150 ms while the stream (20 rad/s, 100 Hz) goes on.  The
+    first tick after it steps nothing (the commands sent meanwhile wait in the
+    executor), then the commands come in, all valid ahead of the integrator: the
+    reference passes through each of them at its own time (to rounding, 1e-12), and the
+    next tick catches up to the pacing's due time.  Caught up first, on the shape held
+    after the last command's extrapolation, the integrator would have run past the stream.
+    """
+    node = realtime_chain(ros_context)
+    try:
+        drive = RealTimeDriver(node, ['joint_1', 'joint_2'])
+        interval = node._cfg.steps_per_publish * node._cfg.dt
+        t = drive.follow(0.0, 50)
+        t0 = node._stepper.t
+        drive.wall += 0.15
+        node._tick()
+        assert node._stepper.t == t0
+        queued = []
+        while t <= drive.wall - 0.002:
+            node._on_command(drive_message(drive, t))
+            queued.append(t)
+            t += 0.01
+        pacing = node._pacing
+        ref = node._commands.reference
+        ahead = [t_k for t_k in queued
+                 if pacing.t + (t_k - pacing.wall) * pacing.rtf > node._stepper.t + 0.01]
+        assert len(ahead) >= 12, (len(ahead), len(queued))
+        for t_k in ahead:
+            t_c = pacing.t + (t_k - pacing.wall) * pacing.rtf
+            np.testing.assert_allclose(ref.position(t_c), drive.stream(t_k)[0], atol=1e-12)
+        node._tick()
+        assert node._stepper.t == pytest.approx(pacing.due(drive.wall), abs=interval)
+    finally:
+        node.destroy_node()
+
+
+def drive_message(drive, t):
+    """Return the stream's command for time ``t`` (stamped then) as a JointState."""
+    p, v = drive.stream(t)
+    ns = drive.BASE_NS + int(round(t * 1e9))
+    msg = JointState(name=drive.names, position=p.tolist(), velocity=v.tolist())
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+    return msg
+
+
 # -- names ---------------------------------------------------------------------------------
 def test_namespace_and_remapping(harness):
     h = harness(params={'scenario': 'disk', 'real_time_factor': 0.0},

@@ -96,6 +96,9 @@ DROP_REASONS = ('no_names', 'wrong_joint_count', 'unknown_joint', 'duplicate_joi
                 'bad_length', 'missing_field', 'non_finite')
 #: Wall-time budget of one stepping tick (s): the executor stays responsive.
 TICK_BUDGET = 0.02
+#: Real time: a tick that finds the integrator newly behind by more than this many publish
+#: intervals steps nothing and catches up at the next tick (:meth:`PlantSim._tick`).
+CATCH_UP_AFTER = 2
 #: Lockstep: the stepping timer's period (wall s); without a stream in force the plant
 #: steps one publish interval per tick.
 LOCKSTEP_FREE_PERIOD = 1e-3
@@ -145,6 +148,7 @@ class PlantSim(Node):
         self._dropped = dict.fromkeys(DROP_REASONS, 0)
         self._fault = ''
         self._pacing = Pacing()
+        self._yielded = False     # a tick behind returned without stepping
         self._lock = Lockstep()
         self._clock_repeated = 0.0
         self._commands = None
@@ -439,14 +443,29 @@ class PlantSim(Node):
 
     def _tick(self):
         cfg, stepper = self._cfg, self._stepper
-        start = time.perf_counter()
+        cpu = time.perf_counter()
+        start = self._clock_now()[0]
         sim0 = stepper.t
+        interval = cfg.steps_per_publish * cfg.dt
         if cfg.rtf == 0:
             target = math.inf
         else:
             target = self._keep_pace(start)
-            if target is None:
-                target = sim0 + cfg.steps_per_publish * cfg.dt
+            behind = target is None or target - sim0 > CATCH_UP_AFTER * interval
+            if not behind:
+                self._yielded = False
+            elif not self._yielded:
+                # Newly behind by more than CATCH_UP_AFTER intervals, or by more than
+                # MAX_LAG (an overrun: the pacing was re-anchored): the process was
+                # descheduled and the commands sent meanwhile wait in the executor.  No step
+                # now; the next tick steps as due, after they were taken in, so that the
+                # integrator steps through them at their own times (or joins the stream
+                # after the overrun) instead of running past the last command's
+                # extrapolation first, a velocity step of up to A omega.
+                target = sim0
+                self._yielded = True
+            elif target is None:
+                target = sim0 + interval
         while True:
             k = cfg.steps_per_publish - stepper.steps % cfg.steps_per_publish
             if stepper.t + (k - 1e-6) * cfg.dt > target:
@@ -457,9 +476,9 @@ class PlantSim(Node):
             self._publish()
             # As fast as possible: one publish interval per tick (in lockstep per command or
             # timer tick), so that a controller in the same executor sees every clock value.
-            if cfg.rtf == 0 or time.perf_counter() - start > TICK_BUDGET:
+            if cfg.rtf == 0 or self._clock_now()[0] - start > TICK_BUDGET:
                 break
-        self._compute += time.perf_counter() - start
+        self._compute += time.perf_counter() - cpu
 
     # -- lockstep (publish_clock, real_time_factor 0) ---------------------------------------
     def _lockstep_command(self, stamp_msg):
