@@ -254,8 +254,8 @@ class Monitor(SpinningNode):
 #: Parameters of the closed loop of the fault tests (on top of config/leech.yaml).
 PLANNER_PARAMS = {}
 #: The twist regulator is off: these tests check that the stream *is* the latched gait
-#: (to 1e-6); the regulator's trims, its frequency bound and dropouts are
-#: test_node_regulator's.
+#: (to 1e-6); the regulator's trims under dropouts are test_node_regulator's, and
+#: test_plant_fast_gait_process runs it as users do.
 OSCILLATOR_PARAMS = {'rate_hz': 100.0, 'transition_time': 1.0, 'regulator.enabled': False}
 PLANT_PARAMS = {'scenario': str(SCENARIO), 'dynamics': 'bilinear', 'input_mode': 'shape',
                 'publish_clock': False, 'real_time_factor': 1.0, 'publish_rate': 100.0}

@@ -17,10 +17,10 @@
 The three nodes in separate processes at the fast leech gaits, started and reset repeatedly.
 
 The new user's trial: config/leech.yaml with ``speed: -0.4`` / ``-0.5`` (53-67 rad/s,
-0.50 rad), the nonlinear plant in shape mode on the wall clock, the oscillator playing
-the planned gait open loop (faults_util's defaults). With the speed regulator on, the
-stream runs at ~1.3x these frequencies and the plant's joints can overshoot it
-(docs/reliability.md, "Known failures and limits": open).  The oscillator and the
+0.50 rad), the nonlinear plant in shape mode on the wall clock, the oscillator
+regulating the speed from odom as it does by default (the nonlinear leech asks for more
+than 1.5x the gait's frequency there; ``regulator.frequency_max`` keeps the stream below
+what the plant follows).  The oscillator and the
 planner come up first and stream at full speed; the plant then starts (joining the stream
 at full speed), runs, is reset under the stream, runs on, and stops; three times.  Every
 run: odometry keeps coming (no gap over 0.5 s), the plant's diagnostics report no fault,
@@ -32,7 +32,7 @@ import math
 import signal
 import time
 
-from faults_util import Loop
+from faults_util import Loop, report
 import numpy as np
 import pytest
 from rectifier_ros.testing.processes import START_TIMEOUT
@@ -63,7 +63,7 @@ def test_plant_started_and_reset_under_fast_gaits_stays_finite(speeds):
         loop = Loop()
         m = loop.monitor
         try:
-            loop.start('cpg_oscillator')
+            loop.start('cpg_oscillator', **{'regulator.enabled': True})   # the default
             loop.start('gait_planner', speed=speed)
             loop.wait(lambda: m.gaits, START_TIMEOUT, 'the latched gait')
             loop.wait(lambda: len(m.commands) > 150, START_TIMEOUT, 'the stream at full speed')
@@ -86,6 +86,12 @@ def test_plant_started_and_reset_under_fast_gaits_stays_finite(speeds):
             assert gap < MAX_GAP, (k, speed, gap)
             states = np.array([r[2] for r in m.states.rows if r[0] >= t_start])
             assert np.all(np.isfinite(states))
+            report('test_plant_fast_gait_process', run=k, speed=speed,
+                   joint_range=np.abs(states).max(), stream_amplitude=amp,
+                   ratio=np.abs(states).max() / amp,
+                   stream_frequency=float(diag['stream_frequency']),
+                   overruns=int(diag['commands_overruns']),
+                   time_lost=float(diag['time_lost_to_overruns']))
             assert np.abs(states).max() < 1.3 * amp, (k, speed, np.abs(states).max())
             odom = np.array([r[2:] for r in m.odom if r[0] >= t_start])
             assert np.all(np.isfinite(odom))

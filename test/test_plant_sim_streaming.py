@@ -21,7 +21,8 @@ as the oscillator drives it: commands stamped on the node clock with the gait's 
 velocity and effort at ``rate`` Hz, delivered ``delay`` s (plus a seeded jitter) later, taken
 in when the integrator next steps; the clocks are numbers the test advances, so nothing
 depends on the machine.  The shipped link-chain scenarios on their nonlinear plant in shape
-mode, joined at full speed (a plant started, or reset, under a running oscillator).
+mode, joined at full speed (a plant started, or reset, under a running oscillator), and a
+regulated stream through deschedules of the plant (:class:`DescheduledStream`).
 """
 
 import math
@@ -30,7 +31,9 @@ import numpy as np
 import pytest
 from rclpy.parameter import Parameter
 from rectifier_ros.core.amplitude import gait_amplitudes
-from rectifier_ros.nodes.plant_sim import PlantSim
+from rectifier_ros.core.cpg import CPG, GaitTarget
+from rectifier_ros.core.reference import sample_reference
+from rectifier_ros.nodes.plant_sim import PlantSim, TICK_BUDGET
 from rectifier_ros.scenarios import available_scenarios, find_scenario, list_objectives
 from rectifier_ros.scenarios import load_scenario, read_parameters
 from sensor_msgs.msg import JointState
@@ -245,5 +248,130 @@ def test_every_accepted_link_chain_gait_streams_finite(ros_context, name):
         assert stats['commands_recoveries'] == 0, stats['last_recovery']
         assert not problems, problems
         assert runs >= 10 and refused >= 1, (runs, refused)
+    finally:
+        node.destroy_node()
+
+
+class DescheduledStream:
+    """
+    A CPG's stream into a real-time PlantSim on a fake clock, the plant descheduled at times.
+
+    The oscillator ticks every 10 ms (+- 1 ms, seeded) and stamps its command then; it
+    arrives 2 ms + U(0, 3 ms) later.  The plant's timer ticks every 10 ms as plant_sim's
+    does (the pacing's due time, TICK_BUDGET, its stepping at ``capacity`` times real
+    time), but not while descheduled (``stalls``: (wall start, length)): then the commands
+    queue up and are taken in before the next tick, which catches up.  ``trims``: (wall
+    time, frequency factor) passed to the CPG as the twist regulator's.
+    """
+
+    def __init__(self, node, gait, trims, stalls, seed=0, capacity=3.0):
+        self.node, self.names = node, list(node._cfg.names)
+        self.cpg = CPG(gait.phi_hat.size, transition_time=1.0)
+        self.cpg.set_gait(GaitTarget.from_gait(gait))
+        self.cpg.start()
+        self.trims, self.stalls = sorted(trims), sorted(stalls)
+        self.rng = np.random.default_rng(seed)
+        self.capacity = capacity
+        self.wall = self.sent = 0.0
+        self.queue, self.commanded = [], []
+        self.phi, self.speed = [], []
+        node._clock_now = lambda: (self.wall, BASE_NS + int(round(self.wall * 1e9)))
+
+    def _send(self, now):
+        while self.trims and self.trims[0][0] <= now:
+            self.cpg.set_regulation(self.trims.pop(0)[1])
+        s = self.cpg.step(now - self.sent)
+        self.sent = now
+        arrival = now + 0.002 + self.rng.uniform(0.0, 0.003)
+        self.queue.append((arrival, now, s.position.copy(), s.velocity.copy(), s.effort.copy()))
+        self.commanded.append((now, s.position.copy(), s.velocity.copy()))
+
+    def _deliver(self):
+        while self.queue and self.queue[0][0] <= self.wall:
+            _, stamp, p, v, e = self.queue.pop(0)
+            msg = JointState(name=self.names, position=p.tolist(), velocity=v.tolist(),
+                             effort=e.tolist())
+            ns = BASE_NS + int(round(stamp * 1e9))
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+            self.node._on_command(msg)
+
+    def _tick(self):
+        node, cfg, st = self.node, self.node._cfg, self.node._stepper
+        start = self.wall
+        target = node._pacing.keep_pace(self.wall, st.t)
+        if target is None:
+            target = st.t + cfg.steps_per_publish * cfg.dt
+        while st.t + (cfg.steps_per_publish - 1e-6) * cfg.dt <= target:
+            times = st.t + np.arange(cfg.steps_per_publish) * cfg.dt
+            vel = sample_reference(node._commands.reference, times)[1]
+            self.speed.append(float(np.abs(vel).max()))
+            node._advance(cfg.steps_per_publish)
+            self.wall += cfg.steps_per_publish * cfg.dt / self.capacity
+            assert np.all(np.isfinite(st.x)), f'non-finite state at t = {st.t}'
+            self.phi.append(cfg.plant.B.T @ st.theta)
+            if self.wall - start > TICK_BUDGET:
+                break
+
+    def run(self, join, end):
+        """Stream alone until wall time ``join``, then with the plant until ``end``."""
+        step = 0.01
+        while self.sent + step < join:
+            self._send(self.sent + step + self.rng.uniform(-0.001, 0.001))
+        self.queue.clear()
+        self.wall = join
+        self.node._anchor(wall=join)
+        t_osc, t_tick = self.sent + step, join
+        while self.wall < end:
+            self.wall = max(self.wall, min(t_osc, t_tick))
+            if t_osc <= self.wall:
+                self._send(t_osc)
+                t_osc += step + self.rng.uniform(-0.001, 0.001)
+                continue
+            stall = next(((a, d) for a, d in self.stalls if a <= self.wall < a + d), None)
+            if stall is not None:
+                while t_osc < stall[0] + stall[1]:
+                    self._send(t_osc)
+                    t_osc += step + self.rng.uniform(-0.001, 0.001)
+                self.wall = stall[0] + stall[1]
+            self._deliver()
+            self._tick()
+            t_tick = max(t_tick + step, self.wall)
+
+
+@pytest.mark.parametrize('seed', [0, 1])
+def test_regulated_fast_stream_through_deschedules_stays_within_it(ros_context, seed):
+    """
+    The regulated leech stream at 53-85 rad/s through deschedules of the plant: no overshoot.
+
+    The -0.4 m/s gait (53.5 rad/s, 0.50 rad) is trimmed as the twist regulator trims it
+    when the plant joins: to 1.6x (85 rad/s) and back to 1.3x (70 rad/s), the CPG following
+    in its transition.  The plant stands still for 150, 50 and 220 ms (a busy core) during
+    the rise, the fall and after it; the commands of the stall then come in together, all
+    valid ahead of the integrator, which then catches up on them.  Moved to the
+    integrator's time (at most 30 ms ahead) and blended in over one interval, each of them
+    would shift the stream by its lead, the reference running at 3.1-3.5 times the
+    stream's speed and the joints reaching 3.3-6.4 times its amplitude here; extrapolated
+    at the frequency of the peaks over 0.5 s (85 rad/s while the stream runs at 72), the
+    reference would be 0.05 rad off the stream between commands.  Bounds: the reference
+    runs at most 1.15 times the stream's top speed (its commands at their own times,
+    joined by Hermite segments: measured 1.00) and the joints stay within 1.15 times the
+    stream's range (the servo's own gain at 85 rad/s is 1.10, poles at 200 1/s; measured
+    1.05-1.07).
+    """
+    gait = planned(load_scenario('leech'), 'power', -0.4)
+    node = shape_plant(ros_context, 'leech')
+    try:
+        stream = DescheduledStream(node, gait, trims=[(1.5, 1.6), (2.2, 1.3)],
+                                   stalls=[(2.0, 0.15), (2.45, 0.05), (2.8, 0.22)], seed=seed)
+        stream.run(1.5, 3.3)
+        commanded = [c for c in stream.commanded if c[0] >= 1.4]
+        amp = max(float(np.abs(c[1]).max()) for c in commanded)
+        top = max(float(np.abs(c[2]).max()) for c in commanded)
+        assert max(stream.speed) < 1.15 * top, (max(stream.speed), top)
+        reach = float(np.abs(np.array(stream.phi)).max())
+        assert reach < 1.15 * amp, (reach, amp)
+        stats = node.statistics()
+        assert stats['commands_recoveries'] == 0 and stats['stream_refusal'] == ''
+        assert stats['commands_overruns'] == 0
     finally:
         node.destroy_node()
