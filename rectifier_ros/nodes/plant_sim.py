@@ -63,7 +63,7 @@ import math
 import sys
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -75,6 +75,7 @@ from .messages import time_msg
 from .model_params import build_bundle, bundle_key, declare_default, declare_model_parameters
 from .model_params import MODEL, resolve, SPEED
 from .odom_tf import OdomTf
+from .plant_diagnostics import plant_status
 from .plant_display import display_values, PARAMETERS as DISPLAY_PARAMETERS, PlantDisplay
 from .plant_params import DYNAMICS, INPUT_MODES, NODE_PARAMETERS
 from .ros_util import add_validator, CLOCK_QOS, declare_spec, diagnostic_array
@@ -617,25 +618,12 @@ class PlantSim(Node):
         try:
             stats = self.statistics()
             self._window = (time.perf_counter(), self._stepper.t, self._compute)
-            recovered = self._counts['recoveries'] > self._recovered
+            recovered = self._counts['recoveries'] > self._recovered   # in the last second
             self._recovered = self._counts['recoveries']
-            if self._fault:
-                level, message = DiagnosticStatus.ERROR, self._fault
-            elif recovered:           # in the last second
-                level, message = DiagnosticStatus.WARN, self._driver.last_recovery
-            elif self._commands.refusal:
-                level, message = DiagnosticStatus.WARN, self._commands.refusal
-            elif self._dropped['wrong_joint_count'] or self._dropped['unknown_joint']:
-                level = DiagnosticStatus.WARN
-                message = f'joint_commands of another model dropped ({self._last_drop})'
-            elif sum(self._dropped.values()):
-                level, message = DiagnosticStatus.WARN, 'malformed commands dropped'
-            elif self._lock.released:
-                level, message = DiagnosticStatus.WARN, (
-                    f'lockstep released: no command for {self._lock.timeout} s of wall time; '
-                    'stepping without commands until the next one')
-            else:
-                level, message = DiagnosticStatus.OK, 'running'
+            level, message = plant_status(
+                self._fault, self._driver.last_recovery if recovered else '',
+                self._commands.refusal, self._dropped, self._last_drop,
+                self._lock.timeout if self._lock.released else None)
             self._diag_pub.publish(diagnostic_array(self, 'plant_sim', level, message, stats,
                                                     self._stamp()))
         except Exception as exc:  # noqa: B902 - never let a callback raise
