@@ -488,8 +488,13 @@ def test_spliced_reference_joins_commands_at_their_own_times():
     np.testing.assert_allclose(vel, [ref.velocity(t) for t in times], atol=1e-12)
     ff = sample_feedforward(ref, np.array([0.005, 0.015, 0.0499, 0.06]))
     np.testing.assert_allclose(ff[:, 0], [0.0, 0.01, 0.04, 0.05], atol=1e-15)
-    later = ref.since(0.045)
-    assert later.old is None
+    # A splice made at now = 0.045 cuts the chain below its first link that starts at or
+    # before now (the one from 0.04): the times from now on are followed as before.
+    later = SplicedReference(command(0.06), ref, 0.05, 0.045)
+    depth, node = 0, later
+    while isinstance(node, SplicedReference) and node.old is not None:
+        depth, node = depth + 1, node.old
+    assert depth == 1 and isinstance(node, SplicedReference) and node.t_a == pytest.approx(0.04)
     np.testing.assert_allclose(later.sample(times[45:])[0], pos[45:], atol=1e-15)
 
 

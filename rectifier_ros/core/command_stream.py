@@ -41,17 +41,18 @@ over the delivery delay plus two command intervals.  A command valid after
 the integrator's time and after the previous one (the integrator lags its
 pacing: commands queued while it stood still, or during its catch-up) is
 followed at its own time, joined by a Hermite segment
-(:class:`SplicedReference`); any other is blended into the reference over
-one command interval (:class:`BlendedReference`).  A stream that starts
-(after start-up, a reset or a timeout) is joined over ``engage_time``, one
-that resumes after the plant held its shape (a pause longer than the
-extrapolation, an integrator that ran past the extrapolation before the
-next command came in, or an overrun) over the pause, at most
+(:class:`SplicedReference`), when the previous command was followed at its
+own time too and the segment spans at most a quarter period; any other is
+blended into the reference over one command interval
+(:class:`BlendedReference`), so is the first command after an overrun.  A
+stream that starts (after start-up, a reset or a timeout) is joined over
+``engage_time``, one that resumes after the plant held its shape (a pause
+longer than the extrapolation, or an integrator that ran past the
+extrapolation before the next command came in) over the pause, at most
 ``engage_time``: a :class:`CrossFade` from the reference held then into the
 stream, which moves on beneath it (an engage under way is kept unless the
-new one lasts longer; inside a newer one it goes on joining the stream;
-after an overrun the last command's harmonic goes on beneath the fade
-instead of stopping).  The reference stays between the held shape and the
+new one lasts longer; inside a newer one it goes on joining the stream).
+The reference stays between the held shape and the
 stream, and its velocity within the two velocities plus
 ``1.5 gap / engage_time``.  In torque mode the effort is the input, held
 until ``timeout`` after the last command.
@@ -221,13 +222,13 @@ class CommandStream:
         self.t_cmd = None               # time of the last command (None: no stream)
         self._last = None               # (phi, t_c, phi_dot sent, hold) of the last command
         self._epoch = None if self.pacing is None else self.pacing.epoch
-        self._time_lost = 0.0 if self.pacing is None else self.pacing.time_lost
         self._last_late = None          # delay of the last command behind the integrator
         self._draining = False          # taking in commands queued during a stall
         self._stream = None
         self._engage = None
         self._engages = []              # the engage and those under way inside it
         self._command = None            # the last command's HeldReference
+        self._at_own_time = False       # the last command is followed at its own time
         self._peaks = deque()           # (t_c, |phi_ddot|, |phi_dot|) of the recent commands
         self._recent = deque(maxlen=LOCAL_COMMANDS)   # (t_c, phi, phi_dot) of a continuous run
         self.frequency = 0.0            # the stream's frequency estimate (rad/s)
@@ -374,29 +375,27 @@ class CommandStream:
         """Make the command ``phi`` valid at ``t_c`` the reference from ``t`` on."""
         dt, timeout, tick = self.dt, self.timeout, self.tick
         epoch = None if self.pacing is None else self.pacing.epoch
-        lost = 0.0 if self.pacing is None else self.pacing.time_lost
-        rebased = epoch != self._epoch    # the pacing was re-anchored since the last one
-        if rebased:
+        if epoch != self._epoch:          # the pacing was re-anchored since the last one
             self._last = self._last_late = None
             self._epoch = epoch
-        skipped, self._time_lost = lost - self._time_lost, lost
         last = self._last
         interval = None
         if last is not None and t_c > last[1]:
             interval = t_c - last[1]
         # A stream that starts is engaged, and so is one that resumes after the plant held
         # its shape, over that pause: this command comes after the previous one's
-        # extrapolation ran out or the pacing skipped the time the plant stood still (an
-        # overrun): a gap in the stream, across which nothing is differenced; or the
-        # integrator ran past the previous command's extrapolation before this one came
-        # in (it caught up on the held shape after a stall; the stream itself goes on).
-        # Blended in over one command interval, the stream's motion meanwhile would be a
-        # jump of up to 2 A (a velocity of 3 A / interval).
+        # extrapolation ran out (a gap in the stream, across which nothing is
+        # differenced), or the integrator ran past the previous command's extrapolation
+        # before this one came in (it caught up on the held shape after a stall; the
+        # stream itself goes on).  Blended in over one command interval, the stream's
+        # motion meanwhile would be a jump of up to 2 A (a velocity of 3 A / interval).
+        # After an overrun (the pacing re-anchored: nothing to difference against) the
+        # command is blended in over one interval from the reference in force: engaged
+        # over the time the pacing skipped instead, the joints of the three processes on
+        # the wall clock reached 2.6-9.3x the stream after an overrun (4 of 5 cases).
         starting = self.t_cmd is None or self._stream is None
         pause = None
-        if not starting and rebased:
-            pause = max(skipped, self.tick)
-        elif not starting and interval is not None and interval > last[3]:
+        if not starting and interval is not None and interval > last[3]:
             pause = interval
         gap = pause is not None
         if not (starting or gap) and last is not None and t > last[1] + last[3] + 0.5 * dt:
@@ -466,11 +465,19 @@ class CommandStream:
         # to the integrator's time instead (at most MAX_AHEAD ahead), each of them would
         # shift the stream by its lead, a jump of up to 2 A blended over one interval:
         # 3.5 times the stream's speed at 85 rad/s.
+        # The segment joins the stream only from a command followed at its own time (one
+        # moved to at most MAX_AHEAD ahead shifted the stream by the rest of its lead; at
+        # its time the reference is off the stream by that much motion, which the segment
+        # would cross in one command interval), and is the stream while it spans at most a
+        # quarter period.
         joined = t if last is None else max(t, last[1])
-        if not (starting or resumed) and interval is not None and t_c - joined >= dt:
+        if (not (starting or resumed) and interval is not None and t_c - joined >= dt
+                and self._at_own_time and omega * (t_c - joined) <= 0.5 * math.pi):
             command = HeldReference(phi, phi_dot, t_c, hold, u_ff, phi_ddot, omega)
             self._stream = SplicedReference(command, self._stream, joined, t)
+            self._at_own_time = True
         else:
+            self._at_own_time = t_c <= t + MAX_AHEAD
             fresh = command = held_at(t, phi, phi_dot, min(t_c, t + MAX_AHEAD), hold, u_ff,
                                       phi_ddot, omega)
             # Successive commands blend into each other over one command interval; a
@@ -489,15 +496,7 @@ class CommandStream:
                     # stream too, not the reference the stream had now.
                     under_way = engage is not None and t < engage.end
                     self._engages = self._engages if under_way else []
-                    old = self.reference
-                    if rebased and self._command is not None and self._command.omega > 0.0:
-                        # The plant stood still mid-extrapolation: the last command's
-                        # harmonic goes on through the fade (bounded, within its range)
-                        # instead of stopping at the end of its window, a velocity step of
-                        # up to A omega.
-                        old = BlendedReference(self._command.extended_to(t + blend), old, t,
-                                               max(tick, dt))
-                    self._engage = CrossFade(fresh, old, t, blend)
+                    self._engage = CrossFade(fresh, self.reference, t, blend)
                     self._engages.append(self._engage)
                 self._stream = fresh
             else:

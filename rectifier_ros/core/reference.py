@@ -32,7 +32,6 @@ its commands' times) and, where it can, a vectorized ``sample(times)``:
 :func:`sample_reference` samples any of them at many times.
 """
 
-import copy
 
 import numpy as np
 
@@ -115,12 +114,6 @@ class HeldReference:
     def stopped(self, t):
         """Return the reference held at its position at ``t``, with no feedforward."""
         return HeldReference(self.position(t), None, t, 0.0, None)
-
-    def extended_to(self, t):
-        """Return the same extrapolation held from ``t`` on (no earlier than now)."""
-        out = copy.copy(self)
-        out.hold = max(self.hold, float(t) - self.t_c)
-        return out
 
     def sample(self, times):
         """Return ``(positions, velocities)``, (T, l) each, at the times ``times`` (T,)."""
@@ -306,10 +299,13 @@ class SplicedReference:
     :math:`(\omega T)^4 A/384`, so a command placed ahead of the integrator
     (which lags its pacing and steps through the command times later) is
     followed at its own time instead of being moved, with a jump, to the
-    integrator's time.  ``old`` is evaluated only before :math:`t_a`; it is
-    dropped when :math:`t_a` is not after ``now`` (no reference is evaluated
-    before the integrator's time), so a chain of splices stays as long as the
-    commands ahead of the integrator.
+    integrator's time.  ``old`` is evaluated only before :math:`t_a`.  No
+    reference is evaluated before the integrator's time ``now``, so a new
+    splice cuts the chain below its first link that starts at or before
+    ``now`` (:func:`_drop_history`): a chain is as long as the commands ahead
+    of the integrator, however long the integrator lags.  Sampling walks the
+    chain down (plain attribute reads) to the links the times reach and
+    evaluates only those, so its cost does not grow with the chain.
     """
 
     def __init__(self, new, old, t_a, now):
@@ -321,19 +317,20 @@ class SplicedReference:
         self.v_a = np.array(old.velocity(self.t_a), dtype=float)
         self.old = None
         if self.t_a > now:
-            self.old = old.since(now) if isinstance(old, SplicedReference) else old
+            self.old = old
+            _drop_history(old, now)
         self.u_ff = new.u_ff
         u_a = sample_feedforward(old, np.array([self.t_a]))
         self.u_a = self.u_ff if u_a is None or self.u_ff is None else np.reshape(
             u_a, (-1, self.u_ff.size))[-1]
 
-    def since(self, now):
-        """Return this reference for times from ``now`` on (its history dropped)."""
-        if self.old is None or now < self.t_a:
-            return self
-        out = copy.copy(self)
-        out.old = None
-        return out
+    def _reached(self, times):
+        """Return the link of the chain the latest of ``times`` reaches (or an older reference)."""
+        node = self
+        latest = float(np.max(times)) if np.size(times) else -np.inf
+        while isinstance(node, SplicedReference) and node.old is not None and latest < node.t_a:
+            node = node.old
+        return node
 
     def _segment(self, s):
         """Positions and velocities of the Hermite segment at ``s`` (column, in [0, 1])."""
@@ -367,6 +364,9 @@ class SplicedReference:
         if self.u_ff is None:
             return None
         times = np.asarray(times, dtype=float)
+        node = self._reached(times)
+        if node is not self:
+            return sample_feedforward(node, times)
         out = np.empty((times.size, self.u_ff.size))
         out[:] = self.u_ff
         out[times < self.t_c] = self.u_a
@@ -380,6 +380,9 @@ class SplicedReference:
     def sample(self, times):
         """Return ``(positions, velocities)``, (T, l) each, at the times ``times`` (T,)."""
         times = np.asarray(times, dtype=float)
+        node = self._reached(times)
+        if node is not self:
+            return sample_reference(node, times)
         pos, vel = sample_reference(self.new, times)
         on = times < self.t_c
         if not np.any(on):
@@ -390,6 +393,16 @@ class SplicedReference:
         if self.old is not None and np.any(before):
             pos[before], vel[before] = sample_reference(self.old, times[before])
         return pos, vel
+
+
+def _drop_history(reference, now):
+    """Cut a chain of splices below its first link that starts at or before ``now``."""
+    node = reference
+    while isinstance(node, SplicedReference) and node.old is not None:
+        if node.t_a <= now:
+            node.old = None
+            return
+        node = node.old
 
 
 def sample_feedforward(reference, times):
