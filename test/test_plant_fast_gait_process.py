@@ -21,8 +21,9 @@ The new user's trial: config/leech.yaml with ``speed: -0.4`` / ``-0.5`` (53-67 r
 the planned gait open loop (faults_util's defaults). With the speed regulator on, the
 stream runs at ~1.3x these frequencies (85-90 rad/s), and on a starved machine the
 plant's joints can overshoot it (docs/reliability.md, "Known failures and limits":
-open).  The oscillator and the planner come up first and stream at full speed; the plant then starts (joining the stream
-at full speed), runs, is reset under the stream, runs on, and stops; three times.  Every
+open).  The oscillator and the planner come up first and stream at full speed; the plant
+then starts (joining the stream at full speed), runs, is reset under the stream, runs on,
+and stops; three times.  Every
 run: odometry keeps coming (no gap over 0.5 s), the plant's diagnostics report no fault,
 no recovery from a non-finite state and no refusal, and its joints stay within the
 stream's range.  Multi-process and load-sensitive: run alone.
