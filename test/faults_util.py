@@ -109,6 +109,12 @@ def stream_figures(rows, vmax=None):
     """
     Return the rate (Hz, stamps), largest stamp gap (s) and largest step ratio.
 
+    ``rate_hz_ticking`` is the rate over the stamps less the longest gap (the messages
+    and time across it left out): a single stall of the whole machine (a VM that does not
+    run the processes for ~0.33 s, docs/reliability.md), which ``max_gap`` bounds on its
+    own, costs the plain rate ~6 % over a 5 s window; a second stall, or a slow tick
+    rate, still shows.
+
     The step ratio is ``max |p_k+1 - p_k| / (vmax (t_k+1 - t_k))`` over joints and
     consecutive messages: by the mean value theorem it is at most 1 when every joint's
     speed stays below ``vmax`` between the two stamps, whatever was lost in between.
@@ -121,6 +127,8 @@ def stream_figures(rows, vmax=None):
     dt = np.diff(t)
     out['rate_hz'] = (len(rows) - 1) / (t[-1] - t[0]) if t[-1] > t[0] else float('nan')
     out['max_gap'] = float(dt.max())
+    ticking = t[-1] - t[0] - out['max_gap']
+    out['rate_hz_ticking'] = (len(rows) - 2) / ticking if ticking > 0 else float('nan')
     out['max_gap_at'] = float(t[int(np.argmax(dt))])      # stamp where the gap starts
     out['min_gap'] = float(dt.min())
     out['finite'] = bool(np.all(np.isfinite(p)) and np.all(np.isfinite(v)))

@@ -80,7 +80,7 @@ def check_stream(rows, fits, what):
     fig = stream_figures(rows, bound)
     assert fig['count'] > 0.9 * RATE_HZ * 1.0, (what, fig)
     assert fig['finite'], f'{what}: NaN or Inf in the commands'
-    assert fig['rate_hz'] >= MIN_RATE_HZ, (what, fig)
+    assert fig['rate_hz_ticking'] >= MIN_RATE_HZ, (what, fig)
     assert fig['max_gap'] <= GAP_BOUND, (what, fig)
     assert fig['step_ratio'] <= 1.0 + 1e-9, (what, fig)
     fig['speed_bound_over_steady'] = bound / steady
