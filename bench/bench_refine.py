@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Nonlinear refinement benchmark (issue 14): prints one JSON object.
+Nonlinear refinement benchmark: prints one JSON object.
 
 For each scenario and objective, in one process: the bilinear plan, the two
 speed-corrected baselines timed on their own (time scaling; re-planning at an

@@ -37,7 +37,7 @@ CONFIG = Path(__file__).resolve().parent.parent / 'config'
 SMR, LEECH = CONFIG / 'smr.yaml', CONFIG / 'leech.yaml'
 REFINE = ['-p', 'plan_on_start:=false', '-p', 'refine:=nonlinear',
           '-p', 'cmd_vel_min_interval:=0.0']
-#: Issue 14: the refined gait's nonlinear speed within 0.5 % of the target.
+#: The refined gait's nonlinear speed within 0.5 % of the target (the refinement's tolerance).
 SPEED_RTOL = 5e-3
 
 

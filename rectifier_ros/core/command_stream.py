@@ -225,9 +225,7 @@ class CommandStream:
         self._last_late = None          # delay of the last command behind the integrator
         self._draining = False          # taking in commands queued during a stall
         self._stream = None
-        self._engage = None
-        self._engages = []              # the engage and those under way inside it
-        self._command = None            # the last command's HeldReference
+        self._engages = []              # the engage (last) and those under way inside it
         self._at_own_time = False       # the last command is followed at its own time
         self._peaks = deque()           # (t_c, |phi_ddot|, |phi_dot|) of the recent commands
         self._recent = deque(maxlen=LOCAL_COMMANDS)   # (t_c, phi, phi_dot) of a continuous run
@@ -269,7 +267,6 @@ class CommandStream:
             return
         self.reference = self.reference.stopped(t)
         self._stream = None
-        self._engage = None
         self._engages = []
         self._last = None
 
@@ -341,7 +338,7 @@ class CommandStream:
         if self.frequency > limit:
             if not self.refusal:
                 self.refused += 1
-                self._stream = self._engage = None
+                self._stream = None
                 self._engages = []
                 self.reference = self.reference.stopped(t)
             self.refusal = (f'refusing the command stream: its frequency ~'
@@ -351,6 +348,11 @@ class CommandStream:
             return True
         self.refusal = ''
         return False
+
+    @property
+    def _engage(self):
+        """Return the engage in force (the newest fade), or None."""
+        return self._engages[-1] if self._engages else None
 
     def _extrapolation_frequency(self):
         """
@@ -390,9 +392,8 @@ class CommandStream:
         # stream itself goes on).  Blended in over one command interval, the stream's
         # motion meanwhile would be a jump of up to 2 A (a velocity of 3 A / interval).
         # After an overrun (the pacing re-anchored: nothing to difference against) the
-        # command is blended in over one interval from the reference in force: engaged
-        # over the time the pacing skipped instead, the joints of the three processes on
-        # the wall clock reached 2.6-9.3x the stream after an overrun (4 of 5 cases).
+        # command is blended in over one interval from the reference in force, not
+        # engaged over the skipped time (docs/reliability.md: that overshot in processes).
         starting = self.t_cmd is None or self._stream is None
         pause = None
         if not starting and interval is not None and interval > last[3]:
@@ -458,28 +459,25 @@ class CommandStream:
         self._last = (phi, t_c, velocity, hold)
         self.t_cmd = min(t_c, t)
         # A command of a continuous run valid after the integrator's time and after the
-        # previous command (the integrator lags its pacing: commands that came in
-        # while it was descheduled, or during its catch-up) is followed at its own
-        # time, joined from the reference at the later of the two by a Hermite segment,
-        # so that the integrator steps through the commands as they were sent.  Moved
-        # to the integrator's time instead (at most MAX_AHEAD ahead), each of them would
-        # shift the stream by its lead, a jump of up to 2 A blended over one interval:
-        # 3.5 times the stream's speed at 85 rad/s.
-        # The segment joins the stream only from a command followed at its own time (one
-        # moved to at most MAX_AHEAD ahead shifted the stream by the rest of its lead; at
-        # its time the reference is off the stream by that much motion, which the segment
-        # would cross in one command interval), and is the stream while it spans at most a
-        # quarter period.
+        # previous command (the integrator lags its pacing: commands that came in while
+        # it was descheduled, or during its catch-up) is followed at its own time, joined
+        # from the reference at the later of the two by a Hermite segment, so that the
+        # integrator steps through the commands as they were sent; moved to at most
+        # MAX_AHEAD ahead instead, each would shift the stream by the rest of its lead.
+        # Only after a command followed at its own time (after a shifted one the
+        # reference is off the stream by the shift, which the segment would cross in one
+        # interval), and over at most a quarter period (where the segment is the stream).
         joined = t if last is None else max(t, last[1])
         if (not (starting or resumed) and interval is not None and t_c - joined >= dt
                 and self._at_own_time and omega * (t_c - joined) <= 0.5 * math.pi):
-            command = HeldReference(phi, phi_dot, t_c, hold, u_ff, phi_ddot, omega)
-            self._stream = SplicedReference(command, self._stream, joined, t)
+            self._stream = SplicedReference(
+                HeldReference(phi, phi_dot, t_c, hold, u_ff, phi_ddot, omega), self._stream,
+                joined, t)
             self._at_own_time = True
         else:
             self._at_own_time = t_c <= t + MAX_AHEAD
-            fresh = command = held_at(t, phi, phi_dot, min(t_c, t + MAX_AHEAD), hold, u_ff,
-                                      phi_ddot, omega)
+            fresh = held_at(t, phi, phi_dot, min(t_c, t + MAX_AHEAD), hold, u_ff, phi_ddot,
+                            omega)
             # Successive commands blend into each other over one command interval; a
             # stream that starts is joined over engage_time (one that resumes: over its
             # pause, at most engage_time) by a fade from the reference held now into the
@@ -496,12 +494,10 @@ class CommandStream:
                     # stream too, not the reference the stream had now.
                     under_way = engage is not None and t < engage.end
                     self._engages = self._engages if under_way else []
-                    self._engage = CrossFade(fresh, self.reference, t, blend)
-                    self._engages.append(self._engage)
+                    self._engages.append(CrossFade(fresh, self.reference, t, blend))
                 self._stream = fresh
             else:
                 self._stream = BlendedReference(fresh, self._stream, t, max(spacing, dt))
-        self._command = command
         self.reference = self._stream
         if self._engage is not None:
             if t < self._engage.end:
@@ -510,5 +506,4 @@ class CommandStream:
                     engage.u_ff = self._stream.u_ff
                 self.reference = self._engage
             else:
-                self._engage = None
                 self._engages = []

@@ -32,7 +32,6 @@ its commands' times) and, where it can, a vectorized ``sample(times)``:
 :func:`sample_reference` samples any of them at many times.
 """
 
-
 import numpy as np
 
 
