@@ -320,6 +320,94 @@ def test_commands_queued_during_a_stall_give_no_runaway_reference(stall):
     assert np.abs(rig.plant.B.T @ rig.stepper.theta).max() < 1.0
 
 
+#: The leech's fast gait: 66.6 rad/s, joints at 0.5 rad (two of them here).
+FAST = {'omega': 66.6, 'amplitude': (0.5, -0.45)}
+
+
+def reach_and_speed(rig, horizon=0.03, points=61):
+    """Largest |reference position| and |velocity| over the next ``horizon`` s."""
+    times = rig.stepper.t + np.linspace(0.0, horizon, points)
+    return (max(float(np.abs(rig.reference.position(x)).max()) for x in times),
+            max(float(np.abs(rig.reference.velocity(x)).max()) for x in times))
+
+
+@pytest.mark.parametrize('stall', [0.3, 0.35, 0.5])
+def test_commands_queued_in_an_overrun_of_a_fast_stream_stay_within_it(stall):
+    """
+    The last ten commands of an overrun (a subscription's queue) keep a fast stream in range.
+
+    After the pacing re-anchors, the first queued command follows a gap (the older ones
+    were dropped) and has no acceleration; extrapolated linearly across its 50 ms hold it
+    drifted by |phi_dot| 50 ms (1.6 rad on this 0.5 rad stream) and the joints followed
+    (1.5-1.6 rad, as in processes).  Now it is a harmonic of the stream's frequency, the
+    stream is joined over engage_time, and neither leaves the stream's range.
+    """
+    rig = Rig(**FAST)
+    t = rig.follow(0.0, 100)
+    rig.wall += stall
+    queued = []
+    while t < rig.wall:
+        queued.append(t)
+        t += 0.01
+    reach, speed = [], []
+    for t_q in queued[-10:]:
+        rig.command(t_q, delay=0.0)
+        r, v = reach_and_speed(rig)
+        reach.append(r)
+        speed.append(v)
+    assert rig.pacing.overruns == 1
+    joints = []
+    for _ in range(60):
+        joints.append(float(np.abs(rig.tick()).max()))
+        rig.command(t, delay=0.0)
+        t += 0.01
+    assert max(reach) < 1.05 * 0.5, reach
+    assert max(speed) < 1.1 * 66.6 * 0.5, speed
+    assert max(joints) < 1.1 * 0.5, joints
+
+
+@pytest.mark.parametrize('late', [0.0108, 0.013])
+@pytest.mark.parametrize('ticks', [100, 103, 106])
+def test_a_late_command_of_a_fast_stream_is_differenced_across_the_gap(late, ticks):
+    """
+    A command one interval late (a late oscillator tick) is still the stream.
+
+    Its interval (~21 ms) exceeds the previous command's hold (two intervals), a gap across
+    which nothing was differenced: linearly extrapolated back to the integrator, the
+    reference reached up to 0.81 rad on a 0.5 rad stream.  Within a quarter period the
+    harmonic's acceleration is exact across the gap.  (Its speed, blended over the long
+    interval, reaches ~1.2 times the stream's, as it did.)
+    """
+    rig = Rig(**FAST)
+    t = rig.follow(0.0, ticks)
+    rig.wall = t + late + 0.002
+    rig.command(t + late, delay=0.0)
+    reach, speed = reach_and_speed(rig)
+    assert reach < 1.02 * 0.5, reach
+    assert speed < 1.3 * 66.6 * 0.5, speed
+
+
+@pytest.mark.parametrize('ticks', [100, 103, 106])
+def test_a_command_within_one_step_of_the_previous_goes_on_as_it(ticks):
+    """
+    Two commands 0.4 ms apart (a late tick and the next one, sent together) give no spike.
+
+    The second, not differenced (less than an integrator step after the first) and blended
+    in over one step from ahead of the integrator, made a reference velocity spike of
+    1.5 offset / dt; in processes the joints reached 3.4 rad.  It leaves the first in force.
+    """
+    rig = Rig(**FAST)
+    t = rig.follow(0.0, ticks)
+    rig.wall = t + 0.011
+    rig.command(t + 0.0106, delay=0.0)
+    before = rig.reference
+    rig.command(t + 0.011, delay=0.0)
+    assert rig.reference is before
+    reach, speed = reach_and_speed(rig)
+    assert reach < 1.02 * 0.5, reach
+    assert speed < 1.3 * 66.6 * 0.5, speed
+
+
 def test_engage_into_a_fast_stream_stays_within_it():
     """
     Joining the leech's 66 rad/s stream from rest keeps the reference within the stream.
