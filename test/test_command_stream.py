@@ -339,8 +339,10 @@ def test_commands_queued_in_an_overrun_of_a_fast_stream_stay_within_it(stall):
     After the pacing re-anchors, the first queued command follows a gap (the older ones
     were dropped) and has no acceleration; extrapolated linearly across its 50 ms hold it
     drifted by |phi_dot| 50 ms (1.6 rad on this 0.5 rad stream) and the joints followed
-    (1.5-1.6 rad, as in processes).  Now it is a harmonic of the stream's frequency, the
-    stream is joined over engage_time, and neither leaves the stream's range.
+    (1.5-1.6 rad, as in processes).  Now it is a harmonic of the stream's frequency and
+    the stream is joined over REJOIN_PHASE / w: the reference stays in the stream's range,
+    its speed within the stream's plus at most the stream's own (1.34x here), and the
+    joints follow the stream.
     """
     rig = Rig(**FAST)
     t = rig.follow(0.0, 100)
@@ -362,8 +364,8 @@ def test_commands_queued_in_an_overrun_of_a_fast_stream_stay_within_it(stall):
         rig.command(t, delay=0.0)
         t += 0.01
     assert max(reach) < 1.05 * 0.5, reach
-    assert max(speed) < 1.1 * 66.6 * 0.5, speed
-    assert max(joints) < 1.1 * 0.5, joints
+    assert max(speed) < 2.0 * 66.6 * 0.5, speed
+    assert max(joints) < 1.05 * 0.5, joints
 
 
 @pytest.mark.parametrize('late', [0.0108, 0.013])

@@ -85,6 +85,10 @@ MAX_AHEAD = 0.03
 #: A command queued during a stall is extrapolated across at most this much of its
 #: delay (s) behind the integrator, plus two command intervals, and held from there.
 MAX_EXTRAPOLATION = 0.03
+#: After an overrun the stream is joined over this phase of its frequency (rad), at most
+#: engage_time: crossing up to 2 A in 3 / w adds at most the stream's own speed w A, and a
+#: plant that overruns again and again (its real-time capacity below 1) still follows it.
+REJOIN_PHASE = 3.0
 #: Commands (the last pairs) the frequency of the extrapolation is taken from.
 LOCAL_COMMANDS = 3
 #: Window (s) over which the stream's frequency estimate takes its peaks.
@@ -521,8 +525,14 @@ class CommandStream:
             # stream, which moves on beneath it.  Position and velocity stay continuous
             # and the velocity is the rate of the path followed.
             if starting or resumed:
-                blend = (self.engage_time if starting or pause is None
-                         else min(self.engage_time, pause))
+                if starting:
+                    blend = self.engage_time
+                elif pause is None:     # after an overrun
+                    blend = self.engage_time
+                    if self.frequency > 0.0:
+                        blend = min(blend, max(spacing, REJOIN_PHASE / self.frequency))
+                else:
+                    blend = min(self.engage_time, pause)
                 blend = max(blend, dt)
                 engage = self._engage
                 if engage is None or t >= engage.end or engage.end < t + blend:
