@@ -493,3 +493,47 @@ def test_shape_is_the_shape_derivative_as_section_3_2_2_names_it():
                           make_objective('shape_rate').pi(model, w))
     magnitude = make_objective('shape_magnitude').pi(model, w)
     assert np.allclose(magnitude[0], magnitude[1])   # no omega dependence
+
+
+@pytest.mark.parametrize('seed', range(3))
+def test_one_reflector_complement_matches_the_qr_factorization(seed):
+    """The closed-form single reflector (larfg) gives LAPACK's basis and sandwiches."""
+    from rectifier_ros.core.reflectors import Complement
+    rng = np.random.default_rng(seed)
+    K, n = 5, 7
+    C = rng.standard_normal((K, n, 1)) + 1j * rng.standard_normal((K, n, 1))
+    C[0] *= 1e-200                               # scaled columns: the same reflector
+    C[1, 0, 0] = -abs(C[1, 0, 0])                # both signs of the leading entry
+    comp = Complement(C)
+    Q = np.linalg.qr(C, mode='complete')[0]     # LAPACK's reflectors, explicitly
+    V = comp.basis()
+    np.testing.assert_allclose(V, Q[:, :, 1:], atol=1e-14)
+    np.testing.assert_allclose(np.conj(np.swapaxes(V, 1, 2)) @ C, 0, atol=1e-14 * abs(C).max())
+    A = rng.standard_normal((3, K, n, n)) + 1j * rng.standard_normal((3, K, n, n))
+    VH = np.conj(np.swapaxes(V, 1, 2))
+    np.testing.assert_allclose(comp.sandwich(A), VH @ A @ V, atol=1e-13)
+    np.testing.assert_allclose(comp.sandwich(A[0]), VH @ A[0] @ V, atol=1e-13)
+
+
+@pytest.mark.parametrize('objective', ['power', 'shape_rate', 'perturbation',
+                                       {'power': 1.0, 'shape': 0.3}])
+def test_shape_coefficients_are_the_quadratic_form(objective):
+    """The objective's polynomial X over all shapes equals quadratic() at every omega."""
+    model = random_model(n=5, ell=3, seed=4)
+    obj = make_objective(objective)
+    rng = np.random.default_rng(1)
+    tu = [rng.standard_normal((3, 5)) + 1j * rng.standard_normal((3, 5)) for _ in range(3)]
+    coefficients = obj.shape_coefficients(model, tu)
+    omega = np.array([0.3, 1.0, 7.5])
+    Tu = sum(omega[:, None, None] ** i * T for i, T in enumerate(tu))
+    expected = obj.quadratic(model, omega, None, Tu)
+    got = sum(omega[:, None, None] ** p * C for p, C in coefficients.items())
+    np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12 * abs(expected).max())
+
+
+def test_shape_coefficients_leave_input_weights_to_the_quadratic_form():
+    """Objectives that weigh the input (T_u^* M_uu T_u) have no polynomial form here."""
+    model = random_model(n=5, ell=3, seed=4)
+    tu = [np.ones((3, 5), complex)] * 3
+    for objective in ('torque', 'torque_rate', {'power': 1.0, 'torque': 0.1}):
+        assert make_objective(objective).shape_coefficients(model, tu) is None

@@ -77,6 +77,18 @@ class Objective(abc.ABC):
         GH = np.conj(np.swapaxes(G, 1, 2))
         return 0.5 * GH @ self.pi(model, omega) @ G
 
+    def shape_coefficients(self, model, tu):
+        r"""
+        Return ``{p: C_p}`` with :math:`X_\vartheta(\omega) = \sum_p \omega^p C_p`, or None.
+
+        :math:`X_\vartheta = \tfrac12 [I; T_u]^* \Pi(j\omega) [I; T_u]` is the cost
+        form (3.5) over all shapes (:meth:`quadratic` with ``Tq=None``) for
+        :math:`T_u(\omega) = \sum_i \omega^i T_i`, ``tu`` the (l, n) matrices
+        :math:`T_i`.  None means that the form is not a polynomial in omega
+        (the default: :meth:`quadratic` forms it at each frequency).
+        """
+        return None
+
     def definite_shift(self, model, speed):
         r"""
         Return a lambda_s with X - lambda_s Y usually positive definite (speed-up hint).
@@ -184,6 +196,33 @@ class PolynomialObjective(Objective):
             out = out + part
         return 0.5 * out
 
+    def shape_coefficients(self, model, tu):
+        r"""
+        Coefficients of :math:`X_\vartheta(\omega) = \sum_p \omega^p C_p` (3.5).
+
+        With :math:`\Pi = \sum_k \omega^k M_k` and :math:`T_u = \sum_i \omega^i T_i`:
+        :math:`M_{k,qq}/2` at power k and :math:`(M_{k,qu} T_i + T_i^* M_{k,qu}^*)/2`
+        at k + i.  None where an input block :math:`M_{k,uu}` is nonzero: the
+        expansion of :math:`T_u^* M_{k,uu} T_u` in powers of omega would lose
+        the relative accuracy of a :math:`T_u` much smaller than its terms (near
+        a resonance of Z), which :meth:`quadratic` keeps.
+        """
+        out = {}
+
+        def add(power, C):
+            out[power] = out[power] + C if power in out else C
+
+        for k, Mqq, Mqu, Muu in self._nonzero_blocks(model):
+            if Muu is not None:
+                return None
+            if Mqq is not None:
+                add(k, 0.5 * Mqq)
+            if Mqu is not None:
+                for i, Ti in enumerate(tu):
+                    cross = Mqu @ Ti
+                    add(k + i, 0.5 * (cross + cross.conj().T))
+        return out
+
     def dpi(self, model, omega):
         w = np.atleast_1d(np.asarray(omega, dtype=float))
         size = model.n + model.n_actuators
@@ -229,6 +268,18 @@ class WeightedSum(Objective):
 
     def quadratic(self, model, omega, Tq, Tu):
         return sum(w * o.quadratic(model, omega, Tq, Tu) for w, o in self.terms if w > 0)
+
+    def shape_coefficients(self, model, tu):
+        """Return the weighted sum of the terms' coefficients, None if a term has none."""
+        out = {}
+        for w, o in self.terms:
+            if w > 0:
+                coefficients = o.shape_coefficients(model, tu)
+                if coefficients is None:
+                    return None
+                for power, C in coefficients.items():
+                    out[power] = out[power] + w * C if power in out else w * C
+        return out
 
     def definite_shift(self, model, speed):
         # X - sum_i w_i s_i Y = sum_i w_i (X_i - s_i Y): a sum of (usually) definite terms.

@@ -68,7 +68,12 @@ class PencilSolution:
 
 
 def _hermitian(M):
-    return 0.5 * (M + np.conj(np.swapaxes(M, -1, -2)))
+    """Return (M + M^*) / 2 of a stack of square matrices, as one new array."""
+    out = np.empty_like(M, dtype=complex)
+    np.conjugate(np.swapaxes(M, -1, -2), out=out)
+    out += M
+    out *= 0.5
+    return out
 
 
 def _quad(z, M):
@@ -217,13 +222,19 @@ def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True, fallbac
     Y = np.asarray(Y, dtype=complex)
     if X.ndim == 2:
         X, Y = X[None], Y[None]
-    X, Y = _hermitian(X), _hermitian(Y)
-    K, m = X.shape[0], X.shape[-1]
-    tiny = np.finfo(float).tiny
-    sx = np.maximum(np.linalg.norm(X, axis=(1, 2)), tiny)
-    sy = np.maximum(np.linalg.norm(Y, axis=(1, 2)), tiny)
-    Xn = X / sx[:, None, None]
-    Yn = Y / sy[:, None, None]
+    return max_lambda_pair(np.stack((X, Y)), max_iter, shift, vectors, polish,
+                           fallback_shift, newton)
+
+
+def max_lambda_pair(pair, max_iter=60, shift=None, vectors=True, polish=True,
+                    fallback_shift=None, newton=True):
+    """:func:`max_lambda` of the pencils X = pair[0], Y = pair[1] ((2, K, m, m) complex)."""
+    # The Hermitian parts (one array formed), each scaled to unit Frobenius norm in place.
+    Xn, Yn = normalized = _hermitian(pair)
+    K, m = Xn.shape[0], Xn.shape[-1]
+    flat = normalized.reshape(2, K, m * m)
+    sx, sy = norms = np.maximum(np.sqrt(np.vecdot(flat, flat).real), np.finfo(float).tiny)
+    normalized /= norms[:, :, None, None]
     to_n = sy / sx                      # lambda_n = lambda * sy / sx
 
     lam = np.full(K, np.nan)
@@ -261,7 +272,7 @@ def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True, fallbac
             status[k] = OK
             lam[k] = e / to_n[k]
             if vectors:
-                q = np.real(np.vdot(zk, Y[k] @ zk))
+                q = sy[k] * np.real(np.vdot(zk, Yn[k] @ zk))
                 z_out[k] = zk / np.sqrt(q) if q > 0 else np.nan
             continue
         # One Newton step verifies the Cholesky estimate (f ~ 0 there) and polishes it.
@@ -272,7 +283,7 @@ def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True, fallbac
         gap = float(w[1] - w[0]) if m > 1 else 1.0
         scale = 1.0 + abs(e)
         if abs(f) <= 1e3 * _EPS * m * scale and slope > 0 and gap > 1e-9 * scale:
-            q = np.real(np.vdot(zv, Y[k] @ zv))
+            q = sy[k] * slope
             if q > 0:
                 status[k] = OK
                 lam[k] = (e + f / slope) / to_n[k]
@@ -294,7 +305,7 @@ def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True, fallbac
         if st_sub[j] != OK:
             continue
         zk = z_sub[j]
-        q = np.real(np.vdot(zk, Y[k] @ zk))
+        q = sy[k] * np.real(np.vdot(zk, Yn[k] @ zk))
         if q <= 0:
             status[k] = FAILED
             continue

@@ -113,6 +113,15 @@ class Problem:
             self._BpZ = (Bp @ base, BpZ1, BpZ2)
             self._ZhN = (base.T @ N, ZhN1, ZhN2)
             self._r = N.shape[1]
+            # X over all shapes as a polynomial in omega, where the objective is one.
+            coefficients = objective.shape_coefficients(model, self._BpZ)
+            if coefficients:
+                powers = sorted(coefficients)
+                self._X_powers = np.array(powers, dtype=float)
+                self._X_coefficients = np.stack([coefficients[k] for k in powers]).reshape(
+                    len(powers), n * n)
+            else:
+                self._X_powers = None
         self._n, self._ell = n, ell
 
     @property
@@ -169,6 +178,17 @@ class Problem:
         :math:`[\vartheta; B^+Z\vartheta]`.  ``H`` is :meth:`speed_form` at
         ``omega`` when the caller has it.
         """
+        pair, Tq, Tu = self.pencil_pair(omega, H)
+        return pair[0], pair[1], Tq, Tu
+
+    def pencil_pair(self, omega, H=None, maps=True):
+        r"""
+        Return the pencils of :meth:`pencils` as one (2, K, r, r) array, Tq and Tu.
+
+        Without ``maps`` Tq and Tu are None (not formed).  In the shape basis
+        :math:`X_\vartheta` is the objective's polynomial in omega
+        (:meth:`Objective.shape_coefficients`) where it has one.
+        """
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
         m = self.model
         w = omega[:, None, None]
@@ -181,15 +201,29 @@ class Problem:
             Tu = np.broadcast_to(np.eye(self._ell, dtype=complex), (K, self._ell, self._ell))
             X = self.objective.quadratic(m, omega, Tq, Tu)
             TqH = np.conj(np.swapaxes(Tq, 1, 2))
-            return X, TqH @ H @ Tq, Tq, Tu
-        c0, c1, c2 = self._BpZ
-        Tu = c0 + w * c1 + w * w * c2                       # B^+ Z, (K, l, n)
-        X = self.objective.quadratic(m, omega, None, Tu)     # over all shapes
+            return np.stack((X, TqH @ H @ Tq)), Tq, Tu
+        n, K = self._n, omega.size
+        Tu = None
+        if maps or self._X_powers is None:
+            c0, c1, c2 = self._BpZ
+            Tu = c0 + w * c1 + w * w * c2                   # B^+ Z, (K, l, n)
+        XH = np.empty((2, K, n, n), dtype=complex)          # X and H over all shapes
+        if self._X_powers is None:
+            XH[0] = self.objective.quadratic(m, omega, None, Tu)
+        else:
+            np.matmul(omega[:, None] ** self._X_powers, self._X_coefficients,
+                      out=XH[0].reshape(K, n * n))
+        XH[1] = H
         if self._r == 0:                                     # fully actuated: V = I
-            return X, H, np.broadcast_to(np.eye(self._n, dtype=complex), X.shape), Tu
+            Tq = np.broadcast_to(np.eye(n, dtype=complex), (K, n, n)) if maps else None
+            return XH, Tq, Tu
         d0, d1, d2 = self._ZhN
         comp = Complement(d0 + w * d1 + w * w * d2)
-        return comp.sandwich(X), comp.sandwich(H), comp.basis(), Tu
+        if self._r == 1:                                     # both forms in one pass
+            pair = comp.sandwich(XH)
+        else:
+            pair = np.stack((comp.sandwich(XH[0]), comp.sandwich(XH[1])))
+        return pair, (comp.basis() if maps else None), Tu
 
     def evaluate(self, omega, vectors=True, newton=True, reach=CONTINUATION_REACH):
         """
@@ -210,10 +244,9 @@ class Problem:
         status = np.full(K, pencil.INFEASIBLE)
         theta_hat = np.zeros((K, self._n), dtype=complex) if vectors else None
         u_hat = np.zeros((K, self._ell), dtype=complex) if vectors else None
-        H = self.speed_form(omega)
-        todo = np.flatnonzero(~self.speed_form_negative(omega, H))
+        todo = np.flatnonzero(~self.speed_form_negative(omega))
         if todo.size:
-            c, st, th, uh = self._solve(omega[todo], H[todo], vectors, newton, reach)
+            c, st, th, uh = self._solve(omega[todo], vectors, newton, reach)
             cost[todo], status[todo] = c, st
             if vectors:
                 theta_hat[todo], u_hat[todo] = th, uh
@@ -246,11 +279,11 @@ class Problem:
             out[test[j]] = lapack.zpotrf(A[j], lower=1, clean=0)[1] == 0
         return out
 
-    def _solve(self, omega, H, vectors, newton, reach):
-        X, Y, Tq, Tu = self.pencils(omega, H)
+    def _solve(self, omega, vectors, newton, reach):
+        pair, Tq, Tu = self.pencil_pair(omega, maps=vectors)
         shift, fallback = self._shifts(omega, reach)
-        sol = pencil.max_lambda(X, Y, shift=shift, vectors=vectors, polish=vectors,
-                                fallback_shift=fallback, newton=newton)
+        sol = pencil.max_lambda_pair(pair, shift=shift, vectors=vectors, polish=vectors,
+                                     fallback_shift=fallback, newton=newton)
         self._remember(omega, sol)
         cost = np.where(sol.status == pencil.OK, sol.lam,
                         np.where(sol.status == pencil.UNBOUNDED, -np.inf, np.inf))
