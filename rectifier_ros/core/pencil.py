@@ -81,14 +81,21 @@ def _quad(z, M):
     return np.einsum('ki,kij,kj->k', z.conj(), M, z).real
 
 
-def _per_pencil(value, K):
-    """Return a scalar or a (K,) array as a list of K Python floats."""
-    if np.ndim(value) == 0:
-        return [float(value)] * K
-    out = np.asarray(value, dtype=float).tolist()
-    if len(out) != K:
-        raise ValueError(f'a shift has {len(out)} entries for {K} pencils')
-    return out
+def _shift_table(shift, fallbacks, scale):
+    """
+    Return the shifts to try, times ``scale`` (K,), as K lists of Python floats.
+
+    ``shift`` and each of ``fallbacks`` is a scalar or a (K,) array: a few
+    per pencil, where numpy's cost per call would exceed the arithmetic.
+    """
+    K = scale.size
+    rows = [0.0 if shift is None else shift] + fallbacks
+    table = np.empty((len(rows), K))
+    for i, value in enumerate(rows):
+        if np.ndim(value) and np.size(value) != K:
+            raise ValueError(f'a shift has {np.size(value)} entries for {K} pencils')
+        table[i] = value
+    return (table * scale).T.tolist()
 
 
 def _cholesky_estimate(Xk, Yk, shift, vectors):
@@ -106,8 +113,8 @@ def _cholesky_estimate(Xk, Yk, shift, vectors):
     c, info = lapack.zpotrf(Xk - shift * Yk, lower=1, clean=1)
     if info != 0:
         return None
-    d = np.abs(c.diagonal())
-    if d.min() <= 1e-7 * max(d.max(), _EPS):    # too close to singular to trust
+    d = np.abs(c.diagonal()).tolist()
+    if min(d) <= 1e-7 * max(max(d), _EPS):      # too close to singular to trust
         return None
     M, info = lapack.zhegst(Yk, c, lower=1)
     if info != 0:
@@ -124,7 +131,7 @@ def _cholesky_estimate(Xk, Yk, shift, vectors):
             return None
         mu_min, mu_max = np.nan, float(w[0])
     else:
-        w, _, info = lapack.zheevd(M, compute_v=0, lower=1)
+        w, _, info = lapack.zheevd(M, compute_v=0, lower=1, overwrite_a=1)
         if info != 0:
             return None
         mu_min, mu_max = float(w[0]), float(w[-1])
@@ -237,20 +244,13 @@ def max_lambda_pair(pair, max_iter=60, shift=None, vectors=True, polish=True,
     normalized /= norms[:, :, None, None]
     to_n = sy / sx                      # lambda_n = lambda * sy / sx
 
-    lam = np.full(K, np.nan)
+    # lambda, the lower end of L and the Cholesky estimates (normalized) that need Newton.
+    lam, lower, est = np.full((3, K), np.nan)
     z_out = np.full((K, m), np.nan, dtype=complex)
     status = np.full(K, FAILED)
-
-    lower = np.full(K, np.nan)
-    est = np.full(K, np.nan)            # Cholesky estimates (normalized) that need Newton
     fallbacks = [] if fallback_shift is None else (
         list(fallback_shift) if isinstance(fallback_shift, (list, tuple)) else [fallback_shift])
-    # (K, tries) normalized shifts as Python floats: a few per pencil, where numpy's cost
-    # per call would exceed the arithmetic.
-    scale = to_n.tolist()
-    tries = [_per_pencil(0.0 if shift is None else shift, K)]
-    tries += [_per_pencil(f, K) for f in fallbacks]
-    shifts = [[t[k] * scale[k] for t in tries] for k in range(K)]
+    shifts = _shift_table(shift, fallbacks, to_n)     # normalized shifts per pencil
     infeasible_tol = 1e2 * _EPS * m
     rest = []
     for k in range(K):

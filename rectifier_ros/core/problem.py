@@ -245,12 +245,13 @@ class Problem:
         theta_hat = np.zeros((K, self._n), dtype=complex) if vectors else None
         u_hat = np.zeros((K, self._ell), dtype=complex) if vectors else None
         todo = np.flatnonzero(~self.speed_form_negative(omega))
+        self.evaluations += K - todo.size
         if todo.size:
-            c, st, th, uh = self._solve(omega[todo], vectors, newton, reach)
+            pair, Tq, Tu = self.pencil_pair(omega[todo], maps=vectors)
+            c, st, th, uh = self._solve(omega[todo], pair, Tq, Tu, newton, reach)
             cost[todo], status[todo] = c, st
             if vectors:
                 theta_hat[todo], u_hat[todo] = th, uh
-        self.evaluations += int(np.sum(status != pencil.FAILED)) if not newton else K
         return cost, status, theta_hat, u_hat
 
     def speed_form_negative(self, omega, H=None):
@@ -279,12 +280,14 @@ class Problem:
             out[test[j]] = lapack.zpotrf(A[j], lower=1, clean=0)[1] == 0
         return out
 
-    def _solve(self, omega, vectors, newton, reach):
-        pair, Tq, Tu = self.pencil_pair(omega, maps=vectors)
+    def _solve(self, omega, pair, Tq, Tu, newton, reach):
+        """Solve the formed pencils ``pair`` at ``omega`` (phasors where Tq is given)."""
+        vectors = Tq is not None
         shift, fallback = self._shifts(omega, reach)
         sol = pencil.max_lambda_pair(pair, shift=shift, vectors=vectors, polish=vectors,
                                      fallback_shift=fallback, newton=newton)
         self._remember(omega, sol)
+        self.evaluations += int(np.sum(sol.status != pencil.FAILED)) if not newton else omega.size
         cost = np.where(sol.status == pencil.OK, sol.lam,
                         np.where(sol.status == pencil.UNBOUNDED, -np.inf, np.inf))
         if not vectors:
@@ -378,10 +381,21 @@ class Problem:
         that shift is not inside L (input power at low frequencies) the
         points next to a solved one are tried with shifts from their
         neighbours (:meth:`_shifts`), sweeping inward while that succeeds;
-        Newton's method solves what is left.
+        Newton's method solves what is left.  The pencils are formed once.
         """
         omega = np.asarray(omega, dtype=float)
-        cost, st, _, _ = self.evaluate(omega, vectors=False, newton=False)
+        cost = np.full(omega.size, np.inf)
+        st = np.full(omega.size, pencil.INFEASIBLE)
+        formed = np.flatnonzero(~self.speed_form_negative(omega))
+        self.evaluations += omega.size - formed.size
+        if formed.size:
+            w = omega[formed]
+            cost[formed], st[formed] = self._sweep(w, self.pencil_pair(w, maps=False)[0])
+        return cost, st
+
+    def _sweep(self, omega, pair):
+        """Costs and statuses of the formed pencils ``pair`` of :meth:`grid_costs`."""
+        cost, st, _, _ = self._solve(omega, pair, None, None, False, CONTINUATION_REACH)
         pending = np.flatnonzero(st == pencil.FAILED)
         while pending.size:
             # Sweep inward from the solved points while their shifts work: every point
@@ -391,8 +405,8 @@ class Problem:
             for _ in range(16):
                 if not self._seen[0]:
                     break
-                c, s, _, _ = self.evaluate(omega[pending], vectors=False, newton=False,
-                                           reach=np.inf)
+                c, s, _, _ = self._solve(omega[pending], pair[:, pending], None, None, False,
+                                         np.inf)
                 cost[pending], st[pending] = c, s
                 unsolved = s == pencil.FAILED
                 if np.all(unsolved):
@@ -404,7 +418,8 @@ class Problem:
                 break
             # ... then Newton on every third point left, and sweep again from those.
             idx = pending[::3] if pending.size > 2 else pending
-            c, s, _, _ = self.evaluate(omega[idx], vectors=False)
+            c, s, _, _ = self._solve(omega[idx], pair[:, idx], None, None, True,
+                                     CONTINUATION_REACH)
             cost[idx], st[idx] = c, s
             pending = np.setdiff1d(pending, idx)
         return cost, st
