@@ -58,6 +58,21 @@ PLANNING_PARAMETERS = (
 )
 
 
+#: The source tree's config directory (the last place searched).
+_SOURCE_CONFIG = Path(__file__).resolve().parent.parent / 'config'
+#: Real paths of the directories and files looked up, by path (a few per process).
+_REAL_PATHS = {}
+
+
+def _real_path(path):
+    """Return ``os.path.realpath(path)``, resolved once per process and path."""
+    key = os.fspath(path)
+    real = _REAL_PATHS.get(key)
+    if real is None:
+        real = _REAL_PATHS[key] = os.path.realpath(key)
+    return real
+
+
 def config_dirs():
     """Directories searched for shipped scenarios, in order."""
     dirs = []
@@ -70,11 +85,11 @@ def config_dirs():
     except Exception:  # noqa: B902 - not installed through ament: fall back below
         pass
     dirs.append(Path(sys.prefix) / 'share' / 'rectifier_ros' / 'config')
-    dirs.append(Path(__file__).resolve().parent.parent / 'config')
+    dirs.append(_SOURCE_CONFIG)
     seen, out = set(), []
     for d in dirs:
-        if d.is_dir() and d.resolve() not in seen:
-            seen.add(d.resolve())
+        if d.is_dir() and _real_path(d) not in seen:
+            seen.add(_real_path(d))
             out.append(d)
     return out
 
@@ -129,7 +144,7 @@ def read_parameters(path):
     """
     try:
         stat = os.stat(path)
-        key = (os.path.realpath(path), stat.st_mtime_ns, stat.st_size)
+        key = (_real_path(path), stat.st_mtime_ns, stat.st_size)
         if key not in _PARSED:
             with open(path, encoding='utf-8') as fh:
                 _PARSED[key] = _flat_parameters(path, yaml.load(fh, Loader=_LOADER))

@@ -105,6 +105,9 @@ class Problem:
         self._H1 = (1j / self._scale) * self._skew
         self._H0 = (-speed / self._scale) * self._Q1
         self._negative_below = self._negative_edge()
+        # Frequency-independent terms of derivative(): nu Lambda_1 + K, jD, dH/dw, nu Q_1.
+        self._derivative_terms = (speed * model.Lambda[0] + model.K, 1j * model.D,
+                                  1j * self._skew, speed * self._Q1)
         self._seen = ([], [], [])       # solved (log omega, lam, lam_lo), sorted
         if basis == 'shape':
             N, Bp, BpZ1, BpZ2, ZhN1, ZhN2 = _actuation(model)
@@ -428,20 +431,20 @@ class Problem:
         """Return d gamma / d omega at an optimum (envelope theorem on Lemma 2)."""
         m = self.model
         w = float(omega)
-        Z = m.impedance(w, self.speed)
-        dZ = 1j * m.D - 2.0 * w * m.J
+        base, jD, jskew, speed_Q1 = self._derivative_terms
+        Z = base + 1j * w * m.D - w ** 2 * m.J            # impedance(w, speed)
+        dZ = jD - 2.0 * w * m.J
         dtheta = -np.linalg.solve(Z, dZ @ theta_hat)       # (dP/dw) u_hat
         xi = np.concatenate((theta_hat, u_hat))
         dxi = np.concatenate((dtheta, np.zeros_like(u_hat)))
-        Pi = self.objective.pi(m, [w])[0]
+        Pi_xi = self.objective.pi(m, [w])[0] @ xi
         dPi = self.objective.dpi(m, [w])[0]
-        dX = np.real(np.vdot(dxi, Pi @ xi)) + 0.5 * np.real(np.vdot(xi, dPi @ xi))
-        H = 1j * w * self._skew - self.speed * self._Q1
-        dH = 1j * self._skew
-        dY = (2.0 * np.real(np.vdot(dtheta, H @ theta_hat))
-              + np.real(np.vdot(theta_hat, dH @ theta_hat))) / self._scale
-        Yq = np.real(np.vdot(theta_hat, H @ theta_hat)) / self._scale
-        Xq = 0.5 * np.real(np.vdot(xi, Pi @ xi))
+        dX = np.real(np.vdot(dxi, Pi_xi)) + 0.5 * np.real(np.vdot(xi, dPi @ xi))
+        H_theta = (1j * w * self._skew - speed_Q1) @ theta_hat
+        dY = (2.0 * np.real(np.vdot(dtheta, H_theta))
+              + np.real(np.vdot(theta_hat, jskew @ theta_hat))) / self._scale
+        Yq = np.real(np.vdot(theta_hat, H_theta)) / self._scale
+        Xq = 0.5 * np.real(np.vdot(xi, Pi_xi))
         lam = Xq / Yq
         return (dX - lam * dY) / Yq
 

@@ -259,11 +259,11 @@ class FrequencySearch:
             d2 = np.full(n, np.nan)
             if n >= 3:
                 d2[1:-1] = 2.0 * np.diff(slope) / (x[2:] - x[:-2])
-        d2 = np.where(np.isfinite(d2), np.abs(d2), np.nan)
-        # Curvature near interval i: the divided differences centred at i-1 .. i+2.
-        pad = np.concatenate(([np.nan], d2, [np.nan]))
-        near = np.stack([pad[j:j + n - 1] for j in range(4)])
-        curv = np.nanmax(np.where(np.isnan(near), -np.inf, near), axis=0)
+        # Curvature near interval i: the largest finite |divided difference| centred at
+        # i-1 .. i+2 (0 where none is finite).
+        pad = np.concatenate(([-np.inf], np.where(np.isfinite(d2), np.abs(d2), -np.inf),
+                              [-np.inf]))
+        curv = np.maximum(np.maximum(pad[:n - 1], pad[1:n]), np.maximum(pad[2:n + 1], pad[3:]))
         curv = np.where(np.isfinite(curv), curv, 0.0)
         both = np.isfinite(y[:-1]) & np.isfinite(y[1:])
         ymin = np.minimum(y[:-1], y[1:])

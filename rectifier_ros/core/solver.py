@@ -144,9 +144,9 @@ def auto_frequency_range(model, speed):
     The scales are ``|nu Lambda_1 + K| / |D|``, ``sqrt(|nu Lambda_1 + K| / |J|)``
     and ``|D| / |J|`` (spectral norms), whichever exist.
     """
-    stiff = np.linalg.norm(speed * model.Lambda[0] + model.K, 2)
-    damp = np.linalg.norm(model.D, 2)
-    inert = np.linalg.norm(model.J, 2)
+    stiff = _spectral_norm(speed * model.Lambda[0] + model.K)
+    damp = _spectral_norm(model.D)
+    inert = _spectral_norm(model.J)
     scales = []
     if damp > 0 and stiff > 0:
         scales.append(stiff / damp)
@@ -159,6 +159,11 @@ def auto_frequency_range(model, speed):
     # Keep the grid finite for degenerate scales (at most 16 decades around the median).
     mid = float(np.median(scales))
     return max(lo, mid * 1e-8), min(hi, mid * 1e8)
+
+
+def _spectral_norm(A):
+    """Return the largest singular value of A (``numpy.linalg.norm(A, 2)``, one call)."""
+    return np.linalg.svd(A, compute_uv=False)[0]
 
 
 def solve_optimal_gait(model, objective, speed, frequency=None, frequency_range=None,
