@@ -240,7 +240,9 @@ def max_lambda_pair(pair, max_iter=60, shift=None, vectors=True, polish=True,
     Xn, Yn = normalized = _hermitian(pair)
     K, m = Xn.shape[0], Xn.shape[-1]
     flat = normalized.reshape(2, K, m * m)
-    sx, sy = norms = np.maximum(np.sqrt(np.vecdot(flat, flat).real), np.finfo(float).tiny)
+    squares = (np.einsum('ski,ski->sk', flat.real, flat.real)
+               + np.einsum('ski,ski->sk', flat.imag, flat.imag))
+    sx, sy = norms = np.maximum(np.sqrt(squares), np.finfo(float).tiny)
     normalized /= norms[:, :, None, None]
     to_n = sy / sx                      # lambda_n = lambda * sy / sx
 
