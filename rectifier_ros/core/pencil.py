@@ -68,7 +68,12 @@ class PencilSolution:
 
 
 def _hermitian(M):
-    return 0.5 * (M + np.conj(np.swapaxes(M, -1, -2)))
+    """Return (M + M^*) / 2 of a stack of square matrices, as one new array."""
+    out = np.empty_like(M, dtype=complex)
+    np.conjugate(np.swapaxes(M, -1, -2), out=out)
+    out += M
+    out *= 0.5
+    return out
 
 
 def _quad(z, M):
@@ -76,14 +81,21 @@ def _quad(z, M):
     return np.einsum('ki,kij,kj->k', z.conj(), M, z).real
 
 
-def _per_pencil(value, K):
-    """Return a scalar or a (K,) array as a list of K Python floats."""
-    if np.ndim(value) == 0:
-        return [float(value)] * K
-    out = np.asarray(value, dtype=float).tolist()
-    if len(out) != K:
-        raise ValueError(f'a shift has {len(out)} entries for {K} pencils')
-    return out
+def _shift_table(shift, fallbacks, scale):
+    """
+    Return the shifts to try, times ``scale`` (K,), as K lists of Python floats.
+
+    ``shift`` and each of ``fallbacks`` is a scalar or a (K,) array: a few
+    per pencil, where numpy's cost per call would exceed the arithmetic.
+    """
+    K = scale.size
+    rows = [0.0 if shift is None else shift] + fallbacks
+    table = np.empty((len(rows), K))
+    for i, value in enumerate(rows):
+        if np.ndim(value) and np.size(value) != K:
+            raise ValueError(f'a shift has {np.size(value)} entries for {K} pencils')
+        table[i] = value
+    return (table * scale).T.tolist()
 
 
 def _cholesky_estimate(Xk, Yk, shift, vectors):
@@ -101,8 +113,8 @@ def _cholesky_estimate(Xk, Yk, shift, vectors):
     c, info = lapack.zpotrf(Xk - shift * Yk, lower=1, clean=1)
     if info != 0:
         return None
-    d = np.abs(c.diagonal())
-    if d.min() <= 1e-7 * max(d.max(), _EPS):    # too close to singular to trust
+    d = np.abs(c.diagonal()).tolist()
+    if min(d) <= 1e-7 * max(max(d), _EPS):      # too close to singular to trust
         return None
     M, info = lapack.zhegst(Yk, c, lower=1)
     if info != 0:
@@ -119,7 +131,7 @@ def _cholesky_estimate(Xk, Yk, shift, vectors):
             return None
         mu_min, mu_max = np.nan, float(w[0])
     else:
-        w, _, info = lapack.zheevd(M, compute_v=0, lower=1)
+        w, _, info = lapack.zheevd(M, compute_v=0, lower=1, overwrite_a=1)
         if info != 0:
             return None
         mu_min, mu_max = float(w[0]), float(w[-1])
@@ -217,29 +229,30 @@ def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True, fallbac
     Y = np.asarray(Y, dtype=complex)
     if X.ndim == 2:
         X, Y = X[None], Y[None]
-    X, Y = _hermitian(X), _hermitian(Y)
-    K, m = X.shape[0], X.shape[-1]
-    tiny = np.finfo(float).tiny
-    sx = np.maximum(np.linalg.norm(X, axis=(1, 2)), tiny)
-    sy = np.maximum(np.linalg.norm(Y, axis=(1, 2)), tiny)
-    Xn = X / sx[:, None, None]
-    Yn = Y / sy[:, None, None]
+    return max_lambda_pair(np.stack((X, Y)), max_iter, shift, vectors, polish,
+                           fallback_shift, newton)
+
+
+def max_lambda_pair(pair, max_iter=60, shift=None, vectors=True, polish=True,
+                    fallback_shift=None, newton=True):
+    """:func:`max_lambda` of the pencils X = pair[0], Y = pair[1] ((2, K, m, m) complex)."""
+    # The Hermitian parts (one array formed), each scaled to unit Frobenius norm in place.
+    Xn, Yn = normalized = _hermitian(pair)
+    K, m = Xn.shape[0], Xn.shape[-1]
+    flat = normalized.reshape(2, K, m * m)
+    squares = (np.einsum('ski,ski->sk', flat.real, flat.real)
+               + np.einsum('ski,ski->sk', flat.imag, flat.imag))
+    sx, sy = norms = np.maximum(np.sqrt(squares), np.finfo(float).tiny)
+    normalized /= norms[:, :, None, None]
     to_n = sy / sx                      # lambda_n = lambda * sy / sx
 
-    lam = np.full(K, np.nan)
+    # lambda, the lower end of L and the Cholesky estimates (normalized) that need Newton.
+    lam, lower, est = np.full((3, K), np.nan)
     z_out = np.full((K, m), np.nan, dtype=complex)
     status = np.full(K, FAILED)
-
-    lower = np.full(K, np.nan)
-    est = np.full(K, np.nan)            # Cholesky estimates (normalized) that need Newton
     fallbacks = [] if fallback_shift is None else (
         list(fallback_shift) if isinstance(fallback_shift, (list, tuple)) else [fallback_shift])
-    # (K, tries) normalized shifts as Python floats: a few per pencil, where numpy's cost
-    # per call would exceed the arithmetic.
-    scale = to_n.tolist()
-    tries = [_per_pencil(0.0 if shift is None else shift, K)]
-    tries += [_per_pencil(f, K) for f in fallbacks]
-    shifts = [[t[k] * scale[k] for t in tries] for k in range(K)]
+    shifts = _shift_table(shift, fallbacks, to_n)     # normalized shifts per pencil
     infeasible_tol = 1e2 * _EPS * m
     rest = []
     for k in range(K):
@@ -261,7 +274,7 @@ def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True, fallbac
             status[k] = OK
             lam[k] = e / to_n[k]
             if vectors:
-                q = np.real(np.vdot(zk, Y[k] @ zk))
+                q = sy[k] * np.real(np.vdot(zk, Yn[k] @ zk))
                 z_out[k] = zk / np.sqrt(q) if q > 0 else np.nan
             continue
         # One Newton step verifies the Cholesky estimate (f ~ 0 there) and polishes it.
@@ -272,7 +285,7 @@ def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True, fallbac
         gap = float(w[1] - w[0]) if m > 1 else 1.0
         scale = 1.0 + abs(e)
         if abs(f) <= 1e3 * _EPS * m * scale and slope > 0 and gap > 1e-9 * scale:
-            q = np.real(np.vdot(zv, Y[k] @ zv))
+            q = sy[k] * slope
             if q > 0:
                 status[k] = OK
                 lam[k] = (e + f / slope) / to_n[k]
@@ -294,7 +307,7 @@ def max_lambda(X, Y, max_iter=60, shift=None, vectors=True, polish=True, fallbac
         if st_sub[j] != OK:
             continue
         zk = z_sub[j]
-        q = np.real(np.vdot(zk, Y[k] @ zk))
+        q = sy[k] * np.real(np.vdot(zk, Yn[k] @ zk))
         if q <= 0:
             status[k] = FAILED
             continue

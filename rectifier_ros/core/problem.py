@@ -105,6 +105,9 @@ class Problem:
         self._H1 = (1j / self._scale) * self._skew
         self._H0 = (-speed / self._scale) * self._Q1
         self._negative_below = self._negative_edge()
+        # Frequency-independent terms of derivative(): nu Lambda_1 + K, jD, dH/dw, nu Q_1.
+        self._derivative_terms = (speed * model.Lambda[0] + model.K, 1j * model.D,
+                                  1j * self._skew, speed * self._Q1)
         self._seen = ([], [], [])       # solved (log omega, lam, lam_lo), sorted
         if basis == 'shape':
             N, Bp, BpZ1, BpZ2, ZhN1, ZhN2 = _actuation(model)
@@ -113,6 +116,15 @@ class Problem:
             self._BpZ = (Bp @ base, BpZ1, BpZ2)
             self._ZhN = (base.T @ N, ZhN1, ZhN2)
             self._r = N.shape[1]
+            # X over all shapes as a polynomial in omega, where the objective is one.
+            coefficients = objective.shape_coefficients(model, self._BpZ)
+            if coefficients:
+                powers = sorted(coefficients)
+                self._X_powers = np.array(powers, dtype=float)
+                self._X_coefficients = np.stack([coefficients[k] for k in powers]).reshape(
+                    len(powers), n * n)
+            else:
+                self._X_powers = None
         self._n, self._ell = n, ell
 
     @property
@@ -169,6 +181,17 @@ class Problem:
         :math:`[\vartheta; B^+Z\vartheta]`.  ``H`` is :meth:`speed_form` at
         ``omega`` when the caller has it.
         """
+        pair, Tq, Tu = self.pencil_pair(omega, H)
+        return pair[0], pair[1], Tq, Tu
+
+    def pencil_pair(self, omega, H=None, maps=True):
+        r"""
+        Return the pencils of :meth:`pencils` as one (2, K, r, r) array, Tq and Tu.
+
+        Without ``maps`` Tq and Tu are None (not formed).  In the shape basis
+        :math:`X_\vartheta` is the objective's polynomial in omega
+        (:meth:`Objective.shape_coefficients`) where it has one.
+        """
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
         m = self.model
         w = omega[:, None, None]
@@ -181,15 +204,29 @@ class Problem:
             Tu = np.broadcast_to(np.eye(self._ell, dtype=complex), (K, self._ell, self._ell))
             X = self.objective.quadratic(m, omega, Tq, Tu)
             TqH = np.conj(np.swapaxes(Tq, 1, 2))
-            return X, TqH @ H @ Tq, Tq, Tu
-        c0, c1, c2 = self._BpZ
-        Tu = c0 + w * c1 + w * w * c2                       # B^+ Z, (K, l, n)
-        X = self.objective.quadratic(m, omega, None, Tu)     # over all shapes
+            return np.stack((X, TqH @ H @ Tq)), Tq, Tu
+        n, K = self._n, omega.size
+        Tu = None
+        if maps or self._X_powers is None:
+            c0, c1, c2 = self._BpZ
+            Tu = c0 + w * c1 + w * w * c2                   # B^+ Z, (K, l, n)
+        XH = np.empty((2, K, n, n), dtype=complex)          # X and H over all shapes
+        if self._X_powers is None:
+            XH[0] = self.objective.quadratic(m, omega, None, Tu)
+        else:
+            np.matmul(omega[:, None] ** self._X_powers, self._X_coefficients,
+                      out=XH[0].reshape(K, n * n))
+        XH[1] = H
         if self._r == 0:                                     # fully actuated: V = I
-            return X, H, np.broadcast_to(np.eye(self._n, dtype=complex), X.shape), Tu
+            Tq = np.broadcast_to(np.eye(n, dtype=complex), (K, n, n)) if maps else None
+            return XH, Tq, Tu
         d0, d1, d2 = self._ZhN
         comp = Complement(d0 + w * d1 + w * w * d2)
-        return comp.sandwich(X), comp.sandwich(H), comp.basis(), Tu
+        if self._r == 1:                                     # both forms in one pass
+            pair = comp.sandwich(XH)
+        else:
+            pair = np.stack((comp.sandwich(XH[0]), comp.sandwich(XH[1])))
+        return pair, (comp.basis() if maps else None), Tu
 
     def evaluate(self, omega, vectors=True, newton=True, reach=CONTINUATION_REACH):
         """
@@ -210,14 +247,14 @@ class Problem:
         status = np.full(K, pencil.INFEASIBLE)
         theta_hat = np.zeros((K, self._n), dtype=complex) if vectors else None
         u_hat = np.zeros((K, self._ell), dtype=complex) if vectors else None
-        H = self.speed_form(omega)
-        todo = np.flatnonzero(~self.speed_form_negative(omega, H))
+        todo = np.flatnonzero(~self.speed_form_negative(omega))
+        self.evaluations += K - todo.size
         if todo.size:
-            c, st, th, uh = self._solve(omega[todo], H[todo], vectors, newton, reach)
+            pair, Tq, Tu = self.pencil_pair(omega[todo], maps=vectors)
+            c, st, th, uh = self._solve(omega[todo], pair, Tq, Tu, newton, reach)
             cost[todo], status[todo] = c, st
             if vectors:
                 theta_hat[todo], u_hat[todo] = th, uh
-        self.evaluations += int(np.sum(status != pencil.FAILED)) if not newton else K
         return cost, status, theta_hat, u_hat
 
     def speed_form_negative(self, omega, H=None):
@@ -246,12 +283,14 @@ class Problem:
             out[test[j]] = lapack.zpotrf(A[j], lower=1, clean=0)[1] == 0
         return out
 
-    def _solve(self, omega, H, vectors, newton, reach):
-        X, Y, Tq, Tu = self.pencils(omega, H)
+    def _solve(self, omega, pair, Tq, Tu, newton, reach):
+        """Solve the formed pencils ``pair`` at ``omega`` (phasors where Tq is given)."""
+        vectors = Tq is not None
         shift, fallback = self._shifts(omega, reach)
-        sol = pencil.max_lambda(X, Y, shift=shift, vectors=vectors, polish=vectors,
-                                fallback_shift=fallback, newton=newton)
+        sol = pencil.max_lambda_pair(pair, shift=shift, vectors=vectors, polish=vectors,
+                                     fallback_shift=fallback, newton=newton)
         self._remember(omega, sol)
+        self.evaluations += int(np.sum(sol.status != pencil.FAILED)) if not newton else omega.size
         cost = np.where(sol.status == pencil.OK, sol.lam,
                         np.where(sol.status == pencil.UNBOUNDED, -np.inf, np.inf))
         if not vectors:
@@ -345,10 +384,21 @@ class Problem:
         that shift is not inside L (input power at low frequencies) the
         points next to a solved one are tried with shifts from their
         neighbours (:meth:`_shifts`), sweeping inward while that succeeds;
-        Newton's method solves what is left.
+        Newton's method solves what is left.  The pencils are formed once.
         """
         omega = np.asarray(omega, dtype=float)
-        cost, st, _, _ = self.evaluate(omega, vectors=False, newton=False)
+        cost = np.full(omega.size, np.inf)
+        st = np.full(omega.size, pencil.INFEASIBLE)
+        formed = np.flatnonzero(~self.speed_form_negative(omega))
+        self.evaluations += omega.size - formed.size
+        if formed.size:
+            w = omega[formed]
+            cost[formed], st[formed] = self._sweep(w, self.pencil_pair(w, maps=False)[0])
+        return cost, st
+
+    def _sweep(self, omega, pair):
+        """Costs and statuses of the formed pencils ``pair`` of :meth:`grid_costs`."""
+        cost, st, _, _ = self._solve(omega, pair, None, None, False, CONTINUATION_REACH)
         pending = np.flatnonzero(st == pencil.FAILED)
         while pending.size:
             # Sweep inward from the solved points while their shifts work: every point
@@ -358,8 +408,8 @@ class Problem:
             for _ in range(16):
                 if not self._seen[0]:
                     break
-                c, s, _, _ = self.evaluate(omega[pending], vectors=False, newton=False,
-                                           reach=np.inf)
+                c, s, _, _ = self._solve(omega[pending], pair[:, pending], None, None, False,
+                                         np.inf)
                 cost[pending], st[pending] = c, s
                 unsolved = s == pencil.FAILED
                 if np.all(unsolved):
@@ -371,7 +421,8 @@ class Problem:
                 break
             # ... then Newton on every third point left, and sweep again from those.
             idx = pending[::3] if pending.size > 2 else pending
-            c, s, _, _ = self.evaluate(omega[idx], vectors=False)
+            c, s, _, _ = self._solve(omega[idx], pair[:, idx], None, None, True,
+                                     CONTINUATION_REACH)
             cost[idx], st[idx] = c, s
             pending = np.setdiff1d(pending, idx)
         return cost, st
@@ -380,20 +431,20 @@ class Problem:
         """Return d gamma / d omega at an optimum (envelope theorem on Lemma 2)."""
         m = self.model
         w = float(omega)
-        Z = m.impedance(w, self.speed)
-        dZ = 1j * m.D - 2.0 * w * m.J
+        base, jD, jskew, speed_Q1 = self._derivative_terms
+        Z = base + 1j * w * m.D - w ** 2 * m.J            # impedance(w, speed)
+        dZ = jD - 2.0 * w * m.J
         dtheta = -np.linalg.solve(Z, dZ @ theta_hat)       # (dP/dw) u_hat
         xi = np.concatenate((theta_hat, u_hat))
         dxi = np.concatenate((dtheta, np.zeros_like(u_hat)))
-        Pi = self.objective.pi(m, [w])[0]
+        Pi_xi = self.objective.pi(m, [w])[0] @ xi
         dPi = self.objective.dpi(m, [w])[0]
-        dX = np.real(np.vdot(dxi, Pi @ xi)) + 0.5 * np.real(np.vdot(xi, dPi @ xi))
-        H = 1j * w * self._skew - self.speed * self._Q1
-        dH = 1j * self._skew
-        dY = (2.0 * np.real(np.vdot(dtheta, H @ theta_hat))
-              + np.real(np.vdot(theta_hat, dH @ theta_hat))) / self._scale
-        Yq = np.real(np.vdot(theta_hat, H @ theta_hat)) / self._scale
-        Xq = 0.5 * np.real(np.vdot(xi, Pi @ xi))
+        dX = np.real(np.vdot(dxi, Pi_xi)) + 0.5 * np.real(np.vdot(xi, dPi @ xi))
+        H_theta = (1j * w * self._skew - speed_Q1) @ theta_hat
+        dY = (2.0 * np.real(np.vdot(dtheta, H_theta))
+              + np.real(np.vdot(theta_hat, jskew @ theta_hat))) / self._scale
+        Yq = np.real(np.vdot(theta_hat, H_theta)) / self._scale
+        Xq = 0.5 * np.real(np.vdot(xi, Pi_xi))
         lam = Xq / Yq
         return (dX - lam * dY) / Yq
 
