@@ -48,8 +48,9 @@ blended into the reference over one command interval
 first of a run) is extrapolated as the harmonic of the stream's frequency
 estimate about its own position (bounded, where a linear extrapolation
 drifts), and one less than an integrator step after the previous is not
-taken in.  A stream that starts (after start-up, a reset or a timeout), or
-that goes on after an overrun, is joined over ``engage_time``, one that
+taken in.  A stream that starts (after start-up, a reset or a timeout) is
+joined over ``engage_time``, one that goes on after an overrun over
+:data:`REJOIN_PHASE` of its frequency (at most ``engage_time``), one that
 resumes after the plant held its shape (a pause
 longer than the extrapolation, or an integrator that ran past the
 extrapolation before the next command came in) over the pause, at most
