@@ -410,10 +410,10 @@ class CommandStream:
         # before this one came in (it caught up on the held shape after a stall; the
         # stream itself goes on).  Blended in over one command interval, the stream's
         # motion meanwhile would be a jump of up to 2 A (a velocity of 3 A / interval).
-        # After an overrun (the pacing re-anchored) the stream is joined over engage_time
-        # too: the time it skipped puts the stream's phase anywhere against the
-        # reference in force, up to 2 A apart, which one interval's blend would cross at
-        # up to 3 A / interval (150 rad/s on a 0.5 rad, 10 ms stream).
+        # After an overrun (the pacing re-anchored) the stream is joined over
+        # REJOIN_PHASE of its frequency: the time it skipped puts the stream's phase
+        # anywhere against the reference in force, up to 2 A apart, which one interval's
+        # blend would cross at up to 3 A / interval (150 rad/s on a 0.5 rad, 10 ms stream).
         starting = self.t_cmd is None or self._stream is None
         pause = None
         if not starting and interval is not None and interval > last[3]:
@@ -488,9 +488,9 @@ class CommandStream:
         ahead = 2.0 * max(spacing, tick)
         if omega > 0.0 and phi_ddot is not None:
             # The harmonic through position, velocity and acceleration is the stream: it is
-            # extrapolated across a late command of up to half its period (at 66 rad/s the
-            # two intervals ran out when the oscillator's tick was 25 ms late, and the plant
-            # braked to the held shape and engaged the stream again).
+            # extrapolated across a late command of up to half its period (two intervals
+            # are 0.2 rad of a 10 rad/s stream's phase, 1.3 rad of a 66 rad/s one's, where
+            # one late tick would end the extrapolation and the plant brake to the shape).
             ahead = max(ahead, math.pi / omega)
         hold = min(timeout, late + ahead)
         u_ff = effort if self.feedforward else None
