@@ -44,14 +44,9 @@ followed at its own time, joined by a Hermite segment
 (:class:`SplicedReference`), when the previous command was followed at its
 own time too and the segment spans at most a quarter period; any other is
 blended into the reference over one command interval
-(:class:`BlendedReference`).  A command without a usable acceleration (the
-first of a run) is extrapolated as the harmonic of the stream's frequency
-estimate about its own position (bounded, where a linear extrapolation
-drifts), and one less than an integrator step after the previous is not
-taken in.  A stream that starts (after start-up, a reset or a timeout) is
-joined over ``engage_time``, one that goes on after an overrun over
-:data:`REJOIN_PHASE` of its frequency (at most ``engage_time``), one that
-resumes after the plant held its shape (a pause
+(:class:`BlendedReference`), so is the first command after an overrun.  A
+stream that starts (after start-up, a reset or a timeout) is joined over
+``engage_time``, one that resumes after the plant held its shape (a pause
 longer than the extrapolation, or an integrator that ran past the
 extrapolation before the next command came in) over the pause, at most
 ``engage_time``: a :class:`CrossFade` from the reference held then into the
@@ -86,10 +81,6 @@ MAX_AHEAD = 0.03
 #: A command queued during a stall is extrapolated across at most this much of its
 #: delay (s) behind the integrator, plus two command intervals, and held from there.
 MAX_EXTRAPOLATION = 0.03
-#: After an overrun the stream is joined over this phase of its frequency (rad), at most
-#: engage_time: crossing up to 2 A in 3 / w adds at most the stream's own speed w A, and a
-#: plant that overruns again and again (its real-time capacity below 1) still follows it.
-REJOIN_PHASE = 3.0
 #: Commands (the last pairs) the frequency of the extrapolation is taken from.
 LOCAL_COMMANDS = 3
 #: Window (s) over which the stream's frequency estimate takes its peaks.
@@ -386,23 +377,13 @@ class CommandStream:
         """Make the command ``phi`` valid at ``t_c`` the reference from ``t`` on."""
         dt, timeout, tick = self.dt, self.timeout, self.tick
         epoch = None if self.pacing is None else self.pacing.epoch
-        rejoin = False
         if epoch != self._epoch:          # the pacing was re-anchored since the last one
             self._last = self._last_late = None
             self._epoch = epoch
-            rejoin = self.t_cmd is not None and self._stream is not None
         last = self._last
         interval = None
         if last is not None and t_c > last[1]:
             interval = t_c - last[1]
-            if interval < dt and self._stream is not None and self.t_cmd is not None:
-                # Valid less than one integrator step after the previous command (a late
-                # tick and the next one on schedule, sent together): nothing the
-                # integrator resolves, so the previous command goes on.  Differenced, the
-                # acceleration would be noise / interval; blended in over one step, the
-                # extrapolation's offset would be a velocity spike of 1.5 offset / dt.
-                self.t_cmd = min(t_c, t)
-                return
         # A stream that starts is engaged, and so is one that resumes after the plant held
         # its shape, over that pause: this command comes after the previous one's
         # extrapolation ran out (a gap in the stream, across which nothing is
@@ -410,10 +391,9 @@ class CommandStream:
         # before this one came in (it caught up on the held shape after a stall; the
         # stream itself goes on).  Blended in over one command interval, the stream's
         # motion meanwhile would be a jump of up to 2 A (a velocity of 3 A / interval).
-        # After an overrun (the pacing re-anchored) the stream is joined over
-        # REJOIN_PHASE of its frequency: the time it skipped puts the stream's phase
-        # anywhere against the reference in force, up to 2 A apart, which one interval's
-        # blend would cross at up to 3 A / interval (150 rad/s on a 0.5 rad, 10 ms stream).
+        # After an overrun (the pacing re-anchored: nothing to difference against) the
+        # command is blended in over one interval from the reference in force, not
+        # engaged over the skipped time (docs/reliability.md: that overshot in processes).
         starting = self.t_cmd is None or self._stream is None
         pause = None
         if not starting and interval is not None and interval > last[3]:
@@ -421,14 +401,12 @@ class CommandStream:
         gap = pause is not None
         if not (starting or gap) and last is not None and t > last[1] + last[3] + 0.5 * dt:
             pause = t - last[1]
-        resumed = pause is not None or rejoin
+        resumed = pause is not None
         # Differences only over at least one integrator step: two commands whose times
         # nearly coincide (an overrun re-anchored the pacing between them) would give
-        # velocities and accelerations of noise / 1e-6 s.  Across a gap of at most a
-        # quarter period of the stream's frequency (one command late or lost) the
-        # harmonic's acceleration is still exact (below).
-        recent = (interval is not None and dt <= interval <= max(timeout, dt)
-                  and (not gap or self.frequency * interval < 0.5 * math.pi))
+        # velocities and accelerations of noise / 1e-6 s.
+        recent = (interval is not None and not gap
+                  and dt <= interval <= max(timeout, dt))
         phi_ddot = None
         if velocity is not None:
             phi_dot = velocity
@@ -457,15 +435,6 @@ class CommandStream:
         if omega > 0.0 and omega * interval < 0.5 * math.pi:
             wd = omega * interval
             phi_ddot = omega * (math.cos(wd) * phi_dot - last[2]) / math.sin(wd)
-        elif velocity is not None and self.frequency > 0.0:
-            # A command without a usable acceleration (the first of a run, after a gap, or
-            # one more than a quarter period after the previous) of a stream with a
-            # frequency estimate: the harmonic of that frequency through its position and
-            # velocity, about its own position.  Off a harmonic stream of amplitude A and
-            # centre c by (phi_c - c)(1 - cos w s), at most 2 A, and within c +- sqrt(2) A;
-            # extrapolated linearly, it drifts by |phi_dot| s (1.6 rad across the 50 ms
-            # hold of a command queued in a stall, on a 0.5 rad, 66 rad/s stream).
-            omega, phi_ddot = self.frequency, None
         else:
             omega = 0.0
         # Extrapolate at the commanded velocity across the delivery delay plus two
@@ -485,14 +454,7 @@ class CommandStream:
             self._draining = True
         if self._draining:
             late = MAX_EXTRAPOLATION
-        ahead = 2.0 * max(spacing, tick)
-        if omega > 0.0 and phi_ddot is not None:
-            # The harmonic through position, velocity and acceleration is the stream: it is
-            # extrapolated across a late command of up to half its period (two intervals
-            # are 0.2 rad of a 10 rad/s stream's phase, 1.3 rad of a 66 rad/s one's, where
-            # one late tick would end the extrapolation and the plant brake to the shape).
-            ahead = max(ahead, math.pi / omega)
-        hold = min(timeout, late + ahead)
+        hold = min(timeout, late + 2.0 * max(spacing, tick))
         u_ff = effort if self.feedforward else None
         self._last = (phi, t_c, velocity, hold)
         self.t_cmd = min(t_c, t)
@@ -513,27 +475,16 @@ class CommandStream:
                 joined, t)
             self._at_own_time = True
         else:
-            # A harmonic through the command's position, velocity and acceleration is the
-            # stream however far back it is expanded: followed at its own time.  Any other
-            # command is moved to at most MAX_AHEAD ahead.
-            exact = omega > 0.0 and phi_ddot is not None
-            self._at_own_time = exact or t_c <= t + MAX_AHEAD
-            fresh = held_at(t, phi, phi_dot, t_c if exact else min(t_c, t + MAX_AHEAD), hold,
-                            u_ff, phi_ddot, omega)
+            self._at_own_time = t_c <= t + MAX_AHEAD
+            fresh = held_at(t, phi, phi_dot, min(t_c, t + MAX_AHEAD), hold, u_ff, phi_ddot,
+                            omega)
             # Successive commands blend into each other over one command interval; a
             # stream that starts is joined over engage_time (one that resumes: over its
             # pause, at most engage_time) by a fade from the reference held now into the
             # stream, which moves on beneath it.  Position and velocity stay continuous
             # and the velocity is the rate of the path followed.
             if starting or resumed:
-                if starting:
-                    blend = self.engage_time
-                elif pause is None:     # after an overrun
-                    blend = self.engage_time
-                    if self.frequency > 0.0:
-                        blend = min(blend, max(spacing, REJOIN_PHASE / self.frequency))
-                else:
-                    blend = min(self.engage_time, pause)
+                blend = self.engage_time if starting else min(self.engage_time, pause)
                 blend = max(blend, dt)
                 engage = self._engage
                 if engage is None or t >= engage.end or engage.end < t + blend:
